@@ -1,0 +1,64 @@
+"""The ``explicable`` command line: one sub-command a module in :mod:`explicable.commands`."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from explicable import __version__
+from explicable.errors import InputError, NoPlanError
+
+#: sub-command modules, each with ``register(subparsers)`` setting ``func`` on its parser
+COMMANDS = (
+    "plan",
+    "validate",
+    "generate",
+    "measure",
+    "train",
+    "score",
+    "select",
+    "reproduce",
+    "render",
+    "label",
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as one ``error:`` line with exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"error: {self.prog}: {message}\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="explicable", description=__doc__.split(":")[0])
+    parser.add_argument("--version", action="version", version=f"explicable {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name in COMMANDS:
+        importlib.import_module(f"explicable.commands.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (InputError, NoPlanError) as exc:
+        if args.debug:
+            raise
+        sys.stderr.write(f"error: {exc}\n")
+        return exc.exit_code
+    except KeyboardInterrupt:
+        sys.stderr.write("error: interrupted\n")
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Sub-commands of the ``explicable`` command line, one a module."""

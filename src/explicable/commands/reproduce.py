@@ -1,0 +1,16 @@
+"""`explicable reproduce` (not yet implemented)."""
+
+from __future__ import annotations
+
+import argparse
+
+from explicable.errors import InputError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("reproduce", help="(not yet implemented)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    raise InputError("'reproduce' is not implemented yet")

@@ -1,0 +1,37 @@
+"""Errors a user can cause: each becomes one ``error:`` line and exit code 2."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class InputError(Exception):
+    """Bad input: a wrong file, line, flag or value.
+
+    ``where`` names the file (and ``line`` the 1-based line) when known, so the message
+    reads ``error: FILE:LINE: what is wrong``.
+    """
+
+    exit_code = 2
+
+    def __init__(self, message: str, where: str | Path | None = None, line: int | None = None):
+        self.message = message
+        self.where = str(where) if where is not None else None
+        self.line = line
+        super().__init__(self.format())
+
+    def format(self) -> str:
+        place = ""
+        if self.where is not None:
+            place = self.where + (f":{self.line}" if self.line is not None else "") + ": "
+        return place + self.message
+
+
+class UnsupportedFeature(InputError):
+    """A PDDL feature the toolkit does not handle (named in the message)."""
+
+
+class NoPlanError(Exception):
+    """A negative answer: the task is unsolvable or a limit was exhausted (exit code 1)."""
+
+    exit_code = 1

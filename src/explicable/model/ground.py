@@ -1,0 +1,246 @@
+"""PDDL in: parse and ground a domain and problem with Fast Downward's translator.
+
+The translator (``fast-downward.translate`` on PyPI) parses, normalizes and grounds the
+task into finite-domain (SAS+) form; :func:`ground_texts` turns that into a
+:class:`~explicable.model.task.Task`. Its console output is captured. A PDDL feature the
+task model cannot represent is refused with :class:`~explicable.errors.UnsupportedFeature`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import re
+from functools import lru_cache
+from pathlib import Path
+
+from explicable.errors import InputError, UnsupportedFeature
+from explicable.model.task import Axiom, Operator, Task
+
+_SUPPORTED_REQUIREMENTS = {
+    ":strips", ":typing", ":negative-preconditions", ":equality", ":action-costs",
+    ":existential-preconditions", ":disjunctive-preconditions", ":universal-preconditions",
+    ":quantified-preconditions", ":adl", ":derived-predicates", ":conditional-effects",
+}
+
+
+def _fd():
+    from fast_downward.translate import main as fd_main
+    from fast_downward.translate import normalize, options, pddl_parser  # noqa: F401
+    from fast_downward.translate.pddl_parser import lisp_parser, parsing_functions
+
+    return options, normalize, fd_main, lisp_parser, parsing_functions
+
+
+def read_text(path: str | Path, what: str) -> str:
+    """The text of a PDDL file, or an :class:`InputError` naming it."""
+    p = Path(path)
+    try:
+        return p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{what} file not found", p) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read {what} file: {exc}", p) from None
+
+
+def ground_files(domain: str | Path, problem: str | Path) -> Task:
+    """Parse and ground the PDDL files ``domain`` and ``problem``."""
+    return ground_texts(read_text(domain, "domain"), read_text(problem, "problem"),
+                        domain_name=str(domain), problem_name=str(problem))
+
+
+def ground_texts(domain_text: str, problem_text: str, *, domain_name: str = "domain",
+                 problem_name: str = "problem") -> Task:
+    """Parse and ground PDDL given as text (results are cached on the texts)."""
+    return _ground_cached(domain_text, problem_text, domain_name, problem_name)
+
+
+@lru_cache(maxsize=64)
+def _ground_cached(domain_text: str, problem_text: str, domain_name: str,
+                   problem_name: str) -> Task:
+    task, sas = translate(domain_text, problem_text, domain_name, problem_name)
+    static = _static_atoms(task)
+    return _from_sas(sas, task.problem_name, static, bool(task.use_min_cost_metric), domain_name)
+
+
+def sas_text(domain_text: str, problem_text: str, *, domain_name: str = "domain",
+             problem_name: str = "problem") -> str:
+    """The task in Fast Downward's SAS+ file format (input of its search binary)."""
+    _, sas = translate(domain_text, problem_text, domain_name, problem_name)
+    out = io.StringIO()
+    sas.output(out)
+    return out.getvalue()
+
+
+def translate(domain_text: str, problem_text: str, domain_name: str = "domain",
+              problem_name: str = "problem"):
+    """Run Fast Downward's translator: ``(parsed PDDL task, SAS+ task)``."""
+    options, normalize, fd_main, lisp_parser, parsing_functions = _fd()
+    dom = _parse_lisp(lisp_parser, domain_text, domain_name, "domain")
+    prob = _parse_lisp(lisp_parser, problem_text, problem_name, "problem")
+    _check_requirements(dom, domain_name)
+    sink = io.StringIO()
+    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+        options.set_options(["domain.pddl", "problem.pddl", "--keep-unimportant-variables"])
+        try:
+            task = parsing_functions.parse_task(dom, prob)
+        except SystemExit as exc:
+            raise InputError(_clean(str(exc)), problem_name) from None
+        except Exception as exc:  # the translator's parser raises many kinds
+            raise InputError("invalid PDDL: " + _clean(str(exc) or type(exc).__name__),
+                             _blame(str(exc), domain_name, problem_name)) from None
+        _check_supported(task, domain_name)
+        try:
+            normalize.normalize(task)
+            sas = fd_main.pddl_to_sas(task)
+        except SystemExit as exc:
+            raise UnsupportedFeature(_clean(str(exc)), domain_name) from None
+        except Exception as exc:
+            raise InputError("cannot ground the task: " + _clean(str(exc) or type(exc).__name__),
+                             problem_name) from None
+    return task, sas
+
+
+def _parse_lisp(lisp_parser, text: str, name: str, what: str):
+    try:
+        text.encode("ascii")
+    except UnicodeEncodeError:
+        # the translator accepts non-ASCII only in comments; find the offending line
+        for n, line in enumerate(text.splitlines(), 1):
+            code = line.split(";", 1)[0]
+            if not code.isascii():
+                raise InputError(f"non-ASCII character in {what} file", name, n) from None
+    try:
+        return lisp_parser.parse_nested_list(io.StringIO(text))
+    except StopIteration:
+        raise InputError(f"empty {what} file", name) from None
+    except Exception as exc:
+        raise InputError(f"cannot parse {what} file: {_clean(str(exc))}", name) from None
+
+
+def _check_requirements(dom, name: str) -> None:
+    for entry in dom:
+        if isinstance(entry, list) and entry and entry[0] == ":requirements":
+            for req in entry[1:]:
+                if req not in _SUPPORTED_REQUIREMENTS:
+                    raise UnsupportedFeature(f"unsupported requirement {req}", name)
+
+
+def _check_supported(task, name: str) -> None:
+    from fast_downward.translate import pddl
+
+    for fn in task.functions:
+        if fn.name != "total-cost" and getattr(fn, "type_name", "number") != "number":
+            raise UnsupportedFeature(f"object fluent {fn.name} is not supported", name)
+    for action in task.actions:
+        for eff in action.effects:
+            if not isinstance(eff.condition, pddl.Truth):
+                raise UnsupportedFeature(
+                    f"conditional effects are not supported (action {action.name})", name)
+            if eff.parameters:
+                raise UnsupportedFeature(
+                    f"universal effects are not supported (action {action.name})", name)
+
+
+_ATOM = re.compile(r"^(Atom|NegatedAtom) ([^(]+)\((.*)\)$")
+
+
+def fd_fact_name(value_name: str, var: int) -> str:
+    """Fast Downward's ``Atom at(l1, l2)`` as ``(at l1 l2)``; negated as ``(not (...))``."""
+    m = _ATOM.match(value_name)
+    if not m:
+        return f"(none-of var{var})"
+    kind, pred, args = m.groups()
+    parts = [pred] + [a.strip() for a in args.split(",") if a.strip()]
+    atom = "(" + " ".join(parts) + ")"
+    return atom if kind == "Atom" else f"(not {atom})"
+
+
+def _static_atoms(task) -> frozenset[str]:
+    from fast_downward.translate import pddl
+
+    fluent_preds = {eff.literal.predicate for a in task.actions for eff in a.effects}
+    fluent_preds |= {ax.name for ax in task.axioms}
+    out = set()
+    for atom in task.init:
+        if isinstance(atom, pddl.Atom) and atom.predicate not in fluent_preds \
+                and atom.predicate != "=":
+            out.add("(" + " ".join([atom.predicate, *atom.args]) + ")")
+    return frozenset(out)
+
+
+def _from_sas(sas, name: str, static: frozenset[str], uses_costs: bool, where: str) -> Task:
+    ranges = sas.variables.ranges
+    offsets = []
+    total = 0
+    for r in ranges:
+        offsets.append(total)
+        total += r
+    facts: list[str] = []
+    fact_var: list[int] = []
+    var_masks: list[int] = []
+    for v, r in enumerate(ranges):
+        mask = 0
+        for val in range(r):
+            facts.append(fd_fact_name(sas.variables.value_names[v][val], v))
+            fact_var.append(v)
+            mask |= 1 << (offsets[v] + val)
+        var_masks.append(mask)
+    derived = frozenset(v for v, layer in enumerate(sas.variables.axiom_layers) if layer >= 0)
+
+    def bit(var: int, val: int) -> int:
+        return offsets[var] + val
+
+    operators = []
+    for op in sas.operators:
+        pre_facts = [bit(v, val) for v, val in op.prevail]
+        clear = add = 0
+        add_facts = []
+        for v, pre, post, cond in op.pre_post:
+            if cond:
+                raise UnsupportedFeature(f"conditional effects are not supported ({op.name})", where)
+            if pre != -1:
+                pre_facts.append(bit(v, pre))
+            clear |= var_masks[v]
+            add |= 1 << bit(v, post)
+            add_facts.append(bit(v, post))
+        pre = 0
+        for f in pre_facts:
+            pre |= 1 << f
+        cost = int(op.cost) if uses_costs else 1
+        operators.append(Operator(len(operators), _op_name(op.name), cost, pre, clear, add,
+                                  tuple(sorted(set(pre_facts))), tuple(add_facts)))
+    axioms = []
+    for ax in sas.axioms:
+        cond_facts = tuple(bit(v, val) for v, val in ax.condition)
+        cond = 0
+        for f in cond_facts:
+            cond |= 1 << f
+        v, val = ax.effect
+        axioms.append(Axiom(cond, cond_facts, 1 << bit(v, val), var_masks[v],
+                            sas.variables.axiom_layers[v]))
+    init = 0
+    for v, val in enumerate(sas.init.values):
+        init |= 1 << bit(v, val)
+    goal = 0
+    for v, val in sas.goal.pairs:
+        goal |= 1 << bit(v, val)
+    task = Task(name, tuple(facts), tuple(fact_var), tuple(var_masks), derived,
+                tuple(operators), tuple(axioms), init, goal, static, uses_costs)
+    task.init = task.evaluate_axioms(init)
+    return task
+
+
+def _op_name(fd_name: str) -> str:
+    body = fd_name.strip()
+    if body.startswith("(") and body.endswith(")"):
+        body = body[1:-1]
+    return "(" + " ".join(body.lower().split()) + ")"
+
+
+def _clean(msg: str) -> str:
+    return " ".join(msg.replace("Error:", "").split())
+
+
+def _blame(msg: str, domain_name: str, problem_name: str) -> str:
+    return problem_name if "problem" in msg.lower() else domain_name

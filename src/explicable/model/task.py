@@ -1,0 +1,235 @@
+"""The grounded planning task: facts, operators, states as bit sets.
+
+A state is a Python ``int`` whose bit ``f`` is set when fact ``f`` holds. Facts are the
+values of Fast Downward's finite-domain variables (exactly one fact of each variable holds
+in a state), so a state hashes and compares as fast as an integer. Preconditions are sets
+of facts (``state & pre == pre``) and an operator's effect clears the facts of the
+variables it changes and sets the new ones.
+
+Derived facts (axioms, e.g. from existential or disjunctive goals) are evaluated after
+every transition by :meth:`Task.evaluate_axioms`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+
+from explicable.errors import InputError
+
+
+@dataclass(frozen=True, slots=True)
+class Operator:
+    """A ground action.
+
+    ``name`` is the PDDL form, lower case: ``(navigate l1 l2)``. ``pre`` is the bit set of
+    its precondition facts, ``clear``/``add`` the bits its effect removes and sets.
+    """
+
+    index: int
+    name: str
+    cost: int
+    pre: int
+    clear: int
+    add: int
+    pre_facts: tuple[int, ...]
+    add_facts: tuple[int, ...]
+
+    @property
+    def schema(self) -> str:
+        """The action schema's name: ``navigate`` for ``(navigate l1 l2)``."""
+        return self.name[1:-1].split(" ", 1)[0]
+
+    @property
+    def args(self) -> tuple[str, ...]:
+        """The action's arguments: ``("l1", "l2")`` for ``(navigate l1 l2)``."""
+        return tuple(self.name[1:-1].split(" ")[1:])
+
+
+@dataclass(frozen=True, slots=True)
+class Axiom:
+    """A derived-fact rule: when all ``condition`` facts hold, ``effect`` holds."""
+
+    condition: int
+    condition_facts: tuple[int, ...]
+    effect: int
+    clear: int
+    layer: int
+
+
+@dataclass(eq=False)
+class Task:
+    """A grounded task (agent model ``M_R`` plus one problem).
+
+    Build one with :func:`explicable.model.ground.ground_files` or ``ground_texts``.
+    """
+
+    name: str
+    facts: tuple[str, ...]
+    fact_var: tuple[int, ...]
+    var_masks: tuple[int, ...]
+    derived_vars: frozenset[int]
+    operators: tuple[Operator, ...]
+    axioms: tuple[Axiom, ...]
+    init: int
+    goal: int
+    static_atoms: frozenset[str] = frozenset()
+    #: False when the problem declared no metric (all operators then cost 1)
+    uses_costs: bool = False
+    _by_name: dict[str, Operator] = field(default_factory=dict, repr=False)
+    _triggers: tuple[tuple[int, tuple[Operator, ...]], ...] = field(default=(), repr=False)
+    _always: tuple[Operator, ...] = field(default=(), repr=False)
+    _atom_bits: tuple[tuple[int, str], ...] = field(default=(), repr=False)
+    _derived_default: int = field(default=0, repr=False)
+    _derived_mask: int = field(default=0, repr=False)
+    _axiom_layers: tuple[tuple[Axiom, ...], ...] = field(default=(), repr=False)
+    _fact_index: dict[str, int] = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        self._by_name = {op.name: op for op in self.operators}
+        self._fact_index = {name: i for i, name in enumerate(self.facts)}
+        # successor generator: each operator is filed under its most selective
+        # precondition fact (the one whose variable has the most values)
+        groups: dict[int, list[Operator]] = {}
+        always: list[Operator] = []
+        for op in self.operators:
+            if not op.pre_facts:
+                always.append(op)
+                continue
+            trigger = max(op.pre_facts, key=lambda f: (self.var_masks[self.fact_var[f]].bit_count(), -f))
+            groups.setdefault(trigger, []).append(op)
+        self._triggers = tuple((1 << f, tuple(ops)) for f, ops in sorted(groups.items()))
+        self._always = tuple(always)
+        self._atom_bits = tuple(
+            (1 << i, name) for i, name in enumerate(self.facts) if not name.startswith("(not ")
+            and not name.startswith("(none-of ")
+        )
+        derived_mask = 0
+        for v in self.derived_vars:
+            derived_mask |= self.var_masks[v]
+        self._derived_mask = derived_mask
+        self._derived_default = self.init & derived_mask
+        layers: dict[int, list[Axiom]] = {}
+        for ax in self.axioms:
+            layers.setdefault(ax.layer, []).append(ax)
+        self._axiom_layers = tuple(tuple(layers[k]) for k in sorted(layers))
+
+    # -- states ----------------------------------------------------------------------
+    def applicable(self, state: int) -> Iterator[Operator]:
+        """The operators applicable in ``state``."""
+        for bit, ops in self._triggers:
+            if state & bit:
+                for op in ops:
+                    if state & op.pre == op.pre:
+                        yield op
+        for op in self._always:
+            if state & op.pre == op.pre:
+                yield op
+
+    def apply(self, state: int, op: Operator) -> int:
+        """The successor of ``state`` under ``op`` (assumed applicable)."""
+        nxt = (state & ~op.clear) | op.add
+        if self.axioms:
+            nxt = self.evaluate_axioms(nxt)
+        return nxt
+
+    def evaluate_axioms(self, state: int) -> int:
+        """Recompute the derived facts of ``state`` (layer by layer, to a fixpoint)."""
+        state = (state & ~self._derived_mask) | self._derived_default
+        for layer in self._axiom_layers:
+            changed = True
+            while changed:
+                changed = False
+                for ax in layer:
+                    if state & ax.condition == ax.condition and not state & ax.effect:
+                        state = (state & ~ax.clear) | ax.effect
+                        changed = True
+        return state
+
+    def is_goal(self, state: int) -> bool:
+        return state & self.goal == self.goal
+
+    def atoms(self, state: int) -> list[str]:
+        """The positive PDDL atoms that hold in ``state`` (fluents only), e.g. ``(at l1)``."""
+        return [name for bit, name in self._atom_bits if state & bit]
+
+    def fact_names(self, mask: int) -> list[str]:
+        """The names of the facts in a bit set."""
+        return [self.facts[i] for i in iter_bits(mask)]
+
+    # -- lookup ----------------------------------------------------------------------
+    def operator(self, name: str) -> Operator | None:
+        """The operator called ``name`` (``(navigate l1 l2)``, any spacing/case), or None."""
+        return self._by_name.get(normalize_action(name))
+
+    def fact(self, name: str) -> int | None:
+        """The index of fact ``name`` (``(at l1)``), or None when it is not a fluent fact."""
+        return self._fact_index.get(normalize_atom(name))
+
+    def state_from_atoms(self, atoms: Iterable[str]) -> int:
+        """The state in which exactly the given fluent atoms hold.
+
+        Atoms must be fluents of this task; static atoms must agree with the task's own.
+        Raises :class:`InputError` when the atoms cannot form a state of this task.
+        """
+        wanted = {normalize_atom(a) for a in atoms}
+        state = 0
+        for v, mask in enumerate(self.var_masks):
+            if v in self.derived_vars:
+                continue
+            chosen = [i for i in iter_bits(mask) if self.facts[i] in wanted]
+            if len(chosen) > 1:
+                raise InputError("atoms " + ", ".join(self.facts[i] for i in chosen)
+                                 + " cannot hold together in this task")
+            if not chosen:
+                chosen = [i for i in iter_bits(mask)
+                          if self.facts[i].startswith(("(not ", "(none-of "))]
+                if not chosen:
+                    raise InputError("one of " + ", ".join(self.fact_names(mask))
+                                     + " must hold in this task")
+            state |= 1 << chosen[0]
+        unknown = wanted - set(self.facts) - self.static_atoms
+        if unknown:
+            raise InputError("unknown atom(s) for this task: " + ", ".join(sorted(unknown)))
+        return self.evaluate_axioms(state)
+
+    def goal_from_atoms(self, atoms: Iterable[str]) -> int:
+        """A conjunctive goal (bit set) over fluent atoms of this task."""
+        goal = 0
+        for a in atoms:
+            f = self.fact(a)
+            if f is None:
+                if normalize_atom(a) in self.static_atoms:
+                    continue
+                raise InputError(f"goal atom {a} is not a fact of this task")
+            goal |= 1 << f
+        return goal
+
+    def replace(self, *, init: int | None = None, goal: int | None = None) -> Task:
+        """This task with another initial state or goal (same facts and operators)."""
+        t = Task(self.name, self.facts, self.fact_var, self.var_masks, self.derived_vars,
+                 self.operators, self.axioms, self.init if init is None else init,
+                 self.goal if goal is None else goal, self.static_atoms, self.uses_costs)
+        return t
+
+    def plan_cost(self, plan: Sequence[Operator]) -> int:
+        return sum(op.cost for op in plan)
+
+
+def iter_bits(mask: int) -> Iterator[int]:
+    """The indices of the set bits of ``mask``, ascending."""
+    while mask:
+        low = mask & -mask
+        yield low.bit_length() - 1
+        mask ^= low
+
+
+def normalize_action(text: str) -> str:
+    """``( Navigate  L1 l2 )`` -> ``(navigate l1 l2)``."""
+    body = text.strip().lower()
+    if body.startswith("(") and body.endswith(")"):
+        body = body[1:-1]
+    return "(" + " ".join(body.split()) + ")"
+
+
+normalize_atom = normalize_action

@@ -1,0 +1,96 @@
+"""Fast Downward's search binary (from the ``up-fast-downward`` wheel) as a planner.
+
+The task is translated in-process (see :mod:`explicable.model.ground`) and the SAS+ text
+is fed to the binary. The default search is A* with LM-cut, an admissible heuristic; for
+tasks with axioms (LM-cut does not support them) A* with the blind heuristic.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from explicable.errors import InputError
+from explicable.model.ground import sas_text
+
+OPTIMAL = "astar(lmcut())"
+OPTIMAL_AXIOMS = "astar(blind())"
+
+
+@dataclass(frozen=True)
+class FDResult:
+    """Outcome of a Fast Downward run. ``plan`` is None when no plan was found."""
+
+    plan: list[str] | None
+    cost: int | None
+    expanded: int | None
+    time_s: float
+    search_time_s: float | None
+    exit_code: int
+    solvable: bool | None  # False: proven unsolvable; None: unknown (limit hit)
+
+
+def binary() -> Path:
+    """The path of the ``downward`` search binary shipped in the ``up-fast-downward`` wheel."""
+    spec = importlib.util.find_spec("up_fast_downward")
+    if spec is None or not spec.submodule_search_locations:
+        raise InputError("the up-fast-downward package is not installed")
+    root = Path(next(iter(spec.submodule_search_locations)))
+    path = root / "downward" / "builds" / "release" / "bin" / "downward"
+    if not path.exists():
+        raise InputError(f"Fast Downward binary not found at {path}")
+    return path
+
+
+def solve(domain_text: str, problem_text: str, search: str | None = None,
+          time_limit: float | None = None, memory_limit_mb: int | None = 4096) -> FDResult:
+    """Plan with Fast Downward; ``search`` defaults to an optimal configuration."""
+    sas = sas_text(domain_text, problem_text)
+    if search is None:
+        search = OPTIMAL_AXIOMS if "\nbegin_rule\n" in sas else OPTIMAL
+    return solve_sas(sas, search, time_limit, memory_limit_mb)
+
+
+def solve_sas(sas: str, search: str, time_limit: float | None = None,
+              memory_limit_mb: int | None = 4096) -> FDResult:
+    """Run the search binary on SAS+ text."""
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="explicable-fd-") as tmp:
+        plan_file = Path(tmp) / "sas_plan"
+        cmd = [str(binary()), "--search", search, "--internal-plan-file", str(plan_file)]
+        if memory_limit_mb:
+            import resource
+
+            def limit() -> None:
+                b = memory_limit_mb * 1024 * 1024
+                resource.setrlimit(resource.RLIMIT_AS, (b, b))
+        else:
+            limit = None  # type: ignore[assignment]
+        try:
+            proc = subprocess.run(cmd, input=sas, capture_output=True, text=True, cwd=tmp,
+                                  timeout=time_limit, preexec_fn=limit)
+        except subprocess.TimeoutExpired:
+            return FDResult(None, None, None, time.perf_counter() - start, None, 23, None)
+        elapsed = time.perf_counter() - start
+        plan = None
+        cost = None
+        if plan_file.exists():
+            plan = [ln.strip() for ln in plan_file.read_text().splitlines()
+                    if ln.strip() and not ln.startswith(";")]
+            m = re.search(r"; cost = (\d+)", plan_file.read_text())
+            cost = int(m.group(1)) if m else None
+    out = proc.stdout
+    m = re.search(r"Expanded (\d+) state", out)
+    expanded = int(m.group(1)) if m else None
+    m = re.search(r"Search time: ([\d.]+)s", out)
+    search_time = float(m.group(1)) if m else None
+    if cost is None:
+        m = re.search(r"Plan cost: (\d+)", out)
+        cost = int(m.group(1)) if m else None
+    solvable = True if plan is not None else (False if proc.returncode == 11 else None)
+    return FDResult(plan, cost, expanded, elapsed, search_time, proc.returncode, solvable)
