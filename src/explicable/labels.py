@@ -1,0 +1,310 @@
+"""Label pairs and the dataset format (JSON Lines, ``interfaces.md`` "The dataset format").
+
+A labelled plan of ``N`` actions has ``N + 1`` :class:`LabelPair` s; the first belongs to the
+null action ``a_0`` and has the current label ``{START}``. One dataset line is a
+:class:`Record`; unknown keys are kept in :attr:`Record.extra` and written back.
+
+Readers reject a bad line with an :class:`~explicable.errors.InputError` naming the file and
+the 1-based line; they never skip one silently (blank lines are not records and are passed
+over).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from explicable.errors import InputError
+from explicable.fileio import atomic_write_text
+
+#: the pseudo-task of the null action ``a_0``
+START = "START"
+
+#: a task name: letters, digits, ``_``, ``.``, ``-`` (not ``-`` alone, which means ``∅`` in
+#: a key); ``+`` and ``/`` are the separators of :meth:`LabelPair.key`
+_TASK_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*\Z")
+
+#: the standard keys of a dataset line, in the order they are written
+STANDARD_KEYS = ("id", "domain", "problem", "scenario", "public_goal", "tasks", "plan",
+                 "labels", "source", "score")
+
+
+def valid_task_name(name: object) -> bool:
+    """True when ``name`` can be a task name (and so part of a :meth:`LabelPair.key`)."""
+    return isinstance(name, str) and name != "-" and _TASK_RE.match(name) is not None
+
+
+def _task_set(tasks: Iterable[str] | str, what: str) -> frozenset[str]:
+    if isinstance(tasks, str):
+        tasks = (tasks,)
+    out = frozenset(tasks)
+    for t in out:
+        if not valid_task_name(t):
+            raise ValueError(f"invalid task name {t!r} in the {what} label "
+                             "(letters, digits, '_', '.', '-'; not '-' alone)")
+    return out
+
+
+def _key_part(tasks: frozenset[str]) -> str:
+    return "+".join(sorted(tasks)) or "-"
+
+
+@dataclass(frozen=True)
+class LabelPair:
+    """The labels of one action: ``current`` = ``L(a_i)``, ``next`` = ``L²(a_i)``.
+
+    An empty set is ``∅`` (inexplicable / unpredictable or nothing left).
+    """
+
+    current: frozenset[str] = frozenset()
+    next: frozenset[str] = frozenset()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "current", _task_set(self.current, "current"))
+        object.__setattr__(self, "next", _task_set(self.next, "next"))
+
+    def key(self) -> str:
+        """The canonical string, e.g. ``START/COLLECT``, ``-/-``, ``COLLECT+STORE/STORE``."""
+        return _key_part(self.current) + "/" + _key_part(self.next)
+
+    @classmethod
+    def from_key(cls, key: str) -> LabelPair:
+        """The inverse of :meth:`key`; :class:`ValueError` for a malformed key."""
+        if not isinstance(key, str) or key.count("/") != 1:
+            raise ValueError(f"malformed label key {key!r} (expected CURRENT/NEXT)")
+        parts = []
+        for part in key.split("/"):
+            if part == "-":
+                parts.append(frozenset())
+                continue
+            names = part.split("+")
+            if not part or not all(valid_task_name(n) for n in names):
+                raise ValueError(f"malformed label key {key!r}")
+            parts.append(frozenset(names))
+        return cls(parts[0], parts[1])
+
+    def to_json(self) -> dict[str, list[str]]:
+        """``{"current": [sorted tasks], "next": [sorted tasks]}``."""
+        return {"current": sorted(self.current), "next": sorted(self.next)}
+
+    @classmethod
+    def from_json(cls, obj: object, where: str | Path | None = None,
+                  line: int | None = None) -> LabelPair:
+        """A pair from its JSON form; :class:`InputError` (naming ``where``/``line``) if bad."""
+        if not isinstance(obj, Mapping):
+            raise InputError("a label must be an object {\"current\": [...], \"next\": [...]}",
+                             where, line)
+        extra = set(obj) - {"current", "next"}
+        if extra:
+            raise InputError(f"unknown key(s) in a label: {', '.join(sorted(extra))}",
+                             where, line)
+        sets = []
+        for k in ("current", "next"):
+            v = obj.get(k, [])
+            if not isinstance(v, list) or not all(isinstance(t, str) for t in v):
+                raise InputError(f"label {k!r} must be a list of task names", where, line)
+            if len(set(v)) != len(v):
+                raise InputError(f"label {k!r} names a task twice: {v}", where, line)
+            sets.append(v)
+        try:
+            return cls(frozenset(sets[0]), frozenset(sets[1]))
+        except ValueError as exc:
+            raise InputError(str(exc), where, line) from None
+
+    def __str__(self) -> str:
+        return self.key()
+
+
+def pair(current: Iterable[str] | str = (), next: Iterable[str] | str = ()) -> LabelPair:  # noqa: A002
+    """A :class:`LabelPair` from any iterables of task names (a string is one task)."""
+    return LabelPair(_task_set(current, "current"), _task_set(next, "next"))
+
+
+@dataclass
+class Record:
+    """One dataset line (one plan). ``labels`` is None when the plan is unlabelled."""
+
+    id: str
+    domain: str
+    plan: list[str]
+    tasks: list[str]
+    problem: str | None = None
+    scenario: dict[str, Any] | None = None
+    public_goal: list[str] = field(default_factory=list)
+    labels: list[LabelPair] | None = None
+    source: str | None = None
+    score: float | int | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        """``N``, the number of real actions."""
+        return len(self.plan)
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON object of this line: standard keys in a fixed order, then ``extra``
+        (sorted). ``labels`` is left out when the plan is unlabelled."""
+        out: dict[str, Any] = {
+            "id": self.id, "domain": self.domain, "problem": self.problem,
+            "scenario": self.scenario, "public_goal": list(self.public_goal),
+            "tasks": list(self.tasks), "plan": list(self.plan),
+        }
+        if self.labels is not None:
+            out["labels"] = [p.to_json() for p in self.labels]
+        out["source"] = self.source
+        out["score"] = self.score
+        for k in sorted(self.extra):
+            if k not in out:
+                out[k] = self.extra[k]
+        return out
+
+    @classmethod
+    def from_json(cls, obj: object, where: str | Path | None = None,
+                  line: int | None = None) -> Record:
+        """Check and convert one parsed line; :class:`InputError` naming ``where``:``line``."""
+        if not isinstance(obj, Mapping):
+            raise InputError("a dataset line must be a JSON object", where, line)
+
+        def fail(msg: str) -> InputError:
+            rid = obj.get("id")
+            prefix = f"record {rid!r}: " if isinstance(rid, str) else ""
+            return InputError(prefix + msg, where, line)
+
+        for k in ("id", "domain", "plan", "tasks"):
+            if k not in obj:
+                raise fail(f"missing key {k!r}")
+        rid, domain = obj["id"], obj["domain"]
+        if not isinstance(rid, str) or not rid:
+            raise fail("'id' must be a non-empty string")
+        if not isinstance(domain, str) or not domain:
+            raise fail("'domain' must be a non-empty string")
+        plan = obj["plan"]
+        if not isinstance(plan, list) or not all(isinstance(a, str) and a.strip() for a in plan):
+            raise fail("'plan' must be a list of actions like \"(navigate l1 l2)\"")
+        tasks = obj["tasks"]
+        if not isinstance(tasks, list) or not all(isinstance(t, str) for t in tasks):
+            raise fail("'tasks' must be a list of task names")
+        for t in tasks:
+            if not valid_task_name(t) or t == START:
+                raise fail(f"invalid task name {t!r} in 'tasks' (letters, digits, '_', '.', "
+                           f"'-'; not '-' alone, not {START})")
+        if len(set(tasks)) != len(tasks):
+            raise fail("'tasks' lists a task twice")
+        problem = obj.get("problem")
+        if problem is not None and not isinstance(problem, str):
+            raise fail("'problem' must be PDDL text (a string) or null")
+        scenario = obj.get("scenario")
+        if scenario is not None and not isinstance(scenario, dict):
+            raise fail("'scenario' must be an object or null")
+        public_goal = obj.get("public_goal", [])
+        if public_goal is None:
+            public_goal = []
+        if not isinstance(public_goal, list) or not all(isinstance(a, str) for a in public_goal):
+            raise fail("'public_goal' must be a list of atoms")
+        source = obj.get("source")
+        if source is not None and not isinstance(source, str):
+            raise fail("'source' must be a string or null")
+        score = obj.get("score")
+        if score is not None and (isinstance(score, bool) or not isinstance(score, int | float)
+                                  or not 1 <= score <= 10):
+            raise fail(f"'score' must be a number from 1 to 10 or null, not {score!r}")
+
+        labels = None
+        raw = obj.get("labels")
+        if raw is not None:
+            if not isinstance(raw, list):
+                raise fail("'labels' must be a list of label pairs")
+            if len(raw) != len(plan) + 1:
+                raise fail(f"{len(raw)} label pairs for {len(plan)} actions "
+                           f"(expected {len(plan) + 1}: one for a_0 and one per action)")
+            allowed = set(tasks)
+            labels = []
+            for i, item in enumerate(raw):
+                try:
+                    lp = LabelPair.from_json(item)
+                except InputError as exc:
+                    raise fail(f"label {i}: {exc.message}") from None
+                unknown = (lp.current | lp.next) - allowed - {START}
+                if unknown:
+                    raise fail(f"label {i}: task(s) {', '.join(sorted(unknown))} not in "
+                               f"'tasks' {tasks}")
+                if i == 0 and lp.current != {START}:
+                    raise fail(f"label 0 (a_0) must have the current label [\"{START}\"]")
+                if (i > 0 and START in lp.current) or START in lp.next:
+                    raise fail(f"label {i}: {START} may only be the current label of a_0")
+                labels.append(lp)
+        extra = {k: v for k, v in obj.items() if k not in STANDARD_KEYS}
+        return cls(id=rid, domain=domain, plan=list(plan), tasks=list(tasks), problem=problem,
+                   scenario=scenario, public_goal=list(public_goal), labels=labels,
+                   source=source, score=score, extra=extra)
+
+
+def dumps_record(record: Record) -> str:
+    """One dataset line (no newline): compact, UTF-8, standard keys in a fixed order and
+    nested objects with sorted keys, so equal records give equal bytes."""
+    obj = record.to_json()
+    parts = [json.dumps(k, ensure_ascii=False) + ":"
+             + json.dumps(v, ensure_ascii=False, sort_keys=True, separators=(",", ":"),
+                          allow_nan=False)
+             for k, v in obj.items()]
+    return "{" + ",".join(parts) + "}"
+
+
+def parse_record(text: str, where: str | Path | None = None, line: int | None = None) -> Record:
+    """One dataset line from its text."""
+    try:
+        obj = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON: {exc.msg} (column {exc.colno})", where, line) from None
+    return Record.from_json(obj, where, line)
+
+
+def iter_dataset(path: str | Path) -> Iterator[Record]:
+    """The records of a JSON Lines dataset, one at a time, in file order."""
+    for _, record in iter_dataset_lines(path):
+        yield record
+
+
+def iter_dataset_lines(path: str | Path) -> Iterator[tuple[int, Record]]:
+    """``(line number, record)`` for each record of a JSON Lines dataset, in file order."""
+    p = Path(path)
+    try:
+        fh = p.open("rb")
+    except FileNotFoundError:
+        raise InputError("dataset file not found", p) from None
+    except OSError as exc:
+        raise InputError(f"cannot read dataset: {exc.strerror or exc}", p) from None
+    with fh:
+        for number, raw in enumerate(fh, 1):
+            try:
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError:
+                raise InputError("not UTF-8 text", p, number) from None
+            if not text.strip():
+                continue
+            yield number, parse_record(text, p, number)
+
+
+def read_dataset(path: str | Path) -> list[Record]:
+    """All records of a JSON Lines dataset."""
+    return list(iter_dataset(path))
+
+
+def dumps_dataset(records: Iterable[Record]) -> str:
+    """The text of a dataset file: one :func:`dumps_record` line per record."""
+    return "".join(dumps_record(r) + "\n" for r in records)
+
+
+def write_dataset(path: str | Path, records: Iterable[Record]) -> None:
+    """Write ``records`` to ``path`` as JSON Lines, atomically."""
+    atomic_write_text(path, dumps_dataset(records))
+
+
+def labels_from_json(items: Sequence[object], where: str | Path | None = None,
+                     line: int | None = None) -> list[LabelPair]:
+    """A list of :class:`LabelPair` from their JSON forms."""
+    return [LabelPair.from_json(x, where, line) for x in items]
