@@ -1,16 +1,82 @@
-"""`explicable plan` (not yet implemented)."""
+"""``explicable plan DOMAIN PROBLEM``: plan with FF, FF-EXPD or an optimal planner."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 
-from explicable.errors import InputError
+from explicable.errors import InputError, NoPlanError
+from explicable.model.ground import ground_files, read_text
+from explicable.model.plan_io import format_plan, write_plan
+
+PLANNERS = ("ff", "ff-expd", "opt", "astar")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("plan", help="(not yet implemented)")
+    p = sub.add_parser("plan", help="plan for a PDDL problem",
+                       description="Plan for DOMAIN/PROBLEM and print the plan (plan format).")
+    p.add_argument("domain", metavar="DOMAIN")
+    p.add_argument("problem", metavar="PROBLEM")
+    p.add_argument("--planner", choices=PLANNERS, default="ff",
+                   help="ff (default); ff-expd (needs --model); opt: Fast Downward A* with "
+                        "an admissible heuristic; astar: in-process A* with h^max")
+    p.add_argument("--model", help="labelling model file (for ff-expd)")
+    p.add_argument("--weights", help="ff-expd combination weights, e.g. 'theta=8,beta=0'")
+    p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
+                   help="an atom of the goal the human knows (ff-expd; default: the "
+                        "problem's goal); repeat for several")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S")
+    p.add_argument("--node-limit", type=int, default=None, metavar="N")
+    p.add_argument("--out", metavar="PLAN", help="write the plan here instead of stdout")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    raise InputError("'plan' is not implemented yet")
+    if args.time_limit is not None and args.time_limit <= 0:
+        raise InputError("--time-limit must be positive")
+    if args.node_limit is not None and args.node_limit <= 0:
+        raise InputError("--node-limit must be positive")
+    if args.planner == "ff-expd" and not args.model:
+        raise InputError("--planner ff-expd needs --model MODEL")
+    task = ground_files(args.domain, args.problem)
+    if args.planner == "opt":
+        from explicable.search import fast_downward
+
+        res = fast_downward.solve(read_text(args.domain, "domain"),
+                                  read_text(args.problem, "problem"),
+                                  time_limit=args.time_limit)
+        plan = res.plan
+        cost, expanded, time_s = res.cost, res.expanded, res.time_s
+        solvable = res.solvable
+    else:
+        if args.planner == "ff":
+            from explicable.search import ff
+
+            result = ff.solve(task, time_limit=args.time_limit, node_limit=args.node_limit)
+        elif args.planner == "astar":
+            from explicable.search import astar
+
+            result = astar.solve(task, time_limit=args.time_limit, node_limit=args.node_limit)
+        else:
+            from explicable.search import ff_expd
+
+            result = ff_expd.solve_files(task, args.domain, args.problem, args.model,
+                                         weights=args.weights, public_goal=args.public_goal,
+                                         time_limit=args.time_limit,
+                                         node_limit=args.node_limit)
+        plan = result.names if result.plan is not None else None
+        cost, expanded, time_s, solvable = result.cost, result.expanded, result.time_s, \
+            result.solvable
+    if plan is None:
+        why = "the task is unsolvable" if solvable is False else "a time or node limit was reached"
+        raise NoPlanError(f"{args.problem}: no plan found: {why}")
+    if args.out:
+        write_plan(args.out, plan, cost, unit=not task.uses_costs)
+    if args.json:
+        print(json.dumps({"planner": args.planner, "plan": plan, "length": len(plan),
+                          "cost": cost, "expanded": expanded, "time_s": round(time_s, 6)}))
+    elif not args.out:
+        sys.stdout.write(format_plan(plan, cost, unit=not task.uses_costs))
+    return 0

@@ -58,15 +58,19 @@ def ground_texts(domain_text: str, problem_text: str, *, domain_name: str = "dom
 @lru_cache(maxsize=64)
 def _ground_cached(domain_text: str, problem_text: str, domain_name: str,
                    problem_name: str) -> Task:
-    task, sas = translate(domain_text, problem_text, domain_name, problem_name)
+    task, sas, schemas = translate(domain_text, problem_text, domain_name, problem_name)
     static = _static_atoms(task)
-    return _from_sas(sas, task.problem_name, static, bool(task.use_min_cost_metric), domain_name)
+    result = _from_sas(sas, task.problem_name, static, bool(task.use_min_cost_metric),
+                       domain_name)
+    result.schemas = schemas
+    result.objects = {o.name: o.type_name for o in task.objects}
+    return result
 
 
 def sas_text(domain_text: str, problem_text: str, *, domain_name: str = "domain",
              problem_name: str = "problem") -> str:
     """The task in Fast Downward's SAS+ file format (input of its search binary)."""
-    _, sas = translate(domain_text, problem_text, domain_name, problem_name)
+    _, sas, _ = translate(domain_text, problem_text, domain_name, problem_name)
     out = io.StringIO()
     sas.output(out)
     return out.getvalue()
@@ -74,7 +78,8 @@ def sas_text(domain_text: str, problem_text: str, *, domain_name: str = "domain"
 
 def translate(domain_text: str, problem_text: str, domain_name: str = "domain",
               problem_name: str = "problem"):
-    """Run Fast Downward's translator: ``(parsed PDDL task, SAS+ task)``."""
+    """Run Fast Downward's translator: ``(parsed PDDL task, SAS+ task, schemas)``; the
+    schemas (see :func:`_schemas`) are taken before normalization."""
     options, normalize, fd_main, lisp_parser, parsing_functions = _fd()
     dom = _parse_lisp(lisp_parser, domain_text, domain_name, "domain")
     prob = _parse_lisp(lisp_parser, problem_text, problem_name, "problem")
@@ -90,6 +95,7 @@ def translate(domain_text: str, problem_text: str, domain_name: str = "domain",
             raise InputError("invalid PDDL: " + _clean(str(exc) or type(exc).__name__),
                              _blame(str(exc), domain_name, problem_name)) from None
         _check_supported(task, domain_name)
+        schemas = _schemas(task)
         try:
             normalize.normalize(task)
             sas = fd_main.pddl_to_sas(task)
@@ -98,7 +104,7 @@ def translate(domain_text: str, problem_text: str, domain_name: str = "domain",
         except Exception as exc:
             raise InputError("cannot ground the task: " + _clean(str(exc) or type(exc).__name__),
                              problem_name) from None
-    return task, sas
+    return task, sas, schemas
 
 
 def _parse_lisp(lisp_parser, text: str, name: str, what: str):
@@ -140,6 +146,28 @@ def _check_supported(task, name: str) -> None:
             if eff.parameters:
                 raise UnsupportedFeature(
                     f"universal effects are not supported (action {action.name})", name)
+
+
+def _schemas(task) -> dict[str, tuple[list[str], list[tuple[bool, str, tuple[str, ...]]] | None]]:
+    """Per action schema: parameter names and, for a conjunction of literals, the
+    precondition as ``(negated, predicate, args)`` (None for other formulas). Used to say
+    why a ground action is not applicable."""
+    from fast_downward.translate import pddl
+
+    out = {}
+    for action in task.actions:
+        params = [p.name for p in action.parameters]
+        pre = action.precondition
+        parts = pre.parts if isinstance(pre, pddl.Conjunction) else [pre]
+        lits: list[tuple[bool, str, tuple[str, ...]]] | None = []
+        for part in parts:
+            if isinstance(part, pddl.Literal):
+                lits.append((part.negated, part.predicate, tuple(part.args)))
+            elif not isinstance(part, pddl.Truth):
+                lits = None
+                break
+        out[action.name] = (params, lits)
+    return out
 
 
 _ATOM = re.compile(r"^(Atom|NegatedAtom) ([^(]+)\((.*)\)$")

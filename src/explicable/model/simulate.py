@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from explicable.errors import InputError
-from explicable.model.task import Operator, Task, normalize_action
+from explicable.model.task import Operator, Task
 
 
 @dataclass(frozen=True)
@@ -28,8 +28,8 @@ def resolve(task: Task, actions: Sequence[str], where: str = "plan",
         op = task.operator(name)
         if op is None:
             line = lines[i] if lines is not None else None
-            raise InputError(f"step {i + 1}: unknown or never applicable action "
-                             f"{normalize_action(name)}", where, line)
+            raise InputError(f"step {i + 1}: {task.why_not_applicable(name, task.init)}",
+                             where, line)
         ops.append(op)
     return ops
 
@@ -58,10 +58,9 @@ def validate(task: Task, plan: Sequence[Operator | str | None], require_goal: bo
     for i, item in enumerate(plan, 1):
         op = task.operator(item) if isinstance(item, str) else item
         if op is None:
-            name = normalize_action(item) if isinstance(item, str) else "?"
-            return Validation(False, None, i, f"{name} is not an action of this task "
-                              "(unknown, or never applicable from the initial state)",
-                              tuple(states))
+            reason = task.why_not_applicable(item, state) if isinstance(item, str) \
+                else "unknown action"
+            return Validation(False, None, i, reason, tuple(states))
         missing = op.pre & ~state
         if missing:
             unmet = ", ".join(task.fact_names(missing))

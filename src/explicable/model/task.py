@@ -84,6 +84,10 @@ class Task:
     _derived_mask: int = field(default=0, repr=False)
     _axiom_layers: tuple[tuple[Axiom, ...], ...] = field(default=(), repr=False)
     _fact_index: dict[str, int] = field(default_factory=dict, repr=False)
+    #: action schema -> (parameter names, precondition literals or None); for diagnostics
+    schemas: dict = field(default_factory=dict, repr=False)
+    #: object name -> type name
+    objects: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         self._by_name = {op.name: op for op in self.operators}
@@ -210,7 +214,42 @@ class Task:
         t = Task(self.name, self.facts, self.fact_var, self.var_masks, self.derived_vars,
                  self.operators, self.axioms, self.init if init is None else init,
                  self.goal if goal is None else goal, self.static_atoms, self.uses_costs)
+        t.schemas, t.objects = self.schemas, self.objects
         return t
+
+    def why_not_applicable(self, name: str, state: int) -> str:
+        """Why the ground action ``name``, which is not an operator of this task, cannot be
+        applied in ``state``: an unknown schema or object, a wrong arity, or the first
+        precondition literal that does not hold."""
+        parts = normalize_action(name)[1:-1].split()
+        if not parts:
+            return "empty action"
+        schema, args = parts[0], parts[1:]
+        if schema not in self.schemas:
+            known = ", ".join(sorted(self.schemas)) or "none"
+            return f"unknown action {schema!r} (actions: {known})"
+        params, lits = self.schemas[schema]
+        if len(args) != len(params):
+            return f"{schema} takes {len(params)} argument(s), got {len(args)}"
+        for a in args:
+            if self.objects and a not in self.objects:
+                return f"unknown object {a!r}"
+        if lits is None:
+            return f"{normalize_action(name)}: precondition does not hold"
+        binding = dict(zip(params, args, strict=True))
+        true = set(self.atoms(state)) | self.static_atoms
+        for negated, pred, largs in lits:
+            ground = [binding.get(x, x) for x in largs]
+            if pred == "=":
+                holds = ground[0] == ground[1]
+                text = f"(= {' '.join(ground)})"
+            else:
+                text = "(" + " ".join([pred, *ground]) + ")"
+                holds = text in true
+            if holds == negated:
+                shown = f"(not {text})" if negated else text
+                return f"{normalize_action(name)}: precondition {shown} does not hold"
+        return f"{normalize_action(name)}: not applicable"
 
     def plan_cost(self, plan: Sequence[Operator]) -> int:
         return sum(op.cost for op in plan)

@@ -1,1 +1,1 @@
-"""search."""
+"""Planners: FF (EHC + helpful actions + GBFS fallback), FF-EXPD, A*, Fast Downward."""

@@ -1,0 +1,83 @@
+"""What every planner shares: the result type, search limits and plan extraction."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from explicable.model.task import Operator
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """A planner's answer. ``plan`` is None when no plan was found; ``solvable`` is False
+    when the task was proven unsolvable and None when a limit stopped the search."""
+
+    plan: list[Operator] | None
+    cost: int | None
+    expanded: int
+    evaluated: int
+    time_s: float
+    solvable: bool | None
+    planner: str = ""
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def names(self) -> list[str]:
+        """The plan's actions as PDDL strings."""
+        return [op.name for op in self.plan or ()]
+
+
+class LimitReached(Exception):
+    """Raised inside a search when its time or node limit is exhausted."""
+
+
+class Limits:
+    """Time (seconds) and node (expansions) limits, checked cheaply."""
+
+    __slots__ = ("deadline", "node_limit", "expanded", "evaluated", "start")
+
+    def __init__(self, time_limit: float | None = None, node_limit: int | None = None):
+        self.start = time.perf_counter()
+        self.deadline = None if time_limit is None else self.start + time_limit
+        self.node_limit = node_limit
+        self.expanded = 0
+        self.evaluated = 0
+
+    def expand(self) -> None:
+        """Count one expansion; raise :class:`LimitReached` past a limit."""
+        self.expanded += 1
+        if self.node_limit is not None and self.expanded > self.node_limit:
+            raise LimitReached
+        if self.deadline is not None and not self.expanded & 63 \
+                and time.perf_counter() > self.deadline:
+            raise LimitReached
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+
+class Node:
+    """A search node: a state, how it was reached and a payload for path-based evaluators."""
+
+    __slots__ = ("state", "parent", "op", "g", "depth", "payload")
+
+    def __init__(self, state: int, parent: Node | None, op: Operator | None, g: int,
+                 depth: int, payload: Any = None):
+        self.state = state
+        self.parent = parent
+        self.op = op
+        self.g = g
+        self.depth = depth
+        self.payload = payload
+
+    def plan(self) -> list[Operator]:
+        """The operators from the root to this node."""
+        out = []
+        node: Node | None = self
+        while node is not None and node.op is not None:
+            out.append(node.op)
+            node = node.parent
+        out.reverse()
+        return out

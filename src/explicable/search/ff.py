@@ -1,0 +1,174 @@
+"""FF: enforced hill-climbing with the FF heuristic and helpful actions, falling back to a
+complete greedy best-first search when hill-climbing fails (Hoffmann & Nebel 2001).
+
+The search is written against an :class:`Evaluator`, so FF-EXPD
+(:mod:`explicable.search.ff_expd`) reuses it with a heuristic that also depends on the
+path to a node (the plan so far).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from heapq import heappop, heappush
+from typing import Any, Protocol
+
+from explicable.model.task import Operator, Task
+from explicable.search.common import LimitReached, Limits, Node, SearchResult
+from explicable.search.relaxed import INF, Relaxation, helpful
+
+
+class Evaluator(Protocol):
+    """Scores search nodes. ``payload`` carries per-path data (e.g. a labelling prefix)."""
+
+    def root_payload(self, state: int) -> Any: ...
+
+    def child_payload(self, parent: Node, op: Operator, state: int) -> Any: ...
+
+    def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
+        """``(h, helpful actions)``; ``h = inf`` marks a dead end."""
+        ...
+
+
+class FFEvaluator:
+    """The FF heuristic: the cost of a relaxed plan, and its applicable actions as helpful."""
+
+    def __init__(self, task: Task, relaxation: Relaxation | None = None):
+        self.task = task
+        self.relaxation = relaxation or Relaxation(task)
+
+    def root_payload(self, state: int) -> None:
+        return None
+
+    def child_payload(self, parent: Node, op: Operator, state: int) -> None:
+        return None
+
+    def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
+        rp = self.relaxation.relaxed_plan(node.state)
+        if rp is None:
+            return INF, ()
+        h, plan = rp
+        return h, helpful(node.state, plan)
+
+
+class FFHeuristic:
+    """``h(state) -> (h^FF, relaxed plan)``: the FF heuristic as a plain function."""
+
+    def __init__(self, task: Task, unit: bool = False):
+        self.relaxation = Relaxation(task, unit=unit)
+
+    def __call__(self, state: int) -> tuple[float, list[Operator]]:
+        rp = self.relaxation.relaxed_plan(state)
+        return (INF, []) if rp is None else rp
+
+
+def solve(task: Task, time_limit: float | None = None, node_limit: int | None = None,
+          evaluator: Evaluator | None = None, name: str = "ff",
+          use_ehc: bool = True) -> SearchResult:
+    """Plan with FF (or, given ``evaluator``, with FF's search and that evaluator)."""
+    ev = evaluator or FFEvaluator(task)
+    limits = Limits(time_limit, node_limit)
+    root = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
+    info: dict[str, Any] = {"ehc": use_ehc, "fallback": False}
+    try:
+        if task.is_goal(task.init):
+            return _result([], 0, limits, name, info)
+        h0, _ = ev.evaluate(root)
+        limits.evaluated += 1
+        if h0 == INF:
+            return SearchResult(None, None, 0, 1, limits.elapsed(), False, name, info)
+        if use_ehc:
+            goal = enforced_hill_climbing(task, ev, root, h0, limits)
+            if goal is not None:
+                plan = goal.plan()
+                return _result(plan, task.plan_cost(plan), limits, name, info)
+            info["fallback"] = True
+        goal = greedy_best_first(task, ev, root, h0, limits)
+    except LimitReached:
+        return SearchResult(None, None, limits.expanded, limits.evaluated, limits.elapsed(),
+                            None, name, info)
+    if goal is None:
+        return SearchResult(None, None, limits.expanded, limits.evaluated, limits.elapsed(),
+                            False, name, info)
+    plan = goal.plan()
+    return _result(plan, task.plan_cost(plan), limits, name, info)
+
+
+def _result(plan: list[Operator], cost: int, limits: Limits, name: str, info: dict
+            ) -> SearchResult:
+    return SearchResult(plan, cost, limits.expanded, limits.evaluated, limits.elapsed(), True,
+                        name, info)
+
+
+def _child(task: Task, ev: Evaluator, node: Node, op: Operator) -> Node:
+    state = task.apply(node.state, op)
+    return Node(state, node, op, node.g + op.cost, node.depth + 1,
+                ev.child_payload(node, op, state))
+
+
+def enforced_hill_climbing(task: Task, ev: Evaluator, root: Node, h_root: float,
+                           limits: Limits) -> Node | None:
+    """Standard EHC: from the current node, breadth-first search over helpful actions until
+    a node with a strictly better ``h`` (or a goal) is found; keep the best ``h`` so far.
+    Returns a goal node, or None when a breadth-first phase exhausts its space."""
+    current, h_best = root, h_root
+    _, helpful_ops = ev.evaluate(root)
+    helpful_of: dict[Node, Sequence[Operator]] = {root: helpful_ops}
+    on_path = {root.state}
+    while True:
+        frontier = deque([current])
+        seen = {current.state}
+        improved: Node | None = None
+        while frontier and improved is None:
+            node = frontier.popleft()
+            limits.expand()
+            for op in helpful_of.pop(node, ()):
+                child = _child(task, ev, node, op)
+                if child.state in seen or child.state in on_path:
+                    continue
+                seen.add(child.state)
+                if task.is_goal(child.state):
+                    return child
+                h, hops = ev.evaluate(child)
+                limits.evaluated += 1
+                if h == INF:
+                    continue
+                helpful_of[child] = hops
+                if h < h_best:
+                    improved, h_best = child, h
+                    break
+                frontier.append(child)
+        if improved is None:
+            return None
+        # re-anchor: the improved node's path becomes part of the plan
+        helpful_of = {improved: helpful_of.get(improved, ())}
+        node = improved
+        while node is not None and node is not current:
+            on_path.add(node.state)
+            node = node.parent
+        current = improved
+
+
+def greedy_best_first(task: Task, ev: Evaluator, root: Node, h_root: float, limits: Limits
+                      ) -> Node | None:
+    """Complete greedy best-first search on ``h`` (eager evaluation, duplicate detection)."""
+    heap: list[tuple[float, int, Node]] = [(h_root, 0, root)]
+    closed = {root.state}
+    counter = 1
+    while heap:
+        _, _, node = heappop(heap)
+        limits.expand()
+        for op in task.applicable(node.state):
+            child = _child(task, ev, node, op)
+            if child.state in closed:
+                continue
+            closed.add(child.state)
+            if task.is_goal(child.state):
+                return child
+            h, _ = ev.evaluate(child)
+            limits.evaluated += 1
+            if h == INF:
+                continue
+            heappush(heap, (h, counter, child))
+            counter += 1
+    return None
