@@ -1,0 +1,139 @@
+"""What the experiments share: shipping a trained model to workers, and the rover steps
+(plan a scenario with FF or FF-EXPD, label a plan with the simulated human, predict its
+measures with the model).
+
+A :class:`ModelRef` is the bytes of a saved :class:`explicable.crf.LabelModel`; it pickles
+cheaply and each worker process loads it once (cached by its digest), so the same trained
+model serves every task of a run on joblib's processes or a Dask cluster alike.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from explicable.labels import LabelPair, Record
+from explicable.measures import beta, theta
+
+#: loaded models of this process, by digest
+_LOADED: dict[str, Any] = {}
+
+
+@dataclass(frozen=True)
+class ModelRef:
+    """A trained model as the bytes of its saved file (picklable, loads once a process)."""
+
+    data: bytes
+    digest: str
+
+    @classmethod
+    def from_model(cls, model: Any) -> ModelRef:
+        """Save ``model`` (``model.save(path)``) and keep the file's bytes."""
+        with tempfile.TemporaryDirectory(prefix="explicable-model-") as tmp:
+            path = Path(tmp) / "model"
+            model.save(path)
+            data = path.read_bytes()
+        ref = cls(data, hashlib.sha256(data).hexdigest())
+        _LOADED.setdefault(ref.digest, model)
+        return ref
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> ModelRef:
+        data = Path(path).read_bytes()
+        return cls(data, hashlib.sha256(data).hexdigest())
+
+    def get(self) -> Any:
+        """The model (``LabelModel.load`` of the bytes, once per process)."""
+        model = _LOADED.get(self.digest)
+        if model is None:
+            from explicable.crf import LabelModel
+
+            fd, tmp = tempfile.mkstemp(prefix="explicable-model-")
+            try:
+                with os.fdopen(fd, "wb") as fh:
+                    fh.write(self.data)
+                model = LabelModel.load(tmp)
+            finally:
+                Path(tmp).unlink(missing_ok=True)
+            _LOADED[self.digest] = model
+        return model
+
+    def __repr__(self) -> str:  # keep logs short
+        return f"ModelRef({self.digest[:12]}, {len(self.data)} bytes)"
+
+
+def measures(labels: Sequence[LabelPair]) -> tuple[float, float]:
+    """``(θ, β)`` of a label sequence."""
+    return theta(labels), beta(labels)
+
+
+def predicted(model: Any, record: Record) -> tuple[float, float]:
+    """``(θ̂, β̂)``: the measures of the model's labelling of ``record``'s plan."""
+    out = model.predict_measures(record)
+    if isinstance(out, dict):
+        return float(out["theta"]), float(out["beta"])
+    t, b = out[0], out[1]
+    return float(t), float(b)
+
+
+# --------------------------------------------------------------------------- rover
+
+def rover_record(scenario: Any, plan: Sequence[str], rid: str) -> Record:
+    """An unlabelled dataset record of a rover plan for ``scenario`` (goal ``G'``)."""
+    from explicable.domains.rover.scenario import TASKS, problem_pddl, public_goal
+
+    return Record(id=rid, domain="rover", plan=list(plan), tasks=list(TASKS),
+                  problem=problem_pddl(scenario), scenario=scenario.to_json(),
+                  public_goal=public_goal(scenario), labels=None, source=None)
+
+
+def rover_truth(scenario: Any, plan: Sequence[str]) -> tuple[float, float]:
+    """Ground-truth ``(θ, β)`` of a rover plan: the simulated human's labels (spec 3.2)."""
+    from explicable.domains.rover.human import label_plan
+
+    return measures(label_plan(scenario, list(plan)))
+
+
+def rover_task(scenario: Any) -> Any:
+    """The grounded task of ``scenario`` with the agent's goal ``G'``."""
+    from explicable.domains.rover.template import scenario_task
+
+    return scenario_task(scenario, "agent")
+
+
+def ff_plan(task: Any, time_limit: float | None = None) -> Any:
+    """FF's :class:`~explicable.search.common.SearchResult` for ``task``."""
+    from explicable.search import ff
+
+    return ff.solve(task, time_limit=time_limit)
+
+
+#: FF-EXPD's weights for the θ-only and β-only variants (E3, E4)
+THETA_ONLY = {"theta": 1.0, "beta": 0.0, "cost": 0.0}
+BETA_ONLY = {"theta": 0.0, "beta": 1.0, "cost": 0.0}
+
+
+def expd_plan(task: Any, model: Any, public_goal: Sequence[str], weights: dict[str, float],
+              time_limit: float | None) -> Any:
+    """FF-EXPD's :class:`~explicable.search.common.SearchResult` for ``task``."""
+    from explicable.search import ff_expd
+
+    return ff_expd.solve(task, model, list(public_goal), weights=dict(weights),
+                         time_limit=time_limit)
+
+
+def plan_names(result: Any) -> list[str] | None:
+    """The plan of a search result as PDDL strings (None when there is none)."""
+    if result.plan is None:
+        return None
+    return [op if isinstance(op, str) else op.name for op in result.plan]
+
+
+def rounded(x: float | None, digits: int = 6) -> float | None:
+    """``x`` rounded for the results file (None stays None)."""
+    return None if x is None else round(float(x), digits)

@@ -1,0 +1,117 @@
+"""E3, E4 and E5: FF vs FF-EXPD on rover problems (spec 7).
+
+Each trial draws ``e3_problems`` scenarios with 1..``e3_max_hidden`` hidden goals and
+solves each with FF; a problem is *kept* when the model's predicted ``θ`` of FF's plan is
+below ``e3_keep_below``. Kept problems are solved again by FF-EXPD with ``θ`` only (E3)
+and with ``β`` only (E4); both variants see the same problems, so FF's plan, its labels and
+the oracle are computed once. All reported measures are ground truth (the simulated human
+of spec 3.2); FF vs FF-EXPD are compared by paired two-sided t-tests over the kept
+problems. E5 is the plan lengths (``*_steps``) of E4.
+
+The oracle reference is the best ground-truth ``θ`` (and, separately, ``β``) among
+``oracle_plans`` uniformly random optimal plans for ``G'``. When FF-EXPD finds no plan
+within its time limit, FF's plan stands in for it (counted as a fallback, so a failure
+never helps FF-EXPD).
+"""
+
+from __future__ import annotations
+
+import random
+from typing import Any
+
+from explicable.experiments.common import (
+    BETA_ONLY,
+    THETA_ONLY,
+    ModelRef,
+    expd_plan,
+    ff_plan,
+    plan_names,
+    predicted,
+    rounded,
+    rover_record,
+    rover_task,
+    rover_truth,
+)
+from explicable.experiments.runner import Executor, Sizes
+from explicable.experiments.stats import mean, paired_t
+
+#: experiment -> FF-EXPD weights
+VARIANTS: dict[str, dict[str, float]] = {"E3": THETA_ONLY, "E4": BETA_ONLY}
+
+
+def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
+                 seed: int) -> dict[str, Any]:
+    """One problem of a trial: FF, the keep test, FF-EXPD per variant, the oracle."""
+    from explicable.domains.rover.scenario import generate_scenario, public_goal
+    from explicable.domains.rover.solver import random_optimal_plans
+
+    trial, index, variants, sizes, ref, weights = item
+    model = ref.get()
+    rng = random.Random(seed)
+    scn = generate_scenario(rng, max_hidden=sizes.e3_max_hidden, min_hidden=1)
+    task = rover_task(scn)
+    ff = ff_plan(task)
+    plan = plan_names(ff) or []
+    rid = f"e3-t{trial}-p{index:03d}"
+    t_hat, b_hat = predicted(model, rover_record(scn, plan, rid))
+    row: dict[str, Any] = {"trial": trial, "problem": index, "hidden": len(scn.hidden),
+                           "ff_pred_theta": t_hat, "ff_pred_beta": b_hat,
+                           "kept": t_hat < sizes.e3_keep_below}
+    if not row["kept"]:
+        return row
+    row["ff_theta"], row["ff_beta"] = rover_truth(scn, plan)
+    row["ff_steps"], row["ff_time_s"] = len(plan), ff.time_s
+    optimal = random_optimal_plans(scn, sizes.oracle_plans, rng)
+    oracle = [rover_truth(scn, p) for p in optimal]
+    row["oracle_theta"] = max(t for t, _ in oracle)
+    row["oracle_beta"] = max(b for _, b in oracle)
+    row["optimal_steps"] = len(optimal[0])
+    goal = public_goal(scn)
+    for name in variants:
+        res = expd_plan(task, model, goal, weights[name], sizes.expd_time_limit)
+        p = plan_names(res)
+        pre = name.lower()
+        row[f"{pre}_fallback"] = p is None
+        if p is None:
+            p = plan
+        row[f"{pre}_theta"], row[f"{pre}_beta"] = rover_truth(scn, p)
+        row[f"{pre}_steps"], row[f"{pre}_time_s"] = len(p), res.time_s
+        row[f"{pre}_expanded"] = res.expanded
+    return row
+
+
+def _trial_row(trial: int, rows: list[dict[str, Any]], pre: str) -> dict[str, Any]:
+    kept = [r for r in rows if r["kept"]]
+    out: dict[str, Any] = {"trial": trial, "n": len(kept)}
+    for m in ("theta", "beta"):
+        ff = [r[f"ff_{m}"] for r in kept]
+        ex = [r[f"{pre}_{m}"] for r in kept]
+        out[f"ff_{m}"] = rounded(mean(ff))
+        out[f"expd_{m}"] = rounded(mean(ex))
+        out[f"p_{m}"] = rounded(paired_t(ex, ff).p, 8)
+    out["ff_steps"] = rounded(mean([r["ff_steps"] for r in kept]), 4)
+    out["expd_steps"] = rounded(mean([r[f"{pre}_steps"] for r in kept]), 4)
+    out["ff_time_s"] = rounded(mean([r["ff_time_s"] for r in kept]), 5)
+    out["expd_time_s"] = rounded(mean([r[f"{pre}_time_s"] for r in kept]), 5)
+    out["oracle_theta"] = rounded(mean([r["oracle_theta"] for r in kept]))
+    out["oracle_beta"] = rounded(mean([r["oracle_beta"] for r in kept]))
+    return out
+
+
+def run(ex: Executor, sizes: Sizes, ref: ModelRef, variants: tuple[str, ...],
+        weights: dict[str, dict[str, float]] | None = None) -> dict[str, Any]:
+    """The rows of ``variants`` (a subset of E3, E4), per-problem tables and fallbacks."""
+    weights = {**VARIANTS, **(weights or {})}
+    per_problem: list[dict[str, Any]] = []
+    results: dict[str, list[dict[str, Any]]] = {v: [] for v in variants}
+    for trial in range(1, sizes.e3_trials + 1):
+        items = [(trial, i, variants, sizes, ref, weights) for i in range(sizes.e3_problems)]
+        rows = ex.map(problem_task, items, f"E3E4-t{trial}",
+                      f"{'/'.join(variants)} trial {trial}")
+        per_problem += rows
+        for v in variants:
+            results[v].append(_trial_row(trial, rows, v.lower()))
+    fallbacks = {v: sum(1 for r in per_problem if r.get(f"{v.lower()}_fallback"))
+                 for v in variants}
+    return {"rows": results, "problems": per_problem, "fallbacks": fallbacks,
+            "weights": {v: weights[v] for v in variants}}

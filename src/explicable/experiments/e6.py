@@ -1,0 +1,79 @@
+"""E6: the blocks world with heavy and light blocks, OPT vs FF-EXPD (spec 3.3, 7).
+
+A model is trained on the blocks training set (23 problems, about 15,000 renamed
+samples); on each of the 8 test problems, OPT (Fast Downward, A* with an admissible
+heuristic) and FF-EXPD with that model plan for the tower. The simulated human of spec 3.3
+labels both plans. Reported: the share of explicable actions over all actions of all plans
+(the paper's 77.8 % vs 97.3 %), the mean ``θ`` per problem, a paired two-sided t-test of
+``θ`` over the problems, and the mean plan costs in the agent's model.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from explicable.experiments.common import ModelRef, expd_plan, plan_names, rounded
+from explicable.experiments.runner import Executor, Sizes
+from explicable.experiments.stats import mean, paired_t
+from explicable.measures import theta
+
+#: FF-EXPD's weights in E6: explicability first, cost to break ties between plans
+E6_WEIGHTS = {"theta": 1.0, "beta": 0.0, "cost": 0.0}
+
+
+def problem_task(item: tuple[Any, ModelRef, float | None, dict[str, float]],
+                 seed: int) -> dict[str, Any]:
+    """One blocks test problem: OPT and FF-EXPD plans and their ground-truth labels."""
+    from explicable.domains.blocks.dataset import labeller
+    from explicable.domains.blocks.plans import agent_task
+    from explicable.domains.blocks.scenario import domain_text, public_goal
+    from explicable.search import fast_downward
+
+    prob, ref, time_limit, weights = item
+    human = labeller(prob)
+    task = agent_task(prob.scenario)
+    opt = fast_downward.solve(domain_text(), prob.problem, time_limit=time_limit)
+    if opt.plan is None:
+        raise RuntimeError(f"Fast Downward found no plan for {prob.group}")
+    res = expd_plan(task, ref.get(), public_goal(prob.scenario), weights, time_limit)
+    expd = plan_names(res)
+    fallback = expd is None
+    if expd is None:
+        expd = list(opt.plan)
+    row: dict[str, Any] = {"problem": prob.group, "height": prob.scenario.height,
+                           "blocks": len(prob.scenario.blocks), "expd_fallback": fallback}
+    for name, plan in (("opt", list(opt.plan)), ("expd", expd)):
+        labels = human.label(plan)
+        row[f"{name}_steps"] = len(plan)
+        row[f"{name}_explicable"] = sum(1 for lp in labels[1:] if lp.current)
+        row[f"{name}_theta"] = theta(labels)
+        row[f"{name}_cost"] = task.plan_cost([task.operator(a) for a in plan])
+        row[f"{name}_plan"] = " ".join(plan)
+    row["opt_time_s"], row["expd_time_s"] = opt.time_s, res.time_s
+    return row
+
+
+def run(ex: Executor, sizes: Sizes, ref: ModelRef, seed: int,
+        weights: dict[str, float] | None = None) -> dict[str, Any]:
+    """E6's results object and its per-problem table."""
+    from explicable.domains.blocks.dataset import test_problems
+
+    probs = test_problems(seed)
+    if sizes.e6_problems is not None:
+        probs = probs[: sizes.e6_problems]
+    w = dict(weights or E6_WEIGHTS)
+    items = [(p, ref, sizes.expd_time_limit, w) for p in probs]
+    rows = ex.map(problem_task, items, "E6", "E6 blocks")
+    steps = {n: sum(r[f"{n}_steps"] for r in rows) for n in ("opt", "expd")}
+    share = {n: (sum(r[f"{n}_explicable"] for r in rows) / steps[n]) if steps[n] else None
+             for n in ("opt", "expd")}
+    ot, et = [r["opt_theta"] for r in rows], [r["expd_theta"] for r in rows]
+    summary = {"n_problems": len(rows),
+               "opt_explicable_share": rounded(share["opt"]),
+               "expd_explicable_share": rounded(share["expd"]),
+               "opt_theta": rounded(mean(ot)), "expd_theta": rounded(mean(et)),
+               "p_theta": rounded(paired_t(et, ot).p, 8),
+               "opt_cost": rounded(mean([r["opt_cost"] for r in rows]), 4),
+               "expd_cost": rounded(mean([r["expd_cost"] for r in rows]), 4)}
+    return {"summary": summary, "problems": rows, "weights": w,
+            "fallbacks": sum(1 for r in rows if r["expd_fallback"])}

@@ -1,0 +1,221 @@
+"""Run settings, per-task seeds, progress bars and the parallel map of the experiments.
+
+* :class:`Sizes` holds how much each experiment does; :data:`FULL` is the paper's settings
+  (spec section 7), :data:`QUICK` the ``--quick`` run (under 3 minutes on 2 cores) and
+  :data:`TINY` a smoke run for tests. :func:`sizes_from` reads an override (a preset name or
+  a JSON object of fields), from ``--sizes`` or the ``EXPLICABLE_REPRODUCE_SIZES``
+  environment variable.
+* :func:`task_seed` derives each task's seed from the run's seed, a stream name and the
+  task's index, so results do not depend on how tasks are spread over workers.
+* :class:`Executor` maps a function over tasks serially, with joblib's process pool
+  (``--jobs N``), or on a Dask cluster through joblib's ``dask`` backend (``--dask ADDRESS``
+  or ``--dask local``); results always come back in input order.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+import zlib
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import ExitStack
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+import numpy as np
+
+from explicable.errors import InputError
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+#: the environment variable that overrides the sizes (a preset name or a JSON object)
+SIZES_ENV = "EXPLICABLE_REPRODUCE_SIZES"
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """How much each experiment does (defaults: the paper's settings, spec section 7)."""
+
+    #: E1: training plans (1..e1_train_max_hidden hidden goals), test plans per k
+    e1_train: int = 1000
+    e1_test: int = 100
+    e1_train_max_hidden: int = 3
+    #: the maximum numbers of hidden goals of E1 and E2
+    ks: tuple[int, ...] = (1, 2, 3, 4, 5, 6)
+    #: the rover model of E2-E5: training plans and their maximum number of hidden goals
+    model_train: int = 1900
+    model_max_hidden: int = 3
+    #: E2: public goals per k and candidate problems (different G') per public goal
+    e2_goals: int = 50
+    e2_candidates: int = 20
+    #: E3/E4/E5: trials, problems per trial, maximum hidden goals, the keep threshold on
+    #: FF's predicted θ, random optimal plans for the oracle
+    e3_trials: int = 6
+    e3_problems: int = 100
+    e3_max_hidden: int = 6
+    e3_keep_below: float = 0.85
+    oracle_plans: int = 20
+    #: search time limit per FF-EXPD call (seconds; None = no limit)
+    expd_time_limit: float | None = 60.0
+    #: E6: how many of the 8 blocks test problems (None = all)
+    e6_problems: int | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["ks"] = list(self.ks)
+        return d
+
+
+FULL = Sizes()
+QUICK = Sizes(e1_train=300, e1_test=30, model_train=300, e2_goals=10, e2_candidates=10,
+              e3_trials=2, e3_problems=20, oracle_plans=10, expd_time_limit=20.0)
+TINY = Sizes(e1_train=40, e1_test=4, ks=(1, 3), model_train=40, e2_goals=3, e2_candidates=3,
+             e3_trials=1, e3_problems=4, e3_keep_below=1.01, oracle_plans=3,
+             expd_time_limit=10.0, e6_problems=2)
+PRESETS = {"full": FULL, "quick": QUICK, "tiny": TINY}
+
+
+def sizes_from(spec: str | None, quick: bool) -> Sizes:
+    """The sizes of a run: the preset of ``--quick`` (or the full run), changed by ``spec``:
+    a preset name (``full``, ``quick``, ``tiny``) or a JSON object of :class:`Sizes` fields
+    (applied on top of the preset)."""
+    base = QUICK if quick else FULL
+    if not spec:
+        return base
+    spec = spec.strip()
+    if spec in PRESETS:
+        return PRESETS[spec]
+    try:
+        obj = json.loads(spec)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"sizes must be one of {', '.join(PRESETS)} or a JSON object: {exc}",
+                         SIZES_ENV) from None
+    if not isinstance(obj, dict):
+        raise InputError("sizes must be a JSON object of fields", SIZES_ENV)
+    if "preset" in obj:
+        name = obj.pop("preset")
+        if name not in PRESETS:
+            raise InputError(f"unknown sizes preset {name!r}", SIZES_ENV)
+        base = PRESETS[name]
+    names = {f.name for f in dataclasses.fields(Sizes)}
+    unknown = sorted(set(obj) - names)
+    if unknown:
+        raise InputError(f"unknown size field(s): {', '.join(unknown)}", SIZES_ENV)
+    if "ks" in obj:
+        obj["ks"] = tuple(int(k) for k in obj["ks"])
+    return dataclasses.replace(base, **obj)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """One run of ``explicable reproduce``."""
+
+    quick: bool = False
+    seed: int = 0
+    jobs: int = 1
+    #: None: joblib's local processes; ``"local"``: a local Dask cluster; else a scheduler
+    dask: str | None = None
+    quiet: bool = False
+    sizes: Sizes = field(default_factory=Sizes)
+
+
+def task_seed(seed: int, stream: str, index: int) -> int:
+    """A 32-bit seed for task ``index`` of ``stream`` in a run with ``seed``
+    (``numpy.random.SeedSequence`` over the three; independent of the worker layout)."""
+    ss = np.random.SeedSequence([int(seed) & 0xFFFFFFFF, zlib.crc32(stream.encode()), index])
+    return int(ss.generate_state(1)[0])
+
+
+def progress_enabled(quiet: bool) -> bool:
+    """Progress bars only on a terminal and without ``--quiet``."""
+    return not quiet and sys.stderr.isatty()
+
+
+def progress(items: Sequence[T] | Iterator[T], total: int | None, desc: str,
+             enabled: bool) -> Iterator[T]:
+    """``items`` wrapped in a tqdm bar (on stderr) when ``enabled``."""
+    if not enabled:
+        yield from items
+        return
+    from tqdm import tqdm
+
+    yield from tqdm(items, total=total, desc=desc, leave=False, dynamic_ncols=True,
+                    file=sys.stderr)
+
+
+def _call(fn: Callable[..., R], item: Any, seed: int) -> R:
+    return fn(item, seed)
+
+
+class Executor:
+    """Maps tasks serially, on joblib's process pool or on a Dask cluster.
+
+    Use as a context manager: a Dask client (and, for ``"local"``, a
+    ``distributed.LocalCluster``) lives as long as the ``with`` block.
+    """
+
+    def __init__(self, settings: Settings):
+        self.settings = settings
+        self.jobs = max(1, int(settings.jobs))
+        self.enabled = progress_enabled(settings.quiet)
+        self._stack = ExitStack()
+        self._client = None
+
+    def __enter__(self) -> Executor:
+        addr = self.settings.dask
+        if addr:
+            try:
+                from distributed import Client, LocalCluster
+            except ImportError:  # pragma: no cover - the extra is missing
+                raise InputError("--dask needs the 'dask' extra: "
+                                 "pip install 'explicable[dask]'") from None
+            if addr == "local":
+                cluster = self._stack.enter_context(LocalCluster(
+                    n_workers=self.jobs, threads_per_worker=1, processes=True,
+                    dashboard_address=None))
+                self._client = self._stack.enter_context(Client(cluster))
+            else:
+                try:
+                    self._client = self._stack.enter_context(Client(addr, timeout=30))
+                except OSError as exc:
+                    raise InputError(f"cannot reach the Dask scheduler: {exc}", addr) from None
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stack.close()
+
+    @property
+    def backend(self) -> str:
+        """``serial``, ``loky`` or ``dask``."""
+        if self._client is not None:
+            return "dask"
+        return "loky" if self.jobs > 1 else "serial"
+
+    def map(self, fn: Callable[[T, int], R], items: Sequence[T], stream: str,
+            desc: str | None = None) -> list[R]:
+        """``[fn(item, seed_i) for i, item in enumerate(items)]`` with
+        ``seed_i = task_seed(run seed, stream, i)``, in input order, possibly in parallel.
+        ``fn`` must be picklable (a module-level function or a ``functools.partial`` of one)
+        for the parallel backends."""
+        seeds = [task_seed(self.settings.seed, stream, i) for i in range(len(items))]
+        desc = desc or stream
+        if self.backend == "serial" or len(items) <= 1:
+            it = (fn(item, s) for item, s in zip(items, seeds, strict=True))
+            return list(progress(it, len(items), desc, self.enabled))
+        from joblib import Parallel, delayed, parallel_config
+
+        calls = [delayed(_call)(fn, item, s) for item, s in zip(items, seeds, strict=True)]
+        if self.backend == "dask":
+            with parallel_config(backend="dask", n_jobs=-1):
+                out = Parallel(return_as="list")(calls)
+            return list(progress(out, len(items), desc, self.enabled))
+        par = Parallel(n_jobs=self.jobs, return_as="generator", batch_size=1)
+        return list(progress(par(calls), len(items), desc, self.enabled))
+
+
+def env_sizes() -> str | None:
+    """The sizes override from the environment, if any."""
+    return os.environ.get(SIZES_ENV) or None

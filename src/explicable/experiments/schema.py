@@ -1,0 +1,86 @@
+"""The results schema of ``explicable reproduce`` (``interfaces.md``) and a checker.
+
+:data:`KEYS` lists, per experiment, the exact keys of one row (E1-E4: lists of rows; E6:
+one object). Values are numbers, or null where a number cannot be computed (for example a
+p value with fewer than two samples, or a mean over no kept problems).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+SETTINGS_KEYS = ("quick", "seed", "jobs")
+E1_KEYS = ("k", "n", "n_skipped", "theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean",
+           "beta_ratio_std", "label_accuracy")
+E2_KEYS = ("k", "n_goals", "expd_theta", "rand_theta", "oracle_theta", "p_theta",
+           "expd_beta", "rand_beta", "oracle_beta", "p_beta")
+E3_KEYS = ("trial", "n", "ff_theta", "expd_theta", "p_theta", "ff_beta", "expd_beta",
+           "p_beta", "ff_steps", "expd_steps", "ff_time_s", "expd_time_s", "oracle_theta",
+           "oracle_beta")
+E6_KEYS = ("n_problems", "opt_explicable_share", "expd_explicable_share", "opt_theta",
+           "expd_theta", "p_theta", "opt_cost", "expd_cost")
+
+#: experiment -> (row keys, is a list of rows)
+KEYS: dict[str, tuple[tuple[str, ...], bool]] = {
+    "E1": (E1_KEYS, True), "E2": (E2_KEYS, True), "E3": (E3_KEYS, True),
+    "E4": (E3_KEYS, True), "E6": (E6_KEYS, False),
+}
+#: integer-valued keys (never null)
+INTEGER_KEYS = {"k", "n", "n_skipped", "n_goals", "trial", "n_problems"}
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _check_row(where: str, row: Any, keys: tuple[str, ...], errors: list[str]) -> None:
+    if not isinstance(row, dict):
+        errors.append(f"{where}: expected an object")
+        return
+    if tuple(sorted(row)) != tuple(sorted(keys)):
+        missing = sorted(set(keys) - set(row))
+        extra = sorted(set(row) - set(keys))
+        errors.append(f"{where}: keys differ (missing {missing}, extra {extra})")
+    for k in keys:
+        if k not in row:
+            continue
+        v = row[k]
+        if k in INTEGER_KEYS:
+            if not (isinstance(v, int) and not isinstance(v, bool)):
+                errors.append(f"{where}.{k}: expected an integer, not {v!r}")
+        elif v is not None and not _is_number(v):
+            errors.append(f"{where}.{k}: expected a number or null, not {v!r}")
+        elif k.startswith("p_") and v is not None and not 0.0 <= v <= 1.0:
+            errors.append(f"{where}.{k}: a p value must be in [0, 1], not {v!r}")
+
+
+def check_results(obj: Any) -> list[str]:
+    """The ways ``obj`` differs from the results schema (empty when it conforms)."""
+    errors: list[str] = []
+    if not isinstance(obj, dict):
+        return ["results: expected an object"]
+    extra = sorted(set(obj) - {"settings", *KEYS})
+    if extra:
+        errors.append(f"results: unknown top-level keys {extra}")
+    s = obj.get("settings")
+    if not isinstance(s, dict) or tuple(sorted(s)) != tuple(sorted(SETTINGS_KEYS)):
+        errors.append(f"settings: expected exactly the keys {list(SETTINGS_KEYS)}")
+    else:
+        if not isinstance(s["quick"], bool):
+            errors.append("settings.quick: expected a boolean")
+        for k in ("seed", "jobs"):
+            if not isinstance(s[k], int) or isinstance(s[k], bool):
+                errors.append(f"settings.{k}: expected an integer")
+    for name, (keys, is_list) in KEYS.items():
+        if name not in obj:
+            continue
+        v = obj[name]
+        if is_list:
+            if not isinstance(v, list):
+                errors.append(f"{name}: expected a list of rows")
+                continue
+            for i, row in enumerate(v):
+                _check_row(f"{name}[{i}]", row, keys, errors)
+        else:
+            _check_row(name, v, keys, errors)
+    return errors
