@@ -293,7 +293,9 @@ class ViterbiDecoder:
         self.trans = weights.trans
         self.n_labels = len(self.labels)
         self.arange = np.arange(self.n_labels)
-        _readonly(self.state, self.trans, self.arange)
+        self._zero_row = len(self.state)
+        self._state_ext = np.vstack([self.state, np.zeros((1, self.n_labels))])
+        _readonly(self.state, self.trans, self.arange, self._state_ext)
 
     @cached_property
     def structure(self) -> LabelStructure:
@@ -326,14 +328,22 @@ class ViterbiDecoder:
         """``(len(items), L)``: the score of each label at each item, summed over the
         item's attributes in the item's order (CRFsuite's order, so bit-identical)."""
         ids, vals, lens = self._encode(items)
-        out = np.zeros((len(lens), self.n_labels))
-        if ids:
-            contrib = self.state[ids] * np.asarray(vals, dtype=float)[:, None]
-            lengths = np.asarray(lens)
-            nonempty = lengths > 0
-            starts = np.concatenate(([0], np.cumsum(lengths)[:-1]))[nonempty]
-            out[nonempty] = np.add.reduceat(contrib, starts, axis=0)
-        return out
+        n = len(lens)
+        width = max(lens, default=0)
+        if width == 0:
+            return np.zeros((n, self.n_labels))
+        # pad each item to ``width`` attributes with the all-zero row ``zero``; summing the
+        # padded (n, width, L) block over axis 1 adds the rows in order, as CRFsuite does
+        # (np.add.reduceat would not: it sums in blocks)
+        lengths = np.asarray(lens)
+        seg = np.repeat(np.arange(n), lengths)
+        starts = np.cumsum(lengths) - lengths
+        pos = np.arange(len(ids)) - starts[seg]
+        idx = np.full((n, width), self._zero_row)
+        idx[seg, pos] = ids
+        val = np.zeros((n, width))
+        val[seg, pos] = vals
+        return (self._state_ext[idx] * val[:, :, None]).sum(axis=1)
 
     # -- full decoding ------------------------------------------------------------------
     def decode_indices(self, items: Sequence[Item]) -> list[int]:
