@@ -1,0 +1,54 @@
+"""The results schema checker against interfaces.md's example."""
+
+from __future__ import annotations
+
+import copy
+
+from explicable.experiments.schema import E3_KEYS, check_results
+
+#: the example of interfaces.md ("The results schema"), E4 spelled out like E3
+EXAMPLE = {
+    "settings": {"quick": True, "seed": 0, "jobs": 2},
+    "E1": [{"k": 1, "n": 100, "n_skipped": 0, "theta_ratio_mean": 1.0, "theta_ratio_std": 0.0,
+            "beta_ratio_mean": 1.0, "beta_ratio_std": 0.0, "label_accuracy": 1.0}],
+    "E2": [{"k": 1, "n_goals": 50, "expd_theta": 0.9, "rand_theta": 0.8, "oracle_theta": 0.95,
+            "p_theta": 0.001, "expd_beta": 0.8, "rand_beta": 0.7, "oracle_beta": 0.85,
+            "p_beta": 0.01}],
+    "E3": [{"trial": 1, "n": 40, "ff_theta": 0.8, "expd_theta": 0.95, "p_theta": 0.001,
+            "ff_beta": 0.7, "expd_beta": 0.8, "p_beta": 0.01, "ff_steps": 22.0,
+            "expd_steps": 24.0, "ff_time_s": 0.01, "expd_time_s": 0.05, "oracle_theta": 0.85,
+            "oracle_beta": 0.8}],
+    "E6": {"n_problems": 8, "opt_explicable_share": 0.78, "expd_explicable_share": 0.97,
+           "opt_theta": 0.78, "expd_theta": 0.98, "p_theta": 0.001, "opt_cost": 5.0,
+           "expd_cost": 6.0},
+}
+EXAMPLE["E4"] = copy.deepcopy(EXAMPLE["E3"])
+
+
+def test_the_interfaces_example_conforms():
+    assert check_results(EXAMPLE) == []
+    assert set(EXAMPLE["E3"][0]) == set(E3_KEYS)
+
+
+def test_absent_experiments_and_nulls_are_fine():
+    obj = {"settings": EXAMPLE["settings"], "E6": dict(EXAMPLE["E6"], p_theta=None)}
+    assert check_results(obj) == []
+
+
+def test_deviations_are_reported():
+    bad = copy.deepcopy(EXAMPLE)
+    del bad["E1"][0]["label_accuracy"]
+    bad["E2"][0]["extra"] = 1
+    bad["E3"][0]["n"] = 4.0
+    bad["E4"][0]["p_beta"] = 1.5
+    bad["E6"]["opt_cost"] = "5"
+    bad["E5"] = []
+    bad["settings"]["sizes"] = {}
+    errors = "\n".join(check_results(bad))
+    for needle in ("E1[0]: keys differ", "missing ['label_accuracy']", "E2[0]: keys differ",
+                   "extra ['extra']", "E3[0].n: expected an integer", "E4[0].p_beta",
+                   "E6.opt_cost", "unknown top-level keys ['E5']", "settings: expected"):
+        assert needle in errors, needle
+    assert check_results([]) == ["results: expected an object"]
+    assert check_results({"settings": EXAMPLE["settings"], "E3": {}}) == \
+        ["E3: expected a list of rows"]
