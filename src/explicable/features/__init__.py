@@ -1,1 +1,343 @@
-"""features."""
+"""Feature extraction for the CRF (spec section 4).
+
+A plan ``a_0 … a_N`` becomes ``N + 1`` feature dicts (``{attribute: value}``, the item
+format of python-crfsuite). Which extractors run is a :class:`FeatureConfig` -- a list of
+families (``plan``, ``progress``, ``action``, ``interaction``) or single extractor names,
+written ``"plan,progress"`` and stored in the model file.
+
+Entry points:
+
+* :func:`extract_sequence` -- the items of a dataset record (grounds it, cached);
+* :class:`Featurizer` -- the items of any operator sequence of a grounded task, including
+  the incremental ``first``/``step`` and the state-free :meth:`Featurizer.suffix` for the
+  relaxed-plan suffix of FF-EXPD; :func:`extract_suffix` is its functional form;
+* :func:`tail_augmenter` -- the CRF training hook (``LabelModel.fit(records,
+  augment=...)``) that adds copies of each plan whose last ``k`` actions carry only the
+  state-free features, so the model learns to label such sequences.
+
+The protocol for plug-in extractors is in :mod:`explicable.features.base`.
+"""
+
+from __future__ import annotations
+
+import json
+import random
+import zlib
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from explicable.errors import InputError
+from explicable.features.base import (
+    FAMILIES,
+    Extractor,
+    FeatureContext,
+    Features,
+    check_items,
+    get_extractor,
+    register_extractor,
+    registered,
+)
+from explicable.features.plan import ActionFeatures, StateFeatures
+from explicable.features.progress import ProgressFeatures
+from explicable.model.task import Operator, Task
+
+__all__ = [
+    "FAMILIES", "Extractor", "FeatureConfig", "FeatureContext", "Featurizer", "Features",
+    "NOSTATE", "extract_sequence", "extract_suffix", "featurizer_for", "ground_record",
+    "register_extractor", "registered", "tail_augmenter",
+]
+
+register_extractor("plan.action", ActionFeatures, "plan")
+register_extractor("plan.state", StateFeatures, "plan")
+register_extractor("progress", ProgressFeatures, "progress")
+
+#: the feature every state-free item carries (a relaxed-plan suffix action)
+NOSTATE = "nostate"
+
+DEFAULT = "plan,progress"
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """Which extractors run: family or extractor names, in order (duplicates dropped)."""
+
+    families: tuple[str, ...] = ("plan", "progress")
+
+    @classmethod
+    def parse(cls, spec: str | Sequence[str] | FeatureConfig) -> FeatureConfig:
+        """From ``"plan,progress"``, a list of names, or a config; :class:`InputError` for
+        an unknown name."""
+        if isinstance(spec, FeatureConfig):
+            return spec
+        return _parse(spec if isinstance(spec, str) else ",".join(spec))
+
+    def extractor_names(self) -> list[str]:
+        """The extractor names of the configuration, in order."""
+        out: list[str] = []
+        for fam in self.families:
+            for name in FAMILIES.get(fam, [fam]):
+                if name not in out:
+                    out.append(name)
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        return {"families": list(self.families)}
+
+    @classmethod
+    def from_json(cls, obj: Any) -> FeatureConfig:
+        if not isinstance(obj, dict) or not isinstance(obj.get("families"), list):
+            raise InputError("a feature configuration must be {\"families\": [names]}")
+        return cls.parse(obj["families"])
+
+    def __str__(self) -> str:
+        return ",".join(self.families)
+
+
+@lru_cache(maxsize=64)
+def _parse(spec: str) -> FeatureConfig:
+    names: list[str] = []
+    for part in spec.split(","):
+        p = part.strip()
+        if p and p not in names:
+            names.append(p)
+    if not names:
+        raise InputError("no feature families given (e.g. --features plan,progress)")
+    known = set(FAMILIES) | set(registered())
+    for n in names:
+        if n not in known:
+            raise InputError(f"unknown feature family or extractor {n!r} (known: "
+                             + ", ".join(sorted(known)) + ")")
+    return FeatureConfig(tuple(names))
+
+
+# -- grounding --------------------------------------------------------------------------
+
+_TASK_CACHES: dict[int, tuple[tuple[Operator, ...], dict[str, Any]]] = {}
+
+
+def _task_cache(task: Task) -> dict[str, Any]:
+    """A dict that lives as long as the task's operators (shared by tasks that differ only
+    in init/goal, e.g. all rover scenarios of one grid)."""
+    key = id(task.operators)
+    entry = _TASK_CACHES.get(key)
+    if entry is None or entry[0] is not task.operators:
+        if len(_TASK_CACHES) > 256:
+            _TASK_CACHES.clear()
+        entry = (task.operators, {})
+        _TASK_CACHES[key] = entry
+    return entry[1]
+
+
+@lru_cache(maxsize=4096)
+def _rover_task(scenario_json: str) -> Task:
+    from explicable.domains.rover.scenario import Scenario
+    from explicable.domains.rover.template import scenario_task
+
+    return scenario_task(Scenario.from_json(json.loads(scenario_json)), goal="agent")
+
+
+def ground_record(record: Any, base_dir: str | Path | None = None) -> tuple[Task, int]:
+    """The grounded task of a record (its ``problem``, i.e. the agent's goal ``G'``) and the
+    public goal's bit set (``record.public_goal``; the problem's goal when it is empty).
+
+    Rover records with a ``scenario`` use the fast template task of their grid; others are
+    grounded from ``domain`` + ``problem`` (cached on the texts).
+    """
+    from explicable.domains import domain_text
+    from explicable.model.ground import ground_texts
+
+    if record.domain == "rover" and isinstance(record.scenario, dict):
+        task = _rover_task(json.dumps(record.scenario, sort_keys=True))
+    else:
+        if not record.problem:
+            raise InputError(f"record {record.id!r} has no 'problem' (PDDL text); features "
+                             "need it")
+        task = ground_texts(domain_text(record.domain, base_dir), record.problem,
+                            domain_name=str(record.domain), problem_name=f"record {record.id}")
+    try:
+        goal = task.goal_from_atoms(record.public_goal) if record.public_goal else task.goal
+    except InputError as exc:
+        raise InputError(f"record {record.id!r}: public goal: {exc.message}") from None
+    return task, goal
+
+
+# -- featurizer ---------------------------------------------------------------------------
+
+class Featurizer:
+    """The items of operator sequences of one grounded task with one public goal."""
+
+    def __init__(self, task: Task, goal: int, config: str | Sequence[str] | FeatureConfig = DEFAULT):
+        self.task = task
+        self.goal = goal
+        self.config = FeatureConfig.parse(config)
+        self.cache = _task_cache(task)
+        self.extractors: list[Extractor] = []
+        for name in self.config.extractor_names():
+            try:
+                self.extractors.append(get_extractor(name))
+            except KeyError:
+                raise InputError(f"unknown feature extractor {name!r}") from None
+        self.state_free = [e for e in self.extractors if not e.needs_state]
+        self.stateful = [e for e in self.extractors if e.needs_state]
+
+    def states(self, ops: Sequence[Operator], init: int | None = None,
+               where: str = "plan") -> list[int]:
+        """``s_0 … s_N`` of ``ops`` from ``init`` (default the task's initial state)."""
+        task = self.task
+        state = task.init if init is None else init
+        out = [state]
+        for i, op in enumerate(ops, 1):
+            if state & op.pre != op.pre:
+                raise InputError(f"step {i}: {task.why_not_applicable(op.name, state)}", where)
+            state = task.apply(state, op)
+            out.append(state)
+        return out
+
+    def items(self, ops: Sequence[Operator], states: Sequence[int], record: Any = None
+              ) -> list[Features]:
+        """The ``len(ops) + 1`` items; ``states`` covers ``a_0 … a_t`` (``t + 1`` states,
+        ``t <= len(ops)``): the actions after ``a_t`` get only the state-free features and
+        the :data:`NOSTATE` marker."""
+        n = len(ops) + 1
+        t = len(states)
+        if not 1 <= t <= n:
+            raise ValueError(f"{t} states for {n} items")
+        out: list[Features] = [{} for _ in range(n)]
+        ctx = FeatureContext(self.task, self.goal, ops, states, self.cache, record)
+        for ex in self.state_free:
+            got = ex.extract(ctx)
+            check_items(ex, got, n)
+            for item, f in zip(out, got, strict=True):
+                item.update(f)
+        if self.stateful:
+            sctx = ctx if t == n else FeatureContext(self.task, self.goal, ops[: t - 1],
+                                                     states, self.cache, record)
+            for ex in self.stateful:
+                got = ex.extract(sctx)
+                check_items(ex, got, t)
+                for item, f in zip(out, got, strict=False):
+                    item.update(f)
+        for item in out[t:]:
+            item[NOSTATE] = 1.0
+        return out
+
+    def plan_items(self, ops: Sequence[Operator], record: Any = None) -> list[Features]:
+        """The items of a plan from the initial state (all actions with states)."""
+        return self.items(ops, self.states(ops), record)
+
+    def suffix(self, ops: Sequence[Operator], end: bool = True) -> list[Features]:
+        """State-free items of ``ops`` (no ``a_0``), e.g. a relaxed plan after the current
+        state; ``end`` marks the last one as the plan's last action."""
+        if not ops:
+            return []
+        ctx = FeatureContext(self.task, self.goal, ops, [], self.cache)
+        out: list[Features] = [{NOSTATE: 1.0} for _ in ops]
+        for ex in self.state_free:
+            got = ex.extract(ctx)
+            check_items(ex, got, len(ops) + 1)
+            for item, f in zip(out, got[1:], strict=True):
+                item.update(f)
+        if not end:
+            for item in out:
+                item.pop("END", None)
+        return out
+
+    def first(self, state: int | None = None) -> Features:
+        """The item of ``a_0`` in ``state`` (default the initial state)."""
+        s = self.task.init if state is None else state
+        return self.items([], [s])[0]
+
+    def step(self, op: Operator, before: int, after: int, last: bool = False) -> Features:
+        """The item of one action from ``before`` to ``after`` (incremental labelling);
+        ``last`` marks it as the plan's last action."""
+        item = self.items([op], [before, after])[1]
+        if not last:
+            item.pop("END", None)
+        return item
+
+
+def featurizer_for(task: Task, goal: int, config: str | Sequence[str] | FeatureConfig = DEFAULT
+                   ) -> Featurizer:
+    """A (cached) :class:`Featurizer` for a task, goal and configuration."""
+    cache = _task_cache(task)
+    key = ("featurizer", goal, str(FeatureConfig.parse(config)))
+    fz = cache.get(key)
+    if fz is None or fz.task is not task:
+        fz = cache[key] = Featurizer(task, goal, config)
+    return fz
+
+
+def _resolve(task: Task, record: Any) -> list[Operator]:
+    ops = []
+    for i, name in enumerate(record.plan, 1):
+        op = task.operator(name)
+        if op is None:
+            raise InputError(f"record {record.id!r}: step {i}: "
+                             f"{task.why_not_applicable(name, task.init)}")
+        ops.append(op)
+    return ops
+
+
+def extract_sequence(record: Any, config: str | Sequence[str] | FeatureConfig = DEFAULT,
+                     task: Task | None = None, goal: int | None = None,
+                     base_dir: str | Path | None = None) -> list[Features]:
+    """The ``N + 1`` items of a record's plan (``a_0`` first).
+
+    ``task``/``goal`` default to :func:`ground_record`'s; an action that is unknown or not
+    applicable raises :class:`InputError` naming the record and step.
+    """
+    if task is None:
+        task, g = ground_record(record, base_dir)
+        goal = g if goal is None else goal
+    elif goal is None:
+        goal = task.goal_from_atoms(record.public_goal) if record.public_goal else task.goal
+    fz = featurizer_for(task, goal, config)
+    ops = _resolve(task, record)
+    try:
+        states = fz.states(ops)
+    except InputError as exc:
+        raise InputError(f"record {record.id!r}: {exc.message}") from None
+    return fz.items(ops, states, record)
+
+
+def extract_suffix(ops: Sequence[Operator], config: str | Sequence[str] | FeatureConfig,
+                   task: Task, goal: int | None = None, end: bool = True) -> list[Features]:
+    """The state-free items of ``ops`` (see :meth:`Featurizer.suffix`)."""
+    return featurizer_for(task, task.goal if goal is None else goal, config).suffix(ops, end)
+
+
+def tail_augmenter(config: str | Sequence[str] | FeatureConfig = DEFAULT, copies: int = 1,
+                   seed: int = 0, base_dir: str | Path | None = None
+                   ) -> Callable[[Any, Sequence[Features], Sequence[Any]],
+                                 Iterator[tuple[list[Features], list[Any]]]]:
+    """The training hook of ``LabelModel.fit(records, augment=...)``: for each record,
+    ``copies`` extra sequences whose last ``k`` actions (``k`` uniform in ``1..N``, seeded by
+    ``seed`` and the record id) carry only the state-free features, with the record's own
+    labels."""
+    cfg = FeatureConfig.parse(config)
+
+    def augment(record: Any, items: Sequence[Features], labels: Sequence[Any]
+                ) -> Iterator[tuple[list[Features], list[Any]]]:
+        n = len(items) - 1
+        if n < 1 or copies < 1:
+            return
+        rng = random.Random(seed * 1_000_003 + zlib.crc32(record.id.encode("utf-8")))
+        task, goal = ground_record(record, base_dir)
+        fz = featurizer_for(task, goal, cfg)
+        ops = _resolve(task, record)
+        free = fz.suffix(ops)
+        for _ in range(copies):
+            k = rng.randint(1, n)
+            yield list(items[: n + 1 - k]) + free[n - k:], list(labels)
+
+    return augment
+
+
+def iter_items(records: Iterable[Any], config: str | Sequence[str] | FeatureConfig = DEFAULT,
+               base_dir: str | Path | None = None) -> Iterator[list[Features]]:
+    """:func:`extract_sequence` of each record."""
+    for r in records:
+        yield extract_sequence(r, config, base_dir=base_dir)

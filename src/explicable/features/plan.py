@@ -1,0 +1,62 @@
+"""The paper's plan features (spec section 4).
+
+* :class:`ActionFeatures` (``plan.action``, state-free): the action's name, each argument
+  with its position, and each name+argument combination; ``a_0`` gets ``START``; the last
+  action of a sequence gets ``END``.
+* :class:`StateFeatures` (``plan.state``, needs a state): the fluent atoms true in the state
+  after ``a_0 … a_i`` (for ``a_0``, the initial state).
+"""
+
+from __future__ import annotations
+
+from explicable.features.base import FeatureContext, Features
+
+
+class ActionFeatures:
+    """``a=navigate``, ``a0=l1``, ``a.0=navigate:l1``, …; ``START`` for ``a_0``."""
+
+    name = "plan.action"
+    needs_state = False
+
+    def __init__(self) -> None:
+        self._memo: dict[str, Features] = {}
+
+    def describe(self, op_name: str) -> Features:
+        """The features of one ground action (memoised by name)."""
+        f = self._memo.get(op_name)
+        if f is None:
+            parts = op_name[1:-1].split()
+            schema, args = parts[0], parts[1:]
+            f = {"a=" + schema: 1.0}
+            for k, arg in enumerate(args):
+                f[f"a{k}={arg}"] = 1.0
+                f[f"a.{k}={schema}:{arg}"] = 1.0
+            if len(self._memo) < 100_000:
+                self._memo[op_name] = f
+        return f
+
+    def extract(self, context: FeatureContext) -> list[Features]:
+        items: list[Features] = [{"START": 1.0}]
+        for op in context.ops:
+            items.append(dict(self.describe(op.name)))
+        if context.ops:
+            items[-1]["END"] = 1.0
+        return items
+
+
+class StateFeatures:
+    """``s=(at l1)``, … -- the atoms true after the action."""
+
+    name = "plan.state"
+    needs_state = True
+
+    def extract(self, context: FeatureContext) -> list[Features]:
+        atom_bits = context.cache.get("plan.state:atoms")
+        if atom_bits is None:
+            task = context.task
+            atom_bits = [(bit, "s=" + name) for bit, name in task._atom_bits]
+            context.cache["plan.state:atoms"] = atom_bits
+        items: list[Features] = []
+        for state in context.states:
+            items.append({name: 1.0 for bit, name in atom_bits if state & bit})
+        return items

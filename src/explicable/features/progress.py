@@ -1,0 +1,229 @@
+"""Progress features (this project's own, spec section 4): how an action changes relaxed
+distances to the public goal, in the human's view (every action costs 1).
+
+Everything here is domain-independent; it needs only the grounded task and the public goal.
+For each state ``s`` (cached, keyed by the facts relevant to the goal) one unit-cost relaxed
+planning graph (:mod:`explicable.features.layers`) gives
+
+* ``h^FF`` (the relaxed plan's length) and ``h^max`` of the public goal;
+* per *goal group* (the goal atoms of one predicate, e.g. all ``stored`` atoms) the distance
+  to the group's nearest open atom;
+* the *targets*: the non-transport operators that add a fact the relaxed plan still needs
+  (a *transport* operator is one whose whole precondition is on one variable that it changes,
+  e.g. ``navigate``: it moves something along a graph and serves no goal by itself), each
+  with its distance (the layer at which it becomes applicable).
+
+Per action ``a_i`` (state ``s = s_{i-1}`` to ``s' = s_i``) the features are the signs of the
+changes of ``h^FF``, ``h^max`` and of each group's distance (``ff=dec``, ``g:stored=inc``, …),
+the goal atoms achieved or destroyed, the closest group and the closest targets' action names
+before and after (``near0=``, ``near1=``), the nearest target the action *approaches* (whose
+distance drops; ``appr=load``) and whether it is the nearest target overall, and the closest
+targets once the approached one is done (``aim=``: ``s`` with the target's precondition
+forced, then the target applied) -- the relaxed counterpart of "what comes next". A few
+conjunctions of these let the linear CRF express "progress *and* towards what".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from explicable.features.base import FeatureContext, Features
+from explicable.features.layers import UNREACHED, RelaxedLayers, _Index
+from explicable.model.task import Task, iter_bits
+
+_MAX_CACHE = 200_000
+
+
+@dataclass(frozen=True, slots=True)
+class Summary:
+    """The progress facts of one state."""
+
+    hff: int            # UNREACHED when the goal is relaxed-unreachable
+    hmax: int
+    open_goals: int     # bit set
+    group_dist: dict[str, int]
+    near: str           # "+".join(sorted schemas of the closest targets), or "none"
+    near_d: int
+    op_layer: list[int]
+    targets: tuple[tuple[int, int], ...]   # (operator index, distance)
+
+
+class _GoalModel:
+    """Per (task, public goal) precomputation."""
+
+    def __init__(self, task: Task, goal: int, index: _Index):
+        self.task = task
+        self.goal = goal
+        self.layers = RelaxedLayers(task, goal, index)
+        self.relevant = self.layers.relevant
+        self.schemas = [op.schema for op in task.operators]
+        fv = task.fact_var
+        self.transport = []
+        for op in task.operators:
+            pre_vars = {fv[f] for f in op.pre_facts}
+            add_vars = {fv[f] for f in op.add_facts}
+            self.transport.append(len(pre_vars) == 1 and pre_vars <= add_vars)
+        self.targets = tuple(a for a in self.layers.actions
+                             if a < len(task.operators) and not self.transport[a])
+        self.target_adds = {a: sum(1 << f for f in task.operators[a].add_facts)
+                            for a in self.targets}
+        self.group_of: dict[int, str] = {}
+        for f in iter_bits(goal):
+            name = task.facts[f]
+            self.group_of[f] = name[1:].split(" ", 1)[0].rstrip(")")
+        self.groups = sorted(set(self.group_of.values()))
+        self.cache: dict[int, Summary] = {}
+
+    def summary(self, state: int) -> Summary:
+        key = state & self.relevant
+        s = self.cache.get(key)
+        if s is not None:
+            return s
+        ex = self.layers.explore(state)
+        fl, ol = ex.fact_layer, ex.op_layer
+        open_goals = self.goal & ~state
+        gd: dict[str, int] = {}
+        hmax = 0
+        for f in iter_bits(open_goals):
+            g = self.group_of[f]
+            d = fl[f]
+            hmax = max(hmax, d)
+            if d < gd.get(g, UNREACHED + 1):
+                gd[g] = d
+        needed = ex.needed
+        targets = []
+        best = UNREACHED
+        names: set[str] = set()
+        for a in self.targets:
+            d = ol[a]
+            if d >= UNREACHED or not self.target_adds[a] & needed:
+                continue
+            targets.append((a, d))
+            if d < best:
+                best, names = d, {self.schemas[a]}
+            elif d == best:
+                names.add(self.schemas[a])
+        s = Summary(len(ex.plan) if ex.plan is not None else UNREACHED, hmax, open_goals, gd,
+                    "+".join(sorted(names)) or "none", best, ol, tuple(targets))
+        if len(self.cache) > _MAX_CACHE:
+            self.cache.clear()
+        self.cache[key] = s
+        return s
+
+    def after_target(self, state: int, a: int) -> int:
+        """``state`` with operator ``a``'s precondition forced, then ``a`` applied."""
+        task = self.task
+        op = task.operators[a]
+        for p in op.pre_facts:
+            state = (state & ~task.var_masks[task.fact_var[p]]) | (1 << p)
+        return task.apply(state, op)
+
+
+def _sign(d: int) -> str:
+    return "dec" if d < 0 else ("inc" if d > 0 else "same")
+
+
+def _closest_groups(gd: dict[str, int]) -> str:
+    if not gd:
+        return "none"
+    m = min(gd.values())
+    if m >= UNREACHED:
+        return "unreachable"
+    return "+".join(sorted(g for g, d in gd.items() if d == m))
+
+
+def _bucket(d: int) -> str:
+    if d >= UNREACHED:
+        return "inf"
+    return str(d) if d < 4 else "4+"
+
+
+class ProgressFeatures:
+    """The ``progress`` extractor (see the module docstring); needs states."""
+
+    name = "progress"
+    needs_state = True
+
+    def _model(self, context: FeatureContext) -> _GoalModel:
+        key = ("progress", context.goal)
+        gm = context.cache.get(key)
+        if gm is None:
+            index = context.cache.get("progress:index")
+            if index is None:
+                index = context.cache["progress:index"] = _Index(context.task)
+            gm = context.cache[key] = _GoalModel(context.task, context.goal, index)
+        return gm
+
+    def extract(self, context: FeatureContext) -> list[Features]:
+        gm = self._model(context)
+        states = context.states
+        sums = [gm.summary(s) for s in states]
+        first = sums[0]
+        items: list[Features] = [{"near1=" + first.near: 1.0, "nd1=" + _bucket(first.near_d): 1.0,
+                                  "cg1=" + _closest_groups(first.group_dist): 1.0}]
+        schemas = gm.schemas
+        for i in range(1, len(states)):
+            op = context.ops[i - 1]
+            b, a = sums[i - 1], sums[i]
+            f: Features = {}
+            if b.hff >= UNREACHED or a.hff >= UNREACHED:
+                ff = "inf"
+            else:
+                ff = _sign(a.hff - b.hff)
+                f["ffd=" + str(max(-3, min(3, a.hff - b.hff)))] = 1.0
+            f["ff=" + ff] = 1.0
+            f["hmax=" + _sign(a.hmax - b.hmax)] = 1.0
+            achieved = b.open_goals & ~a.open_goals
+            destroyed = a.open_goals & ~b.open_goals
+            for g in iter_bits(achieved):
+                f["ach:" + gm.group_of[g]] = 1.0
+            for g in iter_bits(destroyed):
+                f["del:" + gm.group_of[g]] = 1.0
+            for g, d in b.group_dist.items():
+                if g not in a.group_dist:
+                    f[f"g:{g}=done"] = 1.0
+                else:
+                    f[f"g:{g}={_sign(a.group_dist[g] - d)}"] = 1.0
+            f["cg0=" + _closest_groups(b.group_dist)] = 1.0
+            f["cg1=" + _closest_groups(a.group_dist)] = 1.0
+            f["near0=" + b.near] = 1.0
+            f["near1=" + a.near] = 1.0
+            f["nd1=" + _bucket(a.near_d)] = 1.0
+            # targets approached by this action (distance drops), the nearest of them
+            own = op.schema
+            best = UNREACHED
+            aimed: list[int] = []
+            n_closer = n_farther = 0
+            for t, d in b.targets:
+                if schemas[t] == own and not gm.transport[op.index]:
+                    continue
+                d2 = a.op_layer[t]
+                if d2 < d:
+                    n_closer += 1
+                    if d < best:
+                        best, aimed = d, [t]
+                    elif d == best:
+                        aimed.append(t)
+                elif d2 > d:
+                    n_farther += 1
+            appr = "+".join(sorted({schemas[t] for t in aimed})) or "none"
+            f["appr=" + appr] = 1.0
+            nearest = "yes" if aimed and best == b.near_d else "no"
+            f["apprN=" + nearest] = 1.0
+            if n_closer == 0 and n_farther:
+                f["retreat"] = 1.0
+            if gm.transport[op.index]:
+                outs = set()
+                for t in aimed:
+                    outs.add(gm.summary(gm.after_target(states[i - 1], t)).near)
+                aim = outs.pop() if len(outs) == 1 else ("mixed" if outs else "none")
+            else:
+                aim = a.near
+            f["aim=" + aim] = 1.0
+            f[f"x:ff={ff}|appr={appr}|n={nearest}"] = 1.0
+            f[f"x:a={own}|appr={appr}|n={nearest}"] = 1.0
+            f[f"x:a={own}|ff={ff}"] = 1.0
+            f[f"x:appr={appr}|aim={aim}"] = 1.0
+            f[f"x:a={own}|near1={a.near}"] = 1.0
+            items.append(f)
+        return items
