@@ -209,12 +209,17 @@ class Task:
             goal |= 1 << f
         return goal
 
-    def replace(self, *, init: int | None = None, goal: int | None = None) -> Task:
-        """This task with another initial state or goal (same facts and operators)."""
+    def replace(self, *, init: int | None = None, goal: int | None = None,
+                operators: Sequence[Operator] | None = None) -> Task:
+        """This task with another initial state, goal or operators (same facts; operators
+        given here must keep their indices)."""
         t = Task(self.name, self.facts, self.fact_var, self.var_masks, self.derived_vars,
-                 self.operators, self.axioms, self.init if init is None else init,
+                 self.operators if operators is None else tuple(operators), self.axioms,
+                 self.init if init is None else init,
                  self.goal if goal is None else goal, self.static_atoms, self.uses_costs)
         t.schemas, t.objects = self.schemas, self.objects
+        # derived facts restart from this task's default values, not from the new init's
+        t._derived_default = self._derived_default
         return t
 
     def why_not_applicable(self, name: str, state: int) -> str:
