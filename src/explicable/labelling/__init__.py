@@ -1,1 +1,1 @@
-"""labelling."""
+"""The web labelling app: storage (SQLite), study logic, states and drawings, server."""

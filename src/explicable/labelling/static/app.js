@@ -226,7 +226,7 @@ function render(v) {
   $("step-title").textContent = a0
     ? `Plan ${v.plan.index + 1} (${v.plan.id}): the start`
     : `Plan ${v.plan.index + 1} (${v.plan.id}): step ${v.step} of ${v.plan.n}`;
-  $("before-fig").hidden = a0;
+  $("before-fig").hidden = a0 || !v.before || !v.before.atoms;
   drawState($("before"), v.before);
   $("after-caption").textContent = a0 ? "The start" : "After the new action";
   drawState($("after"), v.after);
