@@ -53,6 +53,7 @@ __all__ = [
 register_extractor("plan.action", ActionFeatures, "plan")
 register_extractor("plan.state", StateFeatures, "plan")
 register_extractor("progress", ProgressFeatures, "progress")
+register_extractor("progress.relaxed", lambda: ProgressFeatures(exact=False))
 
 #: the feature every state-free item carries (a relaxed-plan suffix action)
 NOSTATE = "nostate"

@@ -25,13 +25,17 @@ conjunctions of these let the linear CRF express "progress *and* towards what".
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 from explicable.features.base import FeatureContext, Features
+from explicable.features.exact import UNSOLVABLE, ExactDistances
 from explicable.features.layers import UNREACHED, RelaxedLayers, _Index
 from explicable.model.task import Task, iter_bits
 
 _MAX_CACHE = 200_000
+#: goal models kept per task (rover scenarios of one grid share one task cache)
+_MAX_GOALS = 64
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,6 +77,7 @@ class _GoalModel:
             self.group_of[f] = name[1:].split(" ", 1)[0].rstrip(")")
         self.groups = sorted(set(self.group_of.values()))
         self.cache: dict[int, Summary] = {}
+        self.exact: ExactDistances | None = None
 
     def summary(self, state: int) -> Summary:
         key = state & self.relevant
@@ -138,26 +143,52 @@ def _bucket(d: int) -> str:
     return str(d) if d < 4 else "4+"
 
 
+def goal_model(context: FeatureContext) -> _GoalModel:
+    """The (cached) per-goal precomputation of a context's task and public goal."""
+    models = context.cache.get("progress:goals")
+    if models is None:
+        models = context.cache["progress:goals"] = OrderedDict()
+    gm = models.get(context.goal)
+    if gm is None:
+        index = context.cache.get("progress:index")
+        if index is None:
+            index = context.cache["progress:index"] = _Index(context.task)
+        gm = _GoalModel(context.task, context.goal, index)
+        models[context.goal] = gm
+        if len(models) > _MAX_GOALS:
+            models.popitem(last=False)
+    else:
+        models.move_to_end(context.goal)
+    return gm
+
+
 class ProgressFeatures:
-    """The ``progress`` extractor (see the module docstring); needs states."""
+    """The ``progress`` extractor (see the module docstring); needs states.
+
+    ``exact=True`` (the registered ``progress``) adds the sign of the change of the exact
+    unit-cost distance ``h*`` (:mod:`explicable.features.exact`) where the task is small
+    enough; ``progress.relaxed`` is the same without it.
+    """
 
     name = "progress"
     needs_state = True
 
-    def _model(self, context: FeatureContext) -> _GoalModel:
-        key = ("progress", context.goal)
-        gm = context.cache.get(key)
-        if gm is None:
-            index = context.cache.get("progress:index")
-            if index is None:
-                index = context.cache["progress:index"] = _Index(context.task)
-            gm = context.cache[key] = _GoalModel(context.task, context.goal, index)
-        return gm
+    def __init__(self, exact: bool = True, max_states: int = 200_000):
+        self.exact = exact
+        self.max_states = max_states
+        if not exact:
+            self.name = "progress.relaxed"
 
     def extract(self, context: FeatureContext) -> list[Features]:
-        gm = self._model(context)
+        gm = goal_model(context)
         states = context.states
         sums = [gm.summary(s) for s in states]
+        hstar: list[int | None] = [None] * len(states)
+        if self.exact:
+            if gm.exact is None:
+                gm.exact = ExactDistances(context.task, context.goal, gm.layers,
+                                          self.max_states)
+            hstar = [gm.exact(s) for s in states]
         first = sums[0]
         items: list[Features] = [{"near1=" + first.near: 1.0, "nd1=" + _bucket(first.near_d): 1.0,
                                   "cg1=" + _closest_groups(first.group_dist): 1.0}]
@@ -172,6 +203,11 @@ class ProgressFeatures:
                 ff = _sign(a.hff - b.hff)
                 f["ffd=" + str(max(-3, min(3, a.hff - b.hff)))] = 1.0
             f["ff=" + ff] = 1.0
+            hs = None
+            if hstar[i] is not None and hstar[i - 1] is not None:
+                hb, ha = hstar[i - 1], hstar[i]
+                hs = "inf" if max(hb, ha) >= UNSOLVABLE else _sign(ha - hb)
+                f["h*=" + hs] = 1.0
             f["hmax=" + _sign(a.hmax - b.hmax)] = 1.0
             achieved = b.open_goals & ~a.open_goals
             destroyed = a.open_goals & ~b.open_goals
@@ -221,6 +257,10 @@ class ProgressFeatures:
                 aim = a.near
             f["aim=" + aim] = 1.0
             f[f"x:ff={ff}|appr={appr}|n={nearest}"] = 1.0
+            if hs is not None:
+                f[f"x:h*={hs}|appr={appr}|n={nearest}"] = 1.0
+                f[f"x:h*={hs}|a={own}"] = 1.0
+                f[f"x:h*={hs}|appr={appr}|aim={aim}"] = 1.0
             f[f"x:a={own}|appr={appr}|n={nearest}"] = 1.0
             f[f"x:a={own}|ff={ff}"] = 1.0
             f[f"x:appr={appr}|aim={aim}"] = 1.0
