@@ -1,16 +1,56 @@
-"""`explicable score` (not yet implemented)."""
+"""`explicable score MODEL DATA [--json]`: label each plan with the model; θ̂ and β̂."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 
 from explicable.errors import InputError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("score", help="(not yet implemented)")
+    p = sub.add_parser("score", help="label plans with a trained model; predicted θ and β",
+                       description="Label each record's plan with MODEL and print the "
+                                   "predicted θ and β (and the record's own, when labelled).")
+    p.add_argument("model", metavar="MODEL", help="model file written by 'explicable train'")
+    p.add_argument("data", metavar="DATA", help="dataset (JSON Lines)")
+    p.add_argument("--json", action="store_true",
+                   help='one JSON object per record: {"id", "predicted", "theta", "beta", '
+                        '"theta_true", "beta_true"}')
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    raise InputError("'score' is not implemented yet")
+    from explicable.commands.train import blame, load_records
+    from explicable.crf import LabelModel
+    from explicable.measures import beta, theta
+
+    model = LabelModel.load(args.model)
+    records, lines = load_records(args.data)
+    out = sys.stdout
+    rows = []
+    for r in records:
+        try:
+            model.check_tasks(r)
+            pred = model.predict(r)
+        except InputError as exc:
+            raise blame(exc, args.data, lines) from None
+        row = {"id": r.id, "predicted": [p.to_json() for p in pred],
+               "theta": theta(pred), "beta": beta(pred)}
+        if r.labels is not None:
+            row["theta_true"] = theta(r.labels)
+            row["beta_true"] = beta(r.labels)
+        if args.json:
+            out.write(json.dumps(row) + "\n")
+        else:
+            rows.append(row)
+    if not args.json:
+        width = max([len("id")] + [len(r["id"]) for r in rows])
+        out.write(f"{'id':<{width}}  theta   beta    theta*  beta*\n")
+        for row in rows:
+            tt = f"{row['theta_true']:.4f}" if "theta_true" in row else "  -   "
+            bt = f"{row['beta_true']:.4f}" if "beta_true" in row else "  -   "
+            out.write(f"{row['id']:<{width}}  {row['theta']:.4f}  {row['beta']:.4f}  "
+                      f"{tt}  {bt}\n")
+    return 0

@@ -1,0 +1,107 @@
+"""Plan selection among candidates for one problem (spec section 6).
+
+* :func:`expd_select` -- EXPD-SELECT: the candidate with the highest *predicted* ``θ``
+  (or ``β``) under a learned :class:`~explicable.crf.LabelModel`;
+* :func:`rand_select` -- RAND-SELECT: uniformly at random (seeded);
+* :func:`oracle_select` -- ORACLE-SELECT (this project's upper bound): the highest
+  *ground-truth* measure of the candidates' own labels.
+
+Ties go to the earliest candidate. :func:`group_by_problem` splits a dataset into the
+candidate sets of its problems.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from explicable.errors import InputError
+from explicable.labels import Record
+from explicable.measures import beta, theta
+
+MEASURES: dict[str, Callable[[Sequence[Any]], float]] = {"theta": theta, "beta": beta}
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The selected candidate: its index in the candidate list, the record and the value of
+    the measure it was chosen by (None for RAND-SELECT)."""
+
+    index: int
+    record: Record
+    value: float | None
+
+
+def _measure_index(by: str) -> int:
+    if by not in MEASURES:
+        raise InputError(f"unknown measure {by!r} (theta or beta)")
+    return 0 if by == "theta" else 1
+
+
+def _argmax(values: Sequence[float]) -> int:
+    return max(range(len(values)), key=lambda i: (values[i], -i))
+
+
+def _check(candidates: Sequence[Record]) -> None:
+    if not candidates:
+        raise InputError("no candidate plans to select from")
+
+
+def expd_select(model: Any, candidates: Sequence[Record], by: str = "theta") -> Choice:
+    """EXPD-SELECT: the candidate whose predicted ``θ̂`` (``by="theta"``) or ``β̂`` is highest."""
+    _check(candidates)
+    k = _measure_index(by)
+    values = [float(model.predict_measures(r)[k]) for r in candidates]
+    i = _argmax(values)
+    return Choice(i, candidates[i], values[i])
+
+
+def rand_select(candidates: Sequence[Record], seed: int = 0) -> Choice:
+    """RAND-SELECT: one candidate uniformly at random (same seed, same choice)."""
+    _check(candidates)
+    i = random.Random(seed).randrange(len(candidates))
+    return Choice(i, candidates[i], None)
+
+
+def oracle_select(candidates: Sequence[Record], by: str = "theta") -> Choice:
+    """ORACLE-SELECT: the candidate whose own (ground-truth) labels score highest."""
+    _check(candidates)
+    _measure_index(by)
+    fn = MEASURES[by]
+    values = []
+    for r in candidates:
+        if r.labels is None:
+            raise InputError(f"record {r.id!r} has no labels; ORACLE-SELECT needs them")
+        values.append(float(fn(r.labels)))
+    i = _argmax(values)
+    return Choice(i, candidates[i], values[i])
+
+
+def _public_key(r: Record) -> tuple:
+    scenario = dict(r.scenario or {})
+    scenario.pop("hidden", None)
+    return (r.domain, tuple(sorted(r.public_goal)), repr(sorted(scenario.items())))
+
+
+#: how :func:`group_by_problem` groups records
+GROUPINGS = ("problem", "public-goal", "all")
+
+
+def group_by_problem(records: Sequence[Record], by: str = "problem"
+                     ) -> list[tuple[str, list[Record]]]:
+    """The candidate sets of a dataset, in order of first appearance, each named by its
+    first record's id: ``by="problem"`` groups records with the same domain and problem
+    text; ``"public-goal"`` those with the same domain, public goal and scenario apart from
+    its hidden goals (the candidates of E2, which differ in ``G'``); ``"all"`` puts every
+    record in one group."""
+    if by not in GROUPINGS:
+        raise InputError(f"unknown grouping {by!r} ({', '.join(GROUPINGS)})")
+    if by == "all":
+        return [(records[0].id, list(records))] if records else []
+    groups: dict[tuple, list[Record]] = {}
+    for r in records:
+        key = (r.domain, r.problem) if by == "problem" else _public_key(r)
+        groups.setdefault(key, []).append(r)
+    return [(members[0].id, members) for members in groups.values()]
