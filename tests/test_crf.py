@@ -311,6 +311,20 @@ def test_incremental_equals_tagger_and_measures_for_a_trained_model(trained):
         assert dec.prefix(x[:cut]).finish(x[cut:]) == want
 
 
+def test_prescored_items_give_the_same_result():
+    rng = np.random.default_rng(8)
+    dec = random_decoder(rng, all_keys())
+    prng = random.Random(8)
+    for _ in range(50):
+        items = [{f"f{prng.randrange(30)}": 1.0} for _ in range(prng.randint(2, 15))]
+        cut = prng.randint(1, len(items) - 1)
+        state = dec.prefix(items[:cut])
+        want = state.extend(items[cut]).finish(items[cut + 1:])
+        rows = dec.state_scores(items[cut:])
+        assert state.extend_scores(rows[0]).finish_scores(rows[1:]) == want
+        assert want == measures_of(dec.decode(items))
+
+
 def test_prefix_states_are_immutable_and_shareable():
     rng = np.random.default_rng(4)
     keys = all_keys()
@@ -378,7 +392,7 @@ def test_label_model_learns_the_labelling_scheme(model):
         assert model.predict(r) == r.labels
         assert model.predict_measures(r) == (theta(r.labels), beta(r.labels))
     assert model.cv_result is not None
-    assert len(model.cv_result.scores) == 5
+    assert len(model.cv_result.scores) == 4
     assert model.cv_result.c1 == model.crf.c1 and model.cv_result.c2 == model.crf.c2
     assert set(model.labels) == {lp.key() for lp in RULE.values()} | {"START/COLLECT"}
     assert model.tasks == tuple(sorted(TASKS))
@@ -416,8 +430,11 @@ def test_fixed_hyperparameters_skip_cross_validation(records):
     assert m.cv_result is None and (m.crf.c1, m.crf.c2) == (0.3, 0.02)
     m = LabelModel(featurizer=toy_featurizer, cv=False).fit(records[:10])
     assert m.cv_result is None and (m.crf.c1, m.crf.c2) == (0.05, 0.01)
+    m = LabelModel(featurizer=toy_featurizer, c2=0.01, seed=2).fit(records[:12])
+    assert m.cv_result is not None and len(m.cv_result.scores) == 3
+    assert all(b == 0.01 for _, b, _ in m.cv_result.scores)
     m = LabelModel(featurizer=toy_featurizer, c1=0.0, seed=2).fit(records[:12])
-    assert m.cv_result is not None and all(a == 0.0 for a, _, _ in m.cv_result.scores)
+    assert m.cv_result is None and (m.crf.c1, m.crf.c2) == (0.0, 0.01)
 
 
 def test_tasks_mismatch_is_an_input_error(model):

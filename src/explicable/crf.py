@@ -37,6 +37,7 @@ from explicable.crf_decode import Item, ModelFormatError, ViterbiDecoder
 from explicable.errors import InputError
 from explicable.fileio import atomic_write_text
 from explicable.labels import LabelPair, Record
+from explicable.measures import beta, theta
 
 #: ``{"format": FORMAT, "version": VERSION, ...}`` identifies a model file
 FORMAT = "explicable-crf-model"
@@ -48,8 +49,13 @@ DEFAULT_C2 = 0.01
 
 #: the default ``(c1, c2)`` grid of :func:`cross_validate`
 DEFAULT_GRID: tuple[tuple[float, float], ...] = (
-    (0.0, 0.01), (0.0, 0.1), (0.05, 0.01), (0.2, 0.01), (0.2, 0.1),
+    (0.0, 0.01), (0.05, 0.01), (0.2, 0.01), (0.05, 0.1),
 )
+
+#: L-BFGS iterations of the final model and of each cross-validation fit (CRFsuite also
+#: stops earlier when the objective improves by less than ``delta`` over 10 iterations)
+MAX_ITERATIONS = 100
+CV_MAX_ITERATIONS = 50
 
 #: a featurizer turns a record into its items ``F_0 … F_N`` (one per label pair)
 Featurizer = Callable[[Record], Sequence[Item]]
@@ -80,7 +86,7 @@ class SequenceCRF:
     """
 
     def __init__(self, c1: float = DEFAULT_C1, c2: float = DEFAULT_C2,
-                 max_iterations: int = 150, possible_transitions: bool = True,
+                 max_iterations: int = MAX_ITERATIONS, possible_transitions: bool = True,
                  possible_states: bool = False, epsilon: float = 1e-5):
         if c1 < 0 or c2 < 0:
             raise ValueError("c1 and c2 must be >= 0")
@@ -131,7 +137,7 @@ class SequenceCRF:
     def _set_model(self, data: bytes) -> None:
         decoder = ViterbiDecoder.from_model_bytes(data)   # checks the bytes first
         tagger = pycrfsuite.Tagger()
-        tagger.open_inmemory(data)
+        tagger.open_inmemory(data)   # CRFsuite may read ``data`` in place: keep it alive
         self._model, self._tagger, self._decoder = data, tagger, decoder
 
     def _require(self) -> None:
@@ -214,7 +220,7 @@ def _fold_score(xseqs: Sequence[Sequence[Item]], yseqs: Sequence[Sequence[str]],
 def cross_validate(xseqs: Sequence[Sequence[Item]], yseqs: Sequence[Sequence[str]],
                    groups: Sequence[int] | None = None,
                    grid: Sequence[tuple[float, float]] = DEFAULT_GRID, k: int = 3,
-                   seed: int = 0, n_jobs: int = 1, max_sequences: int | None = 600,
+                   seed: int = 0, n_jobs: int = 1, max_sequences: int | None = 400,
                    **params: Any) -> CVResult:
     """Choose ``(c1, c2)`` from ``grid`` by ``k``-fold cross-validation.
 
@@ -224,8 +230,10 @@ def cross_validate(xseqs: Sequence[Sequence[Item]], yseqs: Sequence[Sequence[str
     before that and CV costs ``len(grid) · k`` trainings). The score is the pooled exact
     label accuracy on the held-out sequences; ties go to the earlier grid point.
     ``n_jobs > 1`` trains the folds in parallel with joblib (default serial). ``params``
-    go to :class:`SequenceCRF` (e.g. ``max_iterations``).
+    go to :class:`SequenceCRF` (default ``max_iterations=CV_MAX_ITERATIONS``: the grid is
+    ranked on shorter fits than the final model's).
     """
+    params.setdefault("max_iterations", CV_MAX_ITERATIONS)
     if not grid:
         raise ValueError("empty hyper-parameter grid")
     if groups is None:
@@ -307,7 +315,8 @@ class LabelModel:
     def __init__(self, features: str | Sequence[str] = "plan,progress",
                  c1: float | None = None, c2: float | None = None, cv: bool = True,
                  seed: int = 0, folds: int = 3, grid: Sequence[tuple[float, float]] = DEFAULT_GRID,
-                 max_iterations: int = 150, n_jobs: int = 1,
+                 max_iterations: int = MAX_ITERATIONS, cv_max_iterations: int = CV_MAX_ITERATIONS,
+                 n_jobs: int = 1,
                  featurizer: Featurizer | None = None):
         for name, v in (("c1", c1), ("c2", c2)):
             if v is not None and (not isinstance(v, int | float) or v < 0):
@@ -319,6 +328,7 @@ class LabelModel:
         self.folds = int(folds)
         self.grid = tuple((float(a), float(b)) for a, b in grid)
         self.max_iterations = int(max_iterations)
+        self.cv_max_iterations = int(cv_max_iterations)
         self.n_jobs = int(n_jobs)
         self.custom_featurizer = featurizer is not None
         self.featurizer: Featurizer = featurizer or _default_featurizer(self.features)
@@ -383,7 +393,7 @@ class LabelModel:
             if self.cv and len(grid) > 1 and len(records) >= max(self.folds, 2):
                 self.cv_result = cross_validate(
                     xseqs, yseqs, groups, grid=grid, k=self.folds, seed=self.seed,
-                    n_jobs=self.n_jobs, max_iterations=self.max_iterations)
+                    n_jobs=self.n_jobs, max_iterations=self.cv_max_iterations)
                 c1, c2 = self.cv_result.c1, self.cv_result.c2
             else:
                 c1 = DEFAULT_C1 if c1 is None else c1
@@ -424,8 +434,9 @@ class LabelModel:
         return self._items(record, len(record.plan) + 1)
 
     def predict_items(self, items: Sequence[Item]) -> list[LabelPair]:
-        """The label pairs of an item sequence."""
-        return [LabelPair.from_key(k) for k in self.decoder.decode(items)]
+        """The label pairs of an item sequence (CRFsuite's tagger; the numpy
+        :attr:`decoder` gives the same labels)."""
+        return [LabelPair.from_key(k) for k in self._require().tag(items)]
 
     def predict(self, record: Record) -> list[LabelPair]:
         """The predicted label pairs of a plan: ``N + 1`` pairs, the first for ``a_0``."""
@@ -433,7 +444,8 @@ class LabelModel:
 
     def predict_measures(self, record: Record) -> tuple[float, float]:
         """``(θ̂, β̂)``: θ and β of the predicted labels."""
-        return self.decoder.measures(self.featurize(record))
+        labels = self.predict(record)
+        return theta(labels), beta(labels)
 
     # -- persistence ----------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:

@@ -42,6 +42,7 @@ import struct
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from itertools import chain, repeat
 from typing import Any
 
 import numpy as np
@@ -54,6 +55,7 @@ _CHUNK = struct.Struct("<4sII")
 _CQDB = struct.Struct("<4sIIIII")
 _FEATURE = np.dtype([("type", "<u4"), ("src", "<u4"), ("dst", "<u4"), ("weight", "<f8")])
 _FT_STATE, _FT_TRANS = 0, 1
+_NUMERIC = frozenset((float, int, bool))
 
 
 class ModelFormatError(ValueError):
@@ -206,13 +208,18 @@ class PrefixState:
 
     def extend(self, item: Item) -> PrefixState:
         """The state after one more item (``O(L²)``, independent of the prefix length)."""
+        return self.extend_scores(self.decoder.state_scores([item])[0])
+
+    def extend_scores(self, scores: np.ndarray) -> PrefixState:
+        """:meth:`extend` with the item's label scores already computed (a row of
+        :meth:`ViterbiDecoder.state_scores`; planners can cache those of state-free
+        items)."""
         d = self.decoder
         lab = d.structure
-        scores = d.state_scores([item])[0]
-        s = self.delta[:, None] + d.trans
-        p = s.argmax(0)
+        s = d.trans_t + self.delta          # s[to, from]
+        p = s.argmax(1)
         ar = d.arange
-        delta = s[p, ar] + scores
+        delta = s[ar, p] + scores
         theta_count = self.theta_count[p] + lab.cur_nonempty
         fixed = self.fixed[p]
         cond = self.cond[p]
@@ -236,21 +243,20 @@ class PrefixState:
             state = state.extend(item)
         return state
 
-    def _suffix_path(self, suffix: Sequence[Item]) -> tuple[int, list[int]]:
+    def _suffix_path(self, scores: np.ndarray) -> tuple[int, list[int]]:
         """The label of the prefix's last item and the suffix's labels in the Viterbi
-        decoding of ``prefix + suffix``."""
+        decoding of ``prefix + suffix`` (``scores``: the suffix's state scores)."""
         d = self.decoder
-        if not suffix:
+        if len(scores) == 0:
             return int(self.delta.argmax()), []
-        scores = d.state_scores(suffix)
         delta = self.delta
         backs = []
-        trans, ar = d.trans, d.arange
+        trans_t, ar = d.trans_t, d.arange
         for row in scores:
-            s = delta[:, None] + trans
-            p = s.argmax(0)
+            s = trans_t + delta
+            p = s.argmax(1)
             backs.append(p)
-            delta = s[p, ar] + row
+            delta = s[ar, p] + row
         y = int(delta.argmax())
         path = [y]
         for p in reversed(backs[1:]):
@@ -262,13 +268,19 @@ class PrefixState:
     def finish(self, suffix: Sequence[Item] = ()) -> tuple[float, float]:
         """``(θ̂, β̂)`` of the Viterbi labelling of ``prefix + suffix``, in
         ``O(len(suffix))``."""
-        last, path = self._suffix_path(list(suffix))
+        return self.finish_scores(self.decoder.state_scores(list(suffix)))
+
+    def finish_scores(self, scores: np.ndarray) -> tuple[float, float]:
+        """:meth:`finish` with the suffix's label scores already computed (an
+        ``(m, L)`` array, e.g. rows of :meth:`ViterbiDecoder.state_scores` stacked)."""
+        rows = np.asarray(scores, dtype=float).reshape(-1, self.decoder.n_labels)
+        last, path = self._suffix_path(rows)
         return self.decoder._finish(self, last, path)
 
     def labels(self, suffix: Sequence[Item] = ()) -> list[str]:
         """The full Viterbi labelling of ``prefix + suffix`` (``O(total length)``; for
         checks and display, not for search)."""
-        last, path = self._suffix_path(list(suffix))
+        last, path = self._suffix_path(self.decoder.state_scores(list(suffix)))
         idx = [last]
         state: PrefixState = self
         y = last
@@ -293,9 +305,10 @@ class ViterbiDecoder:
         self.trans = weights.trans
         self.n_labels = len(self.labels)
         self.arange = np.arange(self.n_labels)
+        self.trans_t = np.ascontiguousarray(self.trans.T)   # [to, from]
         self._zero_row = len(self.state)
         self._state_ext = np.vstack([self.state, np.zeros((1, self.n_labels))])
-        _readonly(self.state, self.trans, self.arange, self._state_ext)
+        _readonly(self.state, self.trans, self.trans_t, self.arange, self._state_ext)
 
     @cached_property
     def structure(self) -> LabelStructure:
@@ -308,42 +321,53 @@ class ViterbiDecoder:
         return cls(ModelWeights.from_bytes(data))
 
     # -- scores -------------------------------------------------------------------------
-    def _encode(self, items: Iterable[Item]) -> tuple[list[int], list[float], list[int]]:
-        index = self.attributes
-        ids: list[int] = []
-        vals: list[float] = []
-        lens: list[int] = []
+    def _encode(self, items: Iterable[Item]) -> tuple[list[list[int]], list[list[Any]]]:
+        """Per item: the model rows of its attributes (the zero row for attributes the
+        model does not know) and their values, in the item's order."""
+        get = self.attributes.get
+        zero = self._zero_row
+        ids: list[list[int]] = []
+        vals: list[list[Any]] = []
         for item in items:
-            before = len(ids)
-            pairs = _flatten(item) if isinstance(item, dict) else ((k, 1.0) for k in item)
-            for key, value in pairs:
-                j = index.get(key)
-                if j is not None:
-                    ids.append(j)
-                    vals.append(value)
-            lens.append(len(ids) - before)
-        return ids, vals, lens
+            if isinstance(item, dict):
+                if _NUMERIC.issuperset(map(type, item.values())):
+                    ids.append(list(map(get, item, repeat(zero))))
+                    vals.append(list(item.values()))
+                else:
+                    pairs = list(_flatten(item))
+                    ids.append([get(k, zero) for k, _ in pairs])
+                    vals.append([v for _, v in pairs])
+            else:
+                keys = item if isinstance(item, list | tuple) else list(item)
+                ids.append(list(map(get, keys, repeat(zero))))
+                vals.append([1.0] * len(keys))
+        return ids, vals
 
     def state_scores(self, items: Sequence[Item]) -> np.ndarray:
         """``(len(items), L)``: the score of each label at each item, summed over the
         item's attributes in the item's order (CRFsuite's order, so bit-identical)."""
-        ids, vals, lens = self._encode(items)
-        n = len(lens)
-        width = max(lens, default=0)
+        ids, vals = self._encode(items)
+        n = len(ids)
+        width = max(map(len, ids), default=0)
         if width == 0:
             return np.zeros((n, self.n_labels))
-        # pad each item to ``width`` attributes with the all-zero row ``zero``; summing the
-        # padded (n, width, L) block over axis 1 adds the rows in order, as CRFsuite does
-        # (np.add.reduceat would not: it sums in blocks)
-        lengths = np.asarray(lens)
+        # pad each item to ``width`` attributes with the all-zero row and lay the block out
+        # as (width, n, L): summing over axis 0 adds the attribute rows in order, as
+        # CRFsuite does (np.add.reduceat would not: it sums in blocks)
+        zero = self._zero_row
+        lengths = np.fromiter(map(len, ids), dtype=np.intp, count=n)
+        total = int(lengths.sum())
         seg = np.repeat(np.arange(n), lengths)
-        starts = np.cumsum(lengths) - lengths
-        pos = np.arange(len(ids)) - starts[seg]
-        idx = np.full((n, width), self._zero_row)
-        idx[seg, pos] = ids
-        val = np.zeros((n, width))
-        val[seg, pos] = vals
-        return (self._state_ext[idx] * val[:, :, None]).sum(axis=1)
+        slot = (np.arange(total) - np.repeat(np.cumsum(lengths) - lengths, lengths)) * n + seg
+        flat_ids = np.fromiter(chain.from_iterable(ids), dtype=np.intp, count=total)
+        flat_vals = np.fromiter(chain.from_iterable(vals), dtype=float, count=total)
+        flat_vals[flat_ids == zero] = 0.0   # unknown attributes add nothing, whatever value
+        idx = np.full(width * n, zero)
+        idx[slot] = flat_ids
+        val = np.zeros(width * n)
+        val[slot] = flat_vals
+        block = self._state_ext[idx.reshape(width, n)] * val.reshape(width, n, 1)
+        return block.sum(axis=0)
 
     # -- full decoding ------------------------------------------------------------------
     def decode_indices(self, items: Sequence[Item]) -> list[int]:
@@ -352,14 +376,14 @@ class ViterbiDecoder:
         n = len(scores)
         if n == 0:
             return []
-        trans, ar = self.trans, self.arange
+        trans_t, ar = self.trans_t, self.arange
         delta = scores[0]
         backs = np.empty((n, self.n_labels), dtype=np.intp)
         for t in range(1, n):
-            s = delta[:, None] + trans
-            p = s.argmax(0)
+            s = trans_t + delta
+            p = s.argmax(1)
             backs[t] = p
-            delta = s[p, ar] + scores[t]
+            delta = s[ar, p] + scores[t]
         y = int(delta.argmax())
         path = [y]
         for t in range(n - 1, 0, -1):
