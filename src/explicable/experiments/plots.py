@@ -103,11 +103,11 @@ def plot_trials(rows: Sequence[Mapping[str, Any]], path: Path, title: str) -> No
                 ax.annotate(s, (r["trial"] + w / 2, _v(r[f"expd_{m}"])),
                             textcoords="offset points", xytext=(0, 3), ha="center",
                             fontsize=8)
-        ax.set_ylim(0, 1.12)
+        ax.set_ylim(0, 1.3)
         ax.set_xticks(trials)
         ax.set_xlabel("trial")
         ax.set_ylabel(f"mean ground-truth {'θ' if m == 'theta' else 'β'}")
-        ax.legend(loc="lower right", fontsize=7)
+        ax.legend(loc="upper center", fontsize=7, ncol=3)
     fig.suptitle(title)
     _save(fig, path)
 

@@ -164,7 +164,8 @@ def render(results: Mapping[str, Any], info: Mapping[str, Any]) -> str:
     plots = info.get("plots", {})
     walls = info.get("wall_s", {})
     lines = ["# explicable: reproduction of the paper's evaluation", "",
-             f"Run: {'quick' if s['quick'] else 'full'} settings, seed {s['seed']}, "
+             f"Run: {info.get('preset') or ('quick' if s['quick'] else 'full')} sizes, "
+             f"seed {s['seed']}, "
              f"{s['jobs']} job(s) ({info.get('backend', 'serial')}); total wall time "
              f"{_f(info.get('total_s'), 1)} s. All measures of plans are ground truth "
              "(the simulated humans of spec 3.2 and 3.3) unless called predicted. "

@@ -23,7 +23,7 @@ from typing import Any
 from explicable.errors import InputError
 from explicable.experiments import plots
 from explicable.experiments.common import ModelRef
-from explicable.experiments.runner import Executor, Settings, task_seed
+from explicable.experiments.runner import PRESETS, Executor, Settings, task_seed
 from explicable.experiments.schema import E1_KEYS, check_results
 from explicable.fileio import atomic_write_text
 
@@ -112,7 +112,8 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
     results: dict[str, Any] = {"settings": {"quick": settings.quick, "seed": settings.seed,
                                             "jobs": settings.jobs}}
     tables: dict[str, list[dict[str, Any]]] = {}
-    info: dict[str, Any] = {"sizes": sz.to_json(), "wall_s": {}, "plots": {}, "weights": {},
+    preset = next((k for k, v in PRESETS.items() if v == sz), "custom")
+    info: dict[str, Any] = {"preset": preset, "sizes": sz.to_json(), "wall_s": {}, "plots": {}, "weights": {},
                             "fallbacks": {}, "ran": tuple(sorted(ran))}
     start = time.perf_counter()
 
