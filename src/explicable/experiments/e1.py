@@ -1,0 +1,117 @@
+"""E1: how well the learned model predicts θ and β (spec section 7).
+
+Train on ``train_n`` rover plans with 1-3 hidden goals; for each maximum number of hidden
+goals ``k`` test on ``test_n`` fresh plans with 1..k hidden goals. Per ``k``: the mean and
+standard deviation (sample, ``ddof=1``) over the test plans of the ratios ``θ̂/θ*`` and
+``β̂/β*`` (a plan whose ground-truth value is 0 is left out of that ratio and counted in
+``n_skipped``) and the exact label-pair accuracy (share of the items ``a_0 … a_N`` whose
+predicted pair equals the true one).
+
+The ablation trains the same data with other feature configurations (default: the paper's
+plan features alone, and plan + the relaxed-only progress features) and adds their numbers
+to each row as ``ablation_<name>_<key>``.
+
+:func:`run_e1` is pure: data in (a generator function, seeded), rows out.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from explicable.labels import Record
+from explicable.measures import beta, theta
+
+#: the keys of one E1 row of the results schema (interfaces.md)
+KEYS = ("k", "n", "n_skipped", "theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean",
+        "beta_ratio_std", "label_accuracy")
+
+Generator = Callable[..., list[Record]]
+
+
+def _rover_generate(count: int, max_hidden: int, min_hidden: int, seed: int) -> list[Record]:
+    from explicable.domains.rover.dataset import generate
+
+    return generate(count, max_hidden=max_hidden, min_hidden=min_hidden, seed=seed)
+
+
+def _stats(values: list[float]) -> tuple[float | None, float | None]:
+    if not values:
+        return None, None
+    a = np.asarray(values, dtype=float)
+    return float(a.mean()), float(a.std(ddof=1)) if len(a) > 1 else 0.0
+
+
+def evaluate(model: Any, records: Sequence[Record]) -> dict[str, Any]:
+    """E1's numbers of one model on labelled test records (``k`` not included)."""
+    t_ratios: list[float] = []
+    b_ratios: list[float] = []
+    skipped = hits = total = 0
+    for r in records:
+        pred = model.predict(r)
+        truth = r.labels
+        hits += sum(p == t for p, t in zip(pred, truth, strict=True))
+        total += len(truth)
+        t_true, b_true = theta(truth), beta(truth)
+        skip = False
+        if t_true > 0:
+            t_ratios.append(theta(pred) / t_true)
+        else:
+            skip = True
+        if b_true > 0:
+            b_ratios.append(beta(pred) / b_true)
+        else:
+            skip = True
+        skipped += skip
+    tm, ts = _stats(t_ratios)
+    bm, bs = _stats(b_ratios)
+    return {"n": len(records), "n_skipped": skipped, "theta_ratio_mean": tm,
+            "theta_ratio_std": ts, "beta_ratio_mean": bm, "beta_ratio_std": bs,
+            "label_accuracy": hits / total if total else None}
+
+
+def _slug(config: str) -> str:
+    return config.replace(",", "_").replace(".", "_")
+
+
+def train_model(records: Sequence[Record], features: str, seed: int, cv: bool = True,
+                augment: int = 1) -> Any:
+    """A :class:`~explicable.crf.LabelModel` fitted on ``records`` (with the state-free
+    tail augmentation of :func:`explicable.features.tail_augmenter`)."""
+    from explicable.crf import LabelModel
+    from explicable.features import tail_augmenter
+
+    model = LabelModel(features=features, cv=cv, seed=seed)
+    aug = tail_augmenter(features, copies=augment, seed=seed) if augment else None
+    return model.fit(records, augment=aug)
+
+
+def run_e1(train_n: int = 1000, test_n: int = 100, ks: Iterable[int] = range(1, 7),
+           features: str | Sequence[str] = "plan,progress", seed: int = 0,
+           ablation: Sequence[str] = ("plan", "plan,progress.relaxed"),
+           generate: Generator | None = None, cv: bool = True, augment: int = 1
+           ) -> list[dict[str, Any]]:
+    """The rows of E1, one per ``k`` (keys :data:`KEYS`, plus ``features`` and the
+    ablation's ``ablation_<config>_<key>``). ``generate(count, max_hidden, min_hidden,
+    seed)`` makes labelled plans (default: the rover generator)."""
+    gen = generate or _rover_generate
+    feats = features if isinstance(features, str) else ",".join(features)
+    ks = list(ks)
+    train = gen(train_n, max_hidden=3, min_hidden=1, seed=seed)
+    tests = {k: gen(test_n, max_hidden=k, min_hidden=1, seed=seed + 1000 + k) for k in ks}
+    configs = [feats] + [c for c in ablation if c != feats]
+    results: dict[str, dict[int, dict[str, Any]]] = {}
+    for cfg in configs:
+        model = train_model(train, cfg, seed, cv=cv, augment=augment)
+        results[cfg] = {k: evaluate(model, tests[k]) for k in ks}
+    rows = []
+    for k in ks:
+        row: dict[str, Any] = {"k": k, **results[feats][k], "features": feats}
+        for cfg in configs[1:]:
+            for key, v in results[cfg][k].items():
+                if key not in ("n",):
+                    row[f"ablation_{_slug(cfg)}_{key}"] = v
+        rows.append(row)
+    return rows
