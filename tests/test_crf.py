@@ -519,6 +519,10 @@ def test_malformed_model_files_are_input_errors_naming_the_file(model, tmp_path)
                    lambda o: o.update(labels=["A/B"]))] = "label alphabet"
     cases[_corrupt(tmp_path, model, "hp.json",
                    lambda o: o["hyperparameters"].pop("c1"))] = "'c1' missing"
+    cases[_corrupt(tmp_path, model, "seed.json", lambda o: o.update(seed="x"))] = "integers"
+    cases[_corrupt(tmp_path, model, "feat.json", lambda o: o.update(features=" "))] = "no feature"
+    cases[_corrupt(tmp_path, model, "c2.json",
+                   lambda o: o["hyperparameters"].update(c2="big"))] = "bad hyper-parameters"
     cases[tmp_path / "missing.json"] = "not found"
     for path, msg in cases.items():
         with pytest.raises(InputError, match=msg) as info:

@@ -293,11 +293,11 @@ def _canonical_features(features: str | Sequence[str]) -> str:
     return ",".join(out)
 
 
-def _default_featurizer(features: str) -> Featurizer:
+def _default_featurizer(model: LabelModel) -> Featurizer:
     def featurize(record: Record) -> Sequence[Item]:
         from explicable.features import extract_sequence
 
-        return extract_sequence(record, features)
+        return extract_sequence(record, model.features, base_dir=model.base_dir)
 
     return featurize
 
@@ -308,8 +308,10 @@ class LabelModel:
     ``LabelModel(features="plan,progress", c1=None, c2=None, cv=True, seed=0)``: ``c1``/``c2``
     left ``None`` are chosen by :func:`cross_validate` on the training set (``cv=False``:
     :data:`DEFAULT_C1`/:data:`DEFAULT_C2`). ``featurizer`` (record -> items ``F_0 … F_N``)
-    defaults to ``explicable.features.extract_sequence(record, features)``; a custom one is
-    not saved with the model, so pass it again to :meth:`load`.
+    defaults to ``explicable.features.extract_sequence(record, features, base_dir=...)``
+    (set :attr:`base_dir` to the dataset's folder for records naming their domain file by
+    a relative path); a custom one is not saved with the model, so pass it again to
+    :meth:`load`.
     """
 
     def __init__(self, features: str | Sequence[str] = "plan,progress",
@@ -331,7 +333,10 @@ class LabelModel:
         self.cv_max_iterations = int(cv_max_iterations)
         self.n_jobs = int(n_jobs)
         self.custom_featurizer = featurizer is not None
-        self.featurizer: Featurizer = featurizer or _default_featurizer(self.features)
+        #: the folder that relative ``domain`` paths of records are relative to (the
+        #: dataset file's folder); used by the default featurizer, not saved
+        self.base_dir: str | Path | None = None
+        self.featurizer: Featurizer = featurizer or _default_featurizer(self)
         self.tasks: tuple[str, ...] | None = None
         self.crf: SequenceCRF | None = None
         self.cv_result: CVResult | None = None
@@ -525,19 +530,29 @@ class LabelModel:
         try:
             params = {k: hp[k] for k in ("c1", "c2", "max_iterations", "possible_transitions",
                                          "possible_states", "epsilon")}
-            crf = SequenceCRF.from_bytes(data, **params)
         except KeyError as exc:
             raise bad(f"hyper-parameter {exc.args[0]!r} missing") from None
-        except (ModelFormatError, ValueError, TypeError) as exc:
+        try:
+            SequenceCRF(**params)
+        except (ValueError, TypeError):
+            raise bad(f"bad hyper-parameters {params}") from None
+        try:
+            crf = SequenceCRF.from_bytes(data, **params)
+        except (ModelFormatError, ValueError) as exc:
             raise bad(f"bad CRFsuite model ({exc})") from None
         if sorted(crf.labels) != sorted(labels):
             raise bad("the label alphabet differs from the CRFsuite model's")
-        model = cls(features=features, c1=crf.c1, c2=crf.c2, cv=False,
-                    seed=int(obj.get("seed", 0)), max_iterations=crf.max_iterations,
-                    featurizer=featurizer)
+        seed, n_seq = obj.get("seed", 0), obj.get("n_sequences", 0)
+        if not isinstance(seed, int) or not isinstance(n_seq, int):
+            raise bad("'seed' and 'n_sequences' must be integers")
+        try:
+            model = cls(features=features, c1=crf.c1, c2=crf.c2, cv=False, seed=seed,
+                        max_iterations=crf.max_iterations, featurizer=featurizer)
+        except InputError as exc:
+            raise bad(exc.message) from None
         model.crf = crf
         model.tasks = tuple(tasks)
-        model.n_sequences = int(obj.get("n_sequences", 0))
+        model.n_sequences = n_seq
         cvj = obj.get("cross_validation")
         if isinstance(cvj, dict):
             try:
