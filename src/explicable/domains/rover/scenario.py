@@ -126,15 +126,16 @@ def generate_scenario(rng: random.Random, max_hidden: int = 3, min_hidden: int =
     if not 0 <= min_hidden <= max_hidden:
         raise InputError(f"need 0 <= min-hidden <= max-hidden, not {min_hidden}..{max_hidden}")
     w, h = grid
+    most = 1 + 3 + 3 + 3 + max_hidden
+    if most > w * h:
+        raise InputError(f"a {w}x{h} grid has {w * h} cells, too few for up to {most} "
+                         f"distinct objects (use a larger --grid or fewer hidden goals)")
     n_re = rng.randint(1, 3)
     n_st = rng.randint(1, 3)
     n_ob = rng.randint(1, 3)
     n_re = max(n_re, n_st)
     n_hg = rng.randint(min_hidden, max_hidden)
     total = 1 + n_re + n_st + n_ob + n_hg
-    if total > w * h:
-        raise InputError(f"a {w}x{h} grid has {w * h} cells, too few for {total} distinct "
-                         f"objects (use a larger --grid or fewer hidden goals)")
     picks = rng.sample(range(w * h), total)
     cells = [(i % w, i // w) for i in picks]
     a, b, c = 1 + n_re, 1 + n_re + n_st, 1 + n_re + n_st + n_ob
@@ -182,10 +183,13 @@ def problem_pddl(scenario: Scenario, goal: str = "agent", name: str = "rover") -
         atoms = public_goal(scenario)
     else:
         raise ValueError(f"goal must be 'agent' or 'public', not {goal!r}")
-    return _problem_text(scenario.grid, init_atoms(scenario), atoms, name)
+    return problem_from_atoms(scenario.grid, init_atoms(scenario), atoms, name)
 
 
-def _problem_text(grid: tuple[int, int], init: list[str], goal: list[str], name: str) -> str:
+def problem_from_atoms(grid: tuple[int, int], init: list[str], goal: list[str],
+                       name: str = "rover") -> str:
+    """The PDDL problem of a ``W x H`` grid with these fluent ``init`` atoms (the ``adj``
+    atoms are added) and a conjunctive goal."""
     w, h = grid
     objects = " ".join(f"l{i}" for i in range(w * h))
     adj = [f"(adj {cell_name(a, w)} {cell_name(b, w)})" for a, b in adjacent_pairs(grid)]

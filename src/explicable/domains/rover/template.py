@@ -23,7 +23,7 @@ from functools import lru_cache
 from explicable.domains import domain_text
 from explicable.model.task import Task
 
-from .scenario import Scenario, _problem_text, agent_goal, init_atoms, public_goal
+from .scenario import Scenario, agent_goal, init_atoms, problem_from_atoms, public_goal
 
 
 def template_problem(grid: tuple[int, int]) -> str:
@@ -34,7 +34,7 @@ def template_problem(grid: tuple[int, int]) -> str:
             + [f"(storage-empty {c})" for c in cells])
     goal = ([f"(stored {c})" for c in cells] + [f"(observed {c})" for c in cells]
             + [f"(visited {c})" for c in cells])
-    return _problem_text(grid, init, goal, f"rover-template-{w}x{h}")
+    return problem_from_atoms(grid, init, goal, f"rover-template-{w}x{h}")
 
 
 @lru_cache(maxsize=16)
