@@ -31,7 +31,13 @@ import itertools
 import random
 from dataclasses import dataclass
 
-from explicable.domains.blocks.plans import Candidate, agent_task, analyse, candidates
+from explicable.domains.blocks.plans import (
+    Candidate,
+    agent_task,
+    analyse_scenario,
+    candidates,
+    is_conflict,
+)
 from explicable.domains.blocks.scenario import (
     TASK,
     Scenario,
@@ -102,11 +108,6 @@ def scenario_of_shape(shape: tuple, height: int, rng: random.Random,
                 heavy.add(b)
         stacks.append(tuple(stack))
     return Scenario(tuple(stacks), frozenset(heavy), height, heavy_cost)
-
-
-def is_conflict(scenario: Scenario) -> bool:
-    """True when every cost-optimal plan of ``scenario`` has an inexplicable action."""
-    return analyse(agent_task(scenario)).conflict
 
 
 def train_problems(seed: int = 0) -> list[Problem]:
@@ -187,7 +188,7 @@ def base_records(split: str, seed: int = 0) -> list[Record]:
     elif split == "test":
         for prob in test_problems(seed):
             lab = labeller(prob)
-            info = analyse(agent_task(prob.scenario))
+            info = analyse_scenario(prob.scenario)
             for cand in (info.cost_optimal, info.explicable):
                 out.append(_record(f"blocks-test-base-{len(out):04d}", prob, cand,
                                    lab.label(cand.plan)))

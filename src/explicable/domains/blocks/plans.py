@@ -115,6 +115,28 @@ def analyse(task: Task) -> Analysis:
                     Candidate("unit-optimal", ex, plan_cost(task, ex)))
 
 
+@lru_cache(maxsize=256)
+def analyse_scenario(scenario: Scenario) -> Analysis:
+    """:func:`analyse` of the agent task of ``scenario`` (memoized)."""
+    return analyse(agent_task(scenario))
+
+
+def is_conflict(scenario: Scenario) -> bool:
+    """True when every cost-optimal plan of ``scenario`` has an inexplicable action.
+
+    Shortcuts: without heavy blocks costs are unit costs; and when the cheapest
+    unit-cost-optimal plan lifts no heavy block, its cost (= its length) is a lower bound of
+    every plan's cost, so it is cost-optimal too.
+    """
+    if not scenario.heavy:
+        return False
+    task = agent_task(scenario)
+    ex = explicable_optimal(task)
+    if plan_cost(task, ex) == len(ex):
+        return False
+    return analyse_scenario(scenario).conflict
+
+
 def detours(task: Task, bases: list[tuple[str, ...]], rng: random.Random, count: int,
             max_steps: int = 2, attempts: int = 40) -> list[Candidate]:
     """Up to ``count`` valid plans with detours: follow a base plan for a random number of
