@@ -169,10 +169,16 @@ def _record(rid: str, prob: Problem, cand: Candidate, labels: list[LabelPair]) -
                                      "cost": cand.cost})
 
 
+def simulated_human(problem_text: str, problem_name: str = "problem") -> ModelBasedLabeller:
+    """The simulated human of spec 3.3 for a blocks problem (PDDL text): the model-based
+    labeller on ``human_domain.pddl`` with the task ``BUILD``."""
+    return ModelBasedLabeller(human_domain_text(), problem_text, TASK,
+                              problem_name=problem_name)
+
+
 def labeller(prob: Problem) -> ModelBasedLabeller:
-    """The simulated human of spec 3.3 for one problem."""
-    return ModelBasedLabeller(human_domain_text(), prob.problem, TASK,
-                              problem_name=prob.group)
+    """The simulated human of spec 3.3 for one chosen problem."""
+    return simulated_human(prob.problem, prob.group)
 
 
 def base_records(split: str, seed: int = 0) -> list[Record]:
