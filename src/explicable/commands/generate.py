@@ -1,16 +1,106 @@
-"""`explicable generate` (not yet implemented)."""
+"""`explicable generate rover|blocks`: simulated, labelled datasets of the built-in domains."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import sys
+from collections.abc import Iterable, Iterator
+from typing import TypeVar
 
 from explicable.errors import InputError
+from explicable.labels import Record, write_dataset
+
+T = TypeVar("T")
+
+
+def _grid(text: str) -> tuple[int, int]:
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(p.isdigit() and int(p) > 0 for p in parts):
+        raise argparse.ArgumentTypeError(f"expected WxH like 4x4, not {text!r}")
+    return int(parts[0]), int(parts[1])
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, not {n}")
+    return n
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("generate", help="(not yet implemented)")
-    p.set_defaults(func=run)
+    p = sub.add_parser("generate", help="simulated labelled datasets (rover, blocks)",
+                       description="Generate scenarios, plans and ground-truth labels of a "
+                                   "built-in domain as a JSON Lines dataset.")
+    dom = p.add_subparsers(dest="domain", metavar="DOMAIN", parser_class=type(p))
+    dom.required = True
+
+    r = dom.add_parser("rover", help="rover scenarios, plans for G', simulated-human labels",
+                       description="Random rover scenarios (spec 3.1), a plan for the agent "
+                                   "goal G' each, labelled by the simulated human (spec 3.2).")
+    r.add_argument("--count", type=_count, required=True, metavar="N", help="number of plans")
+    r.add_argument("--max-hidden", type=_count, default=3, metavar="K",
+                   help="most hidden goals per scenario (default 3)")
+    r.add_argument("--min-hidden", type=_count, default=1, metavar="K",
+                   help="fewest hidden goals per scenario (default 1)")
+    r.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    r.add_argument("--grid", type=_grid, default=(4, 4), metavar="WxH",
+                   help="grid size (default 4x4)")
+    r.add_argument("--planner", choices=("ff", "optimal"), default="ff",
+                   help="ff: the project's FF (default); optimal: a uniformly random "
+                        "optimal plan")
+    r.add_argument("--out", required=True, metavar="DATA", help="output dataset (.jsonl)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=run_rover)
+
+    b = dom.add_parser("blocks", help="the heavy-blocks training or test set (spec 3.3)",
+                       description="The blocks-world problem set with labelled plans.")
+    b.add_argument("--split", choices=("train", "test"), required=True)
+    b.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    b.add_argument("--out", required=True, metavar="DATA", help="output dataset (.jsonl)")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.set_defaults(func=run_blocks)
 
 
-def run(args: argparse.Namespace) -> int:
-    raise InputError("'generate' is not implemented yet")
+def progress(items: Iterable[T], total: int | None, desc: str, quiet: bool) -> Iterator[T]:
+    """``items`` with a tqdm bar on stderr when it is a terminal and not ``quiet``."""
+    if quiet or not sys.stderr.isatty():
+        yield from items
+        return
+    from tqdm import tqdm
+
+    yield from tqdm(items, total=total, desc=desc, leave=False, dynamic_ncols=True,
+                    file=sys.stderr)
+
+
+def run_rover(args: argparse.Namespace) -> int:
+    from explicable.domains.rover.dataset import iter_records
+
+    if args.min_hidden > args.max_hidden:
+        raise InputError(f"--min-hidden {args.min_hidden} is more than "
+                         f"--max-hidden {args.max_hidden}")
+    records = iter_records(args.count, args.max_hidden, args.min_hidden, args.seed,
+                           args.grid, args.planner)
+    out = list(progress(records, args.count, "rover plans", args.quiet))
+    write_dataset(args.out, out)
+    return 0
+
+
+def run_blocks(args: argparse.Namespace) -> int:
+    try:
+        module = importlib.import_module("explicable.domains.blocks.dataset")
+    except ModuleNotFoundError as exc:
+        if exc.name and exc.name.startswith("explicable"):
+            raise InputError("the blocks-world dataset generator is not available "
+                             "(explicable.domains.blocks.dataset is missing)") from None
+        raise
+    generate = getattr(module, "generate", None)
+    if generate is None:
+        raise InputError("the blocks-world dataset generator is not available "
+                         "(explicable.domains.blocks.dataset has no generate())")
+    records: list[Record] = list(generate(args.split, args.seed))
+    write_dataset(args.out, records)
+    return 0

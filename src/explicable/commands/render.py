@@ -1,16 +1,56 @@
-"""`explicable render` (not yet implemented)."""
+"""`explicable render DATA [--index I] --out FILE.png|.svg`: draw one labelled plan."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import inspect
+from pathlib import Path
 
+from explicable.domains import BUILTIN
 from explicable.errors import InputError
+from explicable.labels import iter_dataset
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("render", help="(not yet implemented)")
+    p = sub.add_parser("render", help="draw a labelled plan (rover grid or block stacks)",
+                       description="Draw record I of a dataset, with the label pair of each "
+                                   "step, as a PNG or SVG picture.")
+    p.add_argument("data", metavar="DATA", help="dataset (JSON Lines)")
+    p.add_argument("--index", type=int, default=0, metavar="I",
+                   help="which record, counting from 0 (default 0)")
+    p.add_argument("--out", required=True, metavar="FILE",
+                   help="the picture: FILE.png or FILE.svg")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    raise InputError("'render' is not implemented yet")
+    out = Path(args.out)
+    if out.suffix.lower() not in (".png", ".svg"):
+        raise InputError("the picture must be a .png or .svg file", out)
+    if args.index < 0:
+        raise InputError(f"--index must be >= 0, not {args.index}")
+    record = None
+    count = 0
+    for i, r in enumerate(iter_dataset(args.data)):
+        count += 1
+        if i == args.index:
+            record = r
+            break
+    if record is None:
+        raise InputError(f"no record {args.index} (the dataset has {count})", args.data)
+    if record.domain not in BUILTIN:
+        raise InputError(f"record {record.id!r}: cannot draw plans of domain "
+                         f"{record.domain!r} (only {', '.join(BUILTIN)})", args.data)
+    try:
+        module = importlib.import_module(f"explicable.domains.{record.domain}.render")
+    except ModuleNotFoundError as exc:
+        if exc.name and exc.name.startswith("explicable"):
+            raise InputError(f"drawing {record.domain} plans is not available yet") from None
+        raise
+    draw = module.draw
+    if "index" in inspect.signature(draw).parameters:
+        draw(record, out, index=args.index)
+    else:
+        draw(record, out)
+    return 0
