@@ -10,43 +10,39 @@ import pytest
 
 from explicable.cli import main
 from explicable.experiments.schema import check_results
-from explicable.labels import pair
 
 
-class _FakeModel:
-    """Stand-in for LabelModel until it can train on rover data: θ̂ from the plan."""
+def _standin_generate(count, max_hidden=3, min_hidden=1, seed=0):
+    """Stand-in for explicable.domains.rover.dataset.generate until it lands."""
+    import random
 
-    def predict_measures(self, record):
-        n = len(record.plan)
-        nav = sum(1 for a in record.plan if a.startswith("(navigate"))
-        return (1.0 - nav / (2 * n) if n else 1.0, 0.5)
+    from explicable.domains.rover.human import label_plan
+    from explicable.domains.rover.scenario import generate_scenario
+    from explicable.experiments.common import ff_plan, plan_names, rover_record, rover_task
 
-    def save(self, path):
-        open(path, "w").write("fake")
-
-
-def _fake_label_plan(scenario, plan):
-    out = [pair("START", "COLLECT")]
-    for i, a in enumerate(plan):
-        out.append(pair("COLLECT" if (i % 3) else (), ()))
+    rng = random.Random(seed)
+    out = []
+    for i in range(count):
+        scn = generate_scenario(rng, max_hidden, min_hidden)
+        plan = plan_names(ff_plan(rover_task(scn)))
+        r = rover_record(scn, plan, f"rover-{i:06d}")
+        r.labels = label_plan(scn, plan)
+        out.append(r)
     return out
+
+
+def _standin_expd(task, model, public_goal, weights=None, time_limit=None):
+    from explicable.search import ff
+
+    return ff.solve(task, time_limit=time_limit)
 
 
 @pytest.fixture
 def standins(monkeypatch):
     """Stand-ins for pieces not landed yet (removed as they land)."""
-    from explicable.experiments import reproduce
-
-    monkeypatch.setattr(reproduce, "train_model", lambda records, seed, jobs=1: _FakeModel())
     mods = {
-        "explicable.domains.rover.dataset": {"generate": lambda *a, **k: []},
-        "explicable.domains.rover.human": {"label_plan": _fake_label_plan},
-        "explicable.search.ff_expd": {"solve": lambda task, *a, **k: __import__(
-            "explicable.search.ff", fromlist=["solve"]).solve(task)},
-        "explicable.experiments.e1": {"run_e1": lambda train_n, test_n, ks, features, seed: [
-            {"k": k, "n": test_n, "n_skipped": 0, "theta_ratio_mean": 1.0,
-             "theta_ratio_std": 0.1, "beta_ratio_mean": 0.9, "beta_ratio_std": 0.2,
-             "label_accuracy": 0.8} for k in ks]},
+        "explicable.domains.rover.dataset": {"generate": _standin_generate},
+        "explicable.search.ff_expd": {"solve": _standin_expd},
     }
     for name, attrs in mods.items():
         try:

@@ -13,21 +13,22 @@ from __future__ import annotations
 
 import dataclasses
 import random
-from functools import partial
 from typing import Any
 
+from explicable import select
 from explicable.experiments.common import (
     ModelRef,
     ff_plan,
+    measures,
     plan_names,
     predicted,
     rounded,
     rover_record,
     rover_task,
-    rover_truth,
 )
 from explicable.experiments.runner import Executor, Sizes
 from explicable.experiments.stats import mean, paired_t
+from explicable.labels import Record
 
 
 def _candidates(rng: random.Random, k: int, count: int) -> list[Any]:
@@ -45,38 +46,48 @@ def _candidates(rng: random.Random, k: int, count: int) -> list[Any]:
     return out
 
 
-def _argmax(values: list[float]) -> int:
-    """The index of the largest value (the first one on ties)."""
-    return max(range(len(values)), key=lambda i: (values[i], -i))
+class _Memo:
+    """A model whose ``predict_measures`` is computed once per record id (EXPD-SELECT asks
+    for θ̂ and β̂ separately)."""
+
+    def __init__(self, model: Any):
+        self.model = model
+        self.cache: dict[str, tuple[float, float]] = {}
+
+    def predict_measures(self, record: Record) -> tuple[float, float]:
+        if record.id not in self.cache:
+            self.cache[record.id] = predicted(self.model, record)
+        return self.cache[record.id]
 
 
 def goal_task(item: tuple[int, int, int, ModelRef], seed: int) -> dict[str, Any]:
-    """One public goal of E2: plan, label and predict its candidates; the three choices."""
+    """One public goal of E2: plan, label and predict its candidates; the three choices
+    (:mod:`explicable.select`)."""
+    from explicable.domains.rover.human import label_plan
+
     k, index, count, ref = item
-    model = ref.get()
+    model = _Memo(ref.get())
     rng = random.Random(seed)
-    rows = []
+    records, rows = [], []
     for j, scn in enumerate(_candidates(rng, k, count)):
         res = ff_plan(rover_task(scn))
         plan = plan_names(res)
         if plan is None:  # cannot happen on the open rover grid; keep the run going
             continue
         rec = rover_record(scn, plan, f"e2-k{k}-g{index:03d}-c{j:02d}")
-        t_hat, b_hat = predicted(model, rec)
-        t, b = rover_truth(scn, plan)
+        rec.labels = label_plan(scn, plan)
+        records.append(rec)
+        t_hat, b_hat = model.predict_measures(rec)
+        t, b = measures(rec.labels)
         rows.append({"k": k, "goal": index, "candidate": j, "hidden": len(scn.hidden),
                      "steps": len(plan), "pred_theta": t_hat, "pred_beta": b_hat,
                      "theta": t, "beta": b})
-    pick = {}
-    for m in ("theta", "beta"):
-        pick[f"expd_{m}"] = _argmax([r[f"pred_{m}"] for r in rows])
-        pick[f"oracle_{m}"] = _argmax([r[m] for r in rows])
-    pick["rand"] = random.Random(seed ^ 0x5EED).randrange(len(rows))
+    rand = select.rand_select(records, seed=rng.randrange(2 ** 32)).index
     out = {"k": k, "goal": index, "n_candidates": len(rows)}
     for m in ("theta", "beta"):
-        out[f"expd_{m}"] = rows[pick[f"expd_{m}"]][m]
-        out[f"rand_{m}"] = rows[pick["rand"]][m]
-        out[f"oracle_{m}"] = rows[pick[f"oracle_{m}"]][m]
+        out[f"expd_{m}"] = rows[select.expd_select(model, records, by=m).index][m]
+        out[f"rand_{m}"] = rows[rand][m]
+        out[f"oracle_{m}"] = rows[select.oracle_select(records, by=m).index][m]
     return {"goal": out, "candidates": rows}
 
 
@@ -86,7 +97,7 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef) -> dict[str, Any]:
     results, goals, cands = [], [], []
     for k in sizes.ks:
         items = [(k, i, sizes.e2_candidates, ref) for i in range(sizes.e2_goals)]
-        outs = ex.map(partial(goal_task), items, f"E2-k{k}", f"E2 k={k}")
+        outs = ex.map(goal_task, items, f"E2-k{k}", f"E2 k={k}")
         g = [o["goal"] for o in outs]
         goals += g
         for o in outs:

@@ -45,13 +45,12 @@ def parse_only(text: str | None) -> tuple[str, ...]:
     return tuple(n for n in EXPERIMENTS if n in names)
 
 
-def train_model(records: Sequence[Any], seed: int) -> Any:
-    """A :class:`explicable.crf.LabelModel` fitted on ``records``."""
-    from explicable.crf import LabelModel
+def train_model(records: Sequence[Any], seed: int, cv: bool = True) -> Any:
+    """A :class:`explicable.crf.LabelModel` fitted on ``records`` the way E1 trains (with
+    the state-free tail augmentation FF-EXPD's relaxed-plan suffixes need)."""
+    from explicable.experiments.e1 import train_model as e1_train
 
-    model = LabelModel(features=FEATURES, seed=seed)
-    model.fit(list(records))
-    return model
+    return e1_train(list(records), ",".join(FEATURES), seed, cv=cv)
 
 
 def rover_model(settings: Settings, out: Path) -> tuple[ModelRef, float]:
@@ -63,7 +62,7 @@ def rover_model(settings: Settings, out: Path) -> tuple[ModelRef, float]:
     seed = task_seed(settings.seed, "rover-model", 0)
     records = dataset.generate(sz.model_train, max_hidden=sz.model_max_hidden, min_hidden=1,
                                seed=seed)
-    model = train_model(records, seed)
+    model = train_model(records, seed, sz.cv)
     path = out / "models" / "rover.crfmodel"
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
@@ -75,8 +74,13 @@ def blocks_model(settings: Settings, out: Path) -> tuple[ModelRef, float]:
     from explicable.domains.blocks import dataset
 
     t0 = time.perf_counter()
+    sz = settings.sizes
     records = dataset.generate("train", settings.seed)
-    model = train_model(records, task_seed(settings.seed, "blocks-model", 0))
+    if sz.blocks_train is not None and sz.blocks_train < len(records):
+        # an evenly spread subset: the records are renamed copies of each base plan in turn
+        step = len(records) / sz.blocks_train
+        records = [records[int(i * step)] for i in range(sz.blocks_train)]
+    model = train_model(records, task_seed(settings.seed, "blocks-model", 0), sz.cv)
     path = out / "models" / "blocks.crfmodel"
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
@@ -128,8 +132,9 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
 
             note("E1: training and testing the rover model")
             t0 = time.perf_counter()
-            rows = run_e1(sz.e1_train, sz.e1_test, list(sz.ks), list(FEATURES),
-                          task_seed(settings.seed, "E1", 0))
+            kw = {} if sz.e1_ablation else {"ablation": ()}
+            rows = run_e1(sz.e1_train, sz.e1_test, list(sz.ks), ",".join(FEATURES),
+                          task_seed(settings.seed, "E1", 0), cv=sz.cv, **kw)
             results["E1"] = [{k: r.get(k) for k in E1_KEYS} for r in rows]
             tables["e1"] = [dict(r) for r in rows]
             info["wall_s"]["E1"] = time.perf_counter() - t0

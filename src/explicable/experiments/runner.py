@@ -43,8 +43,12 @@ class Sizes:
     e1_train: int = 1000
     e1_test: int = 100
     e1_train_max_hidden: int = 3
+    #: E1: also train the feature ablation (plan only; plan + relaxed progress)
+    e1_ablation: bool = True
     #: the maximum numbers of hidden goals of E1 and E2
     ks: tuple[int, ...] = (1, 2, 3, 4, 5, 6)
+    #: choose the CRF's L1/L2 by cross-validation (False: the defaults) for every model
+    cv: bool = True
     #: the rover model of E2-E5: training plans and their maximum number of hidden goals
     model_train: int = 1900
     model_max_hidden: int = 3
@@ -60,7 +64,9 @@ class Sizes:
     oracle_plans: int = 20
     #: search time limit per FF-EXPD call (seconds; None = no limit)
     expd_time_limit: float | None = 60.0
-    #: E6: how many of the 8 blocks test problems (None = all)
+    #: E6: blocks training records (None = all, about 15,000) and how many of the 8 test
+    #: problems (None = all)
+    blocks_train: int | None = None
     e6_problems: int | None = None
 
     def to_json(self) -> dict[str, Any]:
@@ -70,11 +76,12 @@ class Sizes:
 
 
 FULL = Sizes()
-QUICK = Sizes(e1_train=300, e1_test=30, model_train=300, e2_goals=10, e2_candidates=10,
-              e3_trials=2, e3_problems=20, oracle_plans=10, expd_time_limit=20.0)
-TINY = Sizes(e1_train=40, e1_test=4, ks=(1, 3), model_train=40, e2_goals=3, e2_candidates=3,
-             e3_trials=1, e3_problems=4, e3_keep_below=1.01, oracle_plans=3,
-             expd_time_limit=10.0, e6_problems=2)
+QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_goals=10,
+              e2_candidates=10, e3_trials=2, e3_problems=20, oracle_plans=10,
+              expd_time_limit=20.0, blocks_train=1500)
+TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, model_train=30,
+             e2_goals=3, e2_candidates=3, e3_trials=1, e3_problems=4, e3_keep_below=1.01,
+             oracle_plans=3, expd_time_limit=10.0, blocks_train=200, e6_problems=2)
 PRESETS = {"full": FULL, "quick": QUICK, "tiny": TINY}
 
 
