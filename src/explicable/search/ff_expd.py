@@ -1,0 +1,146 @@
+"""FF-EXPD: FF's search with a heuristic that includes the predicted explicability and
+predictability of the plan (spec 6, paper Alg. 1).
+
+Each successor ``n`` is scored by labelling ``π̄`` = (the plan to ``n``, with plan
+features) + (FF's relaxed plan from ``n``, with the state-free features only) with the
+learned model, and combining ``θ̂``, ``β̂`` with the relaxed plan's cost:
+
+    h(n) = w_cost · h_FF(n) + w_θ · (1 − θ̂) · N̄ + w_β · (1 − β̂) · (N̄ + 1)
+
+where ``N̄`` is the number of actions of ``π̄``: the penalty terms are the predicted number
+of inexplicable actions and of unpredictable label pairs of ``π̄``, in the same unit as
+``h_FF`` (actions). ``w_β = 0`` gives the paper's θ-only variant, ``w_θ = 0`` the β-only one.
+
+The labelling of the plan so far is cached in each node (a Viterbi prefix state), so
+scoring a successor costs one feature item and the suffix, not the whole prefix. FF-EXPD
+still achieves the agent's full goal ``G'``: the relaxed plan and the goal test use it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+from explicable.errors import InputError
+from explicable.model.task import Operator, Task
+from explicable.search import ff
+from explicable.search.common import Node, SearchResult
+from explicable.search.relaxed import INF, Relaxation, helpful
+
+#: default weights of the combination function (chosen in E3/E4; see the README)
+DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "theta": 2.0, "beta": 0.0}
+THETA_ONLY: dict[str, float] = {"cost": 1.0, "theta": 2.0, "beta": 0.0}
+BETA_ONLY: dict[str, float] = {"cost": 1.0, "theta": 0.0, "beta": 2.0}
+
+
+def parse_weights(spec: str | Mapping[str, float] | None) -> dict[str, float]:
+    """Weights from ``"theta=2,beta=0,cost=1"`` or a mapping; missing ones default."""
+    out = dict(DEFAULT_WEIGHTS)
+    if spec is None:
+        return out
+    if isinstance(spec, str):
+        items: Iterable[tuple[str, Any]] = []
+        pairs = []
+        for part in spec.split(","):
+            if not part.strip():
+                continue
+            if "=" not in part:
+                raise InputError(f"--weights: expected NAME=VALUE, got {part.strip()!r}")
+            k, v = part.split("=", 1)
+            pairs.append((k.strip(), v.strip()))
+        items = pairs
+    else:
+        items = spec.items()
+    for k, v in items:
+        if k not in DEFAULT_WEIGHTS:
+            raise InputError(f"unknown weight {k!r} (known: {', '.join(DEFAULT_WEIGHTS)})")
+        try:
+            value = float(v)
+        except (TypeError, ValueError):
+            raise InputError(f"weight {k} must be a number, not {v!r}") from None
+        if value < 0:
+            raise InputError(f"weight {k} must be >= 0")
+        out[k] = value
+    return out
+
+
+class ExpdEvaluator:
+    """The FF-EXPD node evaluator (see the module docstring)."""
+
+    def __init__(self, task: Task, model: Any, public_goal: int,
+                 weights: Mapping[str, float] | str | None = None):
+        from explicable.features import featurizer_for
+
+        self.task = task
+        self.weights = parse_weights(weights)
+        self.relaxation = Relaxation(task)
+        self.featurizer = featurizer_for(task, public_goal, model.features)
+        self.decoder = model.decoder
+        self._suffix_cache: dict[tuple[int, ...], Any] = {}
+        self.last_measures: tuple[float, float] = (1.0, 1.0)
+
+    def root_payload(self, state: int) -> Any:
+        return self.decoder.start(self.featurizer.first(state))
+
+    def child_payload(self, parent: Node, op: Operator, state: int) -> Any:
+        return parent.payload.extend(self.featurizer.step(op, parent.state, state))
+
+    def _suffix(self, ops: Sequence[Operator]) -> Any:
+        key = tuple(op.index for op in ops)
+        got = self._suffix_cache.get(key)
+        if got is None:
+            items = self.featurizer.suffix(list(ops))
+            got = self.decoder.state_scores(items) if items else None
+            if len(self._suffix_cache) > 50_000:
+                self._suffix_cache.clear()
+            self._suffix_cache[key] = got
+        return got
+
+    def measures(self, node: Node, relaxed: Sequence[Operator]) -> tuple[float, float]:
+        """``(θ̂, β̂)`` of the node's plan so far followed by ``relaxed``."""
+        scores = self._suffix(relaxed)
+        if scores is None:
+            return node.payload.finish(())
+        return node.payload.finish_scores(scores)
+
+    def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
+        rp = self.relaxation.relaxed_plan(node.state)
+        if rp is None:
+            return INF, ()
+        h_cost, plan = rp
+        w = self.weights
+        h = w["cost"] * h_cost
+        if w["theta"] or w["beta"]:
+            theta_hat, beta_hat = self.measures(node, plan)
+            n = node.depth + len(plan)
+            h += w["theta"] * (1.0 - theta_hat) * n + w["beta"] * (1.0 - beta_hat) * (n + 1)
+        return h, helpful(node.state, plan)
+
+
+def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None,
+          weights: Mapping[str, float] | str | None = None, time_limit: float | None = None,
+          node_limit: int | None = None) -> SearchResult:
+    """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
+    default the task's goal) is what the human knows and what the features use."""
+    if public_goal is None:
+        goal = task.goal
+    elif isinstance(public_goal, int):
+        goal = public_goal
+    else:
+        goal = task.goal_from_atoms(public_goal)
+    evaluator = ExpdEvaluator(task, model, goal, weights)
+    result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
+                      name="ff-expd")
+    result.info["weights"] = evaluator.weights
+    return result
+
+
+def solve_files(task: Task, domain: str, problem: str, model_path: str,
+                weights: str | None = None, public_goal: Sequence[str] | None = None,
+                time_limit: float | None = None, node_limit: int | None = None
+                ) -> SearchResult:
+    """FF-EXPD for ``explicable plan --planner ff-expd``: load the model, plan."""
+    from explicable.crf import LabelModel
+
+    model = LabelModel.load(model_path)
+    return solve(task, model, public_goal, weights, time_limit, node_limit)
