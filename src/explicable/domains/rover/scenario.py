@@ -44,6 +44,7 @@ class Scenario:
     hidden: tuple[Cell, ...] = ()
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "grid", tuple(self.grid))
         w, h = self.grid
         if w < 1 or h < 1:
             raise InputError(f"grid must be at least 1x1, not {w}x{h}")
