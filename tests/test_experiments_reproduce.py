@@ -1,99 +1,106 @@
-"""`explicable reproduce` end to end on tiny sizes: the files, the schema, determinism."""
+"""`explicable reproduce` end to end on tiny sizes: the files, the schema, determinism,
+joblib and a local Dask cluster giving the same numbers."""
 
 from __future__ import annotations
 
 import json
-import sys
-import types
 
 import pytest
 
 from explicable.cli import main
 from explicable.experiments.schema import check_results
 
-
-def _standin_generate(count, max_hidden=3, min_hidden=1, seed=0):
-    """Stand-in for explicable.domains.rover.dataset.generate until it lands."""
-    import random
-
-    from explicable.domains.rover.human import label_plan
-    from explicable.domains.rover.scenario import generate_scenario
-    from explicable.experiments.common import ff_plan, plan_names, rover_record, rover_task
-
-    rng = random.Random(seed)
-    out = []
-    for i in range(count):
-        scn = generate_scenario(rng, max_hidden, min_hidden)
-        plan = plan_names(ff_plan(rover_task(scn)))
-        r = rover_record(scn, plan, f"rover-{i:06d}")
-        r.labels = label_plan(scn, plan)
-        out.append(r)
-    return out
-
-
-def _standin_expd(task, model, public_goal, weights=None, time_limit=None):
-    from explicable.search import ff
-
-    return ff.solve(task, time_limit=time_limit)
-
-
-@pytest.fixture
-def standins(monkeypatch):
-    """Stand-ins for pieces not landed yet (removed as they land)."""
-    mods = {
-        "explicable.domains.rover.dataset": {"generate": _standin_generate},
-        "explicable.search.ff_expd": {"solve": _standin_expd},
-    }
-    for name, attrs in mods.items():
-        try:
-            __import__(name)
-            continue
-        except ImportError:
-            pass
-        m = types.ModuleType(name)
-        for k, v in attrs.items():
-            setattr(m, k, v)
-        monkeypatch.setitem(sys.modules, name, m)
+PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def _strip_times(obj):
     if isinstance(obj, dict):
-        return {k: _strip_times(v) for k, v in obj.items() if not k.endswith("time_s")}
+        return {k: _strip_times(v) for k, v in obj.items()
+                if not k.endswith("time_s") and k != "settings"}
     if isinstance(obj, list):
         return [_strip_times(v) for v in obj]
     return obj
 
 
-def test_tiny_run_writes_every_file(tmp_path, standins, capsys):
-    out = tmp_path / "out"
-    rc = main(["reproduce", "--sizes", "tiny", "--only", "E1,E2,E5", "--out", str(out),
-               "--seed", "3", "--quiet"])
+def _run(out, *flags):
+    rc = main(["reproduce", "--sizes", "tiny", "--out", str(out), "--quiet", *flags])
     assert rc == 0
     res = json.loads((out / "results.json").read_text())
     assert check_results(res) == []
-    assert set(res) == {"settings", "E1", "E2", "E4"}  # E5 is E4's plan lengths
+    return res
+
+
+def test_tiny_e3_run(tmp_path, capsys):
+    out = tmp_path / "out"
+    rc = main(["reproduce", "--sizes", '{"preset": "tiny", "model_train": 12, "e3_problems": 3}',
+               "--only", "E3", "--seed", "3", "--out", str(out), "--quiet"])
+    assert rc == 0
+    res = json.loads((out / "results.json").read_text())
+    assert check_results(res) == []
+    assert set(res) == {"settings", "E3"}
     assert res["settings"] == {"quick": False, "seed": 3, "jobs": 1}
-    assert [r["k"] for r in res["E2"]] == [1, 3]
-    for name in ("report.md", "e1.png", "e2.png", "e4.png", "e5.png", "e1.csv", "e2.csv",
-                 "e2_goals.csv", "e2_candidates.csv", "e4.csv", "e5.csv",
-                 "e3_e4_problems.csv"):
+    (row,) = res["E3"]
+    assert row["trial"] == 1 and row["n"] == 3  # tiny keeps every problem
+    for k in ("ff_theta", "expd_theta", "ff_beta", "expd_beta", "oracle_theta", "oracle_beta"):
+        assert 0.0 <= row[k] <= 1.0, k
+    # the oracle is the best of random optimal plans: never worse than their mean, and FF's
+    # plans are never shorter than an optimal plan
+    problems = (out / "e3_e4_problems.csv").read_text().splitlines()
+    head = problems[0].split(",")
+    for line in problems[1:]:
+        r = dict(zip(head, line.split(","), strict=True))
+        assert int(r["ff_steps"]) >= int(r["optimal_steps"])
+    for name in ("report.md", "e3.png", "e3.csv", "e3_e4_problems.csv"):
         assert (out / name).stat().st_size > 0, name
-    assert (out / "e1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "e3.png").read_bytes()[:8] == PNG
     report = (out / "report.md").read_text()
-    for needle in ("## E1", "## E2", "## E4", "## E5", "![E2](e2.png)", "21.9", "Paper:"):
-        assert needle in report, needle
-    assert "## E3" not in report and "## E6" not in report
+    assert "## E3" in report and "![E3](e3.png)" in report and "## E1" not in report
     assert capsys.readouterr().err == ""  # --quiet
 
 
-def test_same_seed_same_results(tmp_path, standins):
-    runs = []
-    for name in ("a", "b"):
-        main(["reproduce", "--sizes", "tiny", "--only", "E2,E3", "--out",
-              str(tmp_path / name), "--quiet"])
-        runs.append(json.loads((tmp_path / name / "results.json").read_text()))
-    assert _strip_times(runs[0]) == _strip_times(runs[1])
-    assert (tmp_path / "a" / "e2.csv").read_bytes() == (tmp_path / "b" / "e2.csv").read_bytes()
+@pytest.mark.slow
+def test_tiny_run_of_everything_writes_every_file(tmp_path):
+    out = tmp_path / "out"
+    res = _run(out)
+    assert set(res) == {"settings", "E1", "E2", "E3", "E4", "E6"}
+    assert [r["k"] for r in res["E1"]] == [1, 3] and [r["k"] for r in res["E2"]] == [1, 3]
+    assert res["E6"]["n_problems"] == 2
+    for r in res["E2"]:  # ORACLE-SELECT bounds both others
+        assert r["oracle_theta"] >= max(r["expd_theta"], r["rand_theta"]) - 1e-9
+        assert r["oracle_beta"] >= max(r["expd_beta"], r["rand_beta"]) - 1e-9
+    for e in ("e1", "e2", "e3", "e4", "e5", "e6"):
+        assert (out / f"{e}.png").read_bytes()[:8] == PNG, e
+        assert (out / f"{e}.csv").stat().st_size > 0, e
+    for name in ("e2_goals.csv", "e2_candidates.csv", "e3_e4_problems.csv",
+                 "e6_problems.csv", "models/rover.crfmodel", "models/blocks.crfmodel"):
+        assert (out / name).stat().st_size > 0, name
+    report = (out / "report.md").read_text()
+    for n in range(1, 7):
+        assert f"## E{n}" in report and f"![E{n}](e{n}.png)" in report
+    for paper in ("77.8 %", "21.9", "50-150 %"):
+        assert paper in report
+
+
+@pytest.mark.slow
+def test_same_seed_same_results_serial_and_joblib(tmp_path):
+    a = _run(tmp_path / "a", "--only", "E2,E3")
+    b = _run(tmp_path / "b", "--only", "E2,E3")
+    c = _run(tmp_path / "c", "--only", "E2,E3", "--jobs", "2")
+    assert _strip_times(a) == _strip_times(b) == _strip_times(c)
+    assert c["settings"]["jobs"] == 2
+    for name in ("e2.csv", "e2_candidates.csv", "e2.png"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+    d = _run(tmp_path / "d", "--only", "E2", "--seed", "1")
+    assert _strip_times(d)["E2"] != _strip_times(a)["E2"]
+
+
+@pytest.mark.slow
+def test_local_dask_cluster_gives_the_same_results(tmp_path):
+    pytest.importorskip("distributed")
+    serial = _run(tmp_path / "s", "--only", "E3")
+    dask = _run(tmp_path / "d", "--only", "E3", "--jobs", "2", "--dask", "local")
+    assert _strip_times(serial) == _strip_times(dask)
+    assert "(dask)" in (tmp_path / "d" / "report.md").read_text()
 
 
 def test_bad_flags_are_one_line_errors(tmp_path, capsys):
@@ -102,3 +109,4 @@ def test_bad_flags_are_one_line_errors(tmp_path, capsys):
     assert err.startswith("error:") and "E9" in err and err.count("\n") == 1
     assert main(["reproduce", "--jobs", "0", "--out", str(tmp_path)]) == 2
     assert main(["reproduce", "--sizes", '{"bogus": 1}', "--out", str(tmp_path)]) == 2
+    assert not (tmp_path / "results.json").exists()

@@ -113,9 +113,14 @@ def ff_plan(task: Any, time_limit: float | None = None) -> Any:
     return ff.solve(task, time_limit=time_limit)
 
 
-#: FF-EXPD's weights for the θ-only and β-only variants (E3, E4)
-THETA_ONLY = {"theta": 1.0, "beta": 0.0, "cost": 0.0}
-BETA_ONLY = {"theta": 0.0, "beta": 1.0, "cost": 0.0}
+def expd_weights(name: str) -> dict[str, float]:
+    """FF-EXPD's weights: ``theta`` (θ only, E3), ``beta`` (β only, E4) or ``default``
+    (:mod:`explicable.search.ff_expd`'s documented default, E6)."""
+    from explicable.search import ff_expd
+
+    table = {"theta": ff_expd.THETA_ONLY, "beta": ff_expd.BETA_ONLY,
+             "default": ff_expd.DEFAULT_WEIGHTS}
+    return dict(table[name])
 
 
 def expd_plan(task: Any, model: Any, public_goal: Sequence[str], weights: dict[str, float],

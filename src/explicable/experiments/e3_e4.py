@@ -20,10 +20,9 @@ import random
 from typing import Any
 
 from explicable.experiments.common import (
-    BETA_ONLY,
-    THETA_ONLY,
     ModelRef,
     expd_plan,
+    expd_weights,
     ff_plan,
     plan_names,
     predicted,
@@ -35,8 +34,8 @@ from explicable.experiments.common import (
 from explicable.experiments.runner import Executor, Sizes
 from explicable.experiments.stats import mean, paired_t
 
-#: experiment -> FF-EXPD weights
-VARIANTS: dict[str, dict[str, float]] = {"E3": THETA_ONLY, "E4": BETA_ONLY}
+#: experiment -> the FF-EXPD weights it uses (explicable.search.ff_expd's θ-only, β-only)
+VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 
 
 def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
@@ -101,7 +100,7 @@ def _trial_row(trial: int, rows: list[dict[str, Any]], pre: str) -> dict[str, An
 def run(ex: Executor, sizes: Sizes, ref: ModelRef, variants: tuple[str, ...],
         weights: dict[str, dict[str, float]] | None = None) -> dict[str, Any]:
     """The rows of ``variants`` (a subset of E3, E4), per-problem tables and fallbacks."""
-    weights = {**VARIANTS, **(weights or {})}
+    weights = {**{v: expd_weights(w) for v, w in VARIANTS.items()}, **(weights or {})}
     per_problem: list[dict[str, Any]] = []
     results: dict[str, list[dict[str, Any]]] = {v: [] for v in variants}
     for trial in range(1, sizes.e3_trials + 1):

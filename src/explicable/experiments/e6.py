@@ -1,5 +1,7 @@
 """E6: the blocks world with heavy and light blocks, OPT vs FF-EXPD (spec 3.3, 7).
 
+FF-EXPD runs with :data:`explicable.search.ff_expd.DEFAULT_WEIGHTS`.
+
 A model is trained on the blocks training set (23 problems, about 15,000 renamed
 samples); on each of the 8 test problems, OPT (Fast Downward, A* with an admissible
 heuristic) and FF-EXPD with that model plan for the tower. The simulated human of spec 3.3
@@ -12,13 +14,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from explicable.experiments.common import ModelRef, expd_plan, plan_names, rounded
+from explicable.experiments.common import ModelRef, expd_plan, expd_weights, plan_names, rounded
 from explicable.experiments.runner import Executor, Sizes
 from explicable.experiments.stats import mean, paired_t
 from explicable.measures import theta
-
-#: FF-EXPD's weights in E6: explicability first, cost to break ties between plans
-E6_WEIGHTS = {"theta": 1.0, "beta": 0.0, "cost": 0.0}
 
 
 def problem_task(item: tuple[Any, ModelRef, float | None, dict[str, float]],
@@ -61,7 +60,7 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, seed: int,
     probs = test_problems(seed)
     if sizes.e6_problems is not None:
         probs = probs[: sizes.e6_problems]
-    w = dict(weights or E6_WEIGHTS)
+    w = dict(weights or expd_weights("default"))
     items = [(p, ref, sizes.expd_time_limit, w) for p in probs]
     rows = ex.map(problem_task, items, "E6", "E6 blocks")
     steps = {n: sum(r[f"{n}_steps"] for r in rows) for n in ("opt", "expd")}

@@ -81,7 +81,7 @@ QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_g
               expd_time_limit=20.0, blocks_train=1500)
 TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, model_train=30,
              e2_goals=3, e2_candidates=3, e3_trials=1, e3_problems=4, e3_keep_below=1.01,
-             oracle_plans=3, expd_time_limit=10.0, blocks_train=200, e6_problems=2)
+             oracle_plans=3, expd_time_limit=10.0, blocks_train=30, e6_problems=2)
 PRESETS = {"full": FULL, "quick": QUICK, "tiny": TINY}
 
 
