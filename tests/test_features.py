@@ -1,0 +1,190 @@
+"""Features: the relaxed planning graph, exact distances, plan/progress features, config."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+
+from explicable.domains.rover.scenario import Scenario, generate_scenario, public_goal
+from explicable.domains.rover.template import scenario_task
+from explicable.errors import InputError
+from explicable.features import (
+    NOSTATE,
+    FeatureConfig,
+    Featurizer,
+    extract_sequence,
+    register_extractor,
+    tail_augmenter,
+)
+from explicable.features.exact import ExactDistances
+from explicable.features.layers import UNREACHED, RelaxedLayers
+from explicable.labels import Record, pair
+from explicable.search.astar import distance
+from explicable.search.relaxed import INF, Relaxation
+
+TASKS = ["COLLECT", "STORE", "OBSERVE"]
+
+
+def _walk(task, rng, steps):
+    s = task.init
+    out = [s]
+    for _ in range(steps):
+        s = task.apply(s, rng.choice(list(task.applicable(s))))
+        out.append(s)
+    return out
+
+
+def _record(sc: Scenario, plan: list[str], rid: str = "r", labels=None) -> Record:
+    from explicable.domains.rover.scenario import problem_pddl
+
+    return Record(id=rid, domain="rover", plan=plan, tasks=TASKS, problem=problem_pddl(sc),
+                  scenario=sc.to_json(), public_goal=public_goal(sc), labels=labels)
+
+
+def test_layers_equal_hmax_of_every_fact():
+    rng = random.Random(5)
+    checked = 0
+    for _ in range(6):
+        sc = generate_scenario(rng, 3)
+        task = scenario_task(sc)
+        goal = task.goal_from_atoms(public_goal(sc))
+        rl, rel = RelaxedLayers(task, goal), Relaxation(task, unit=True)
+        for s in _walk(task, rng, 8):
+            ex = rl.explore(s)
+            for f in range(len(task.facts)):
+                if rl.relevant >> f & 1:
+                    h = rel.hmax(s, goal=1 << f)
+                    assert ex.fact_layer[f] == (UNREACHED if h == INF else h)
+                    checked += 1
+            # the relaxed plan reaches the goal in the relaxation
+            reached = s
+            for _ in range(len(ex.plan) + 1):
+                for a in ex.plan:
+                    op = task.operators[a]
+                    if reached & op.pre == op.pre:
+                        reached |= op.add
+            assert reached & goal == goal
+    assert checked > 500
+
+
+def test_exact_distance_equals_the_rover_solver():
+    from explicable.domains.rover.solver import Solver
+    from explicable.domains.rover.state import apply_action, board, initial_state
+
+    rng = random.Random(11)
+    for _ in range(4):
+        sc = generate_scenario(rng, 2)
+        task = scenario_task(sc)
+        goal = task.goal_from_atoms(public_goal(sc))
+        ed = ExactDistances(task, goal, RelaxedLayers(task, goal))
+        solver, b = Solver(sc.grid), board(sc.grid)
+        s, native = task.init, initial_state(sc)
+        for _ in range(12):
+            assert ed(s) == solver.public_cost(native)
+            op = rng.choice(list(task.applicable(s)))
+            s, native = task.apply(s, op), apply_action(b, native, op.name)
+
+
+def test_exact_distance_equals_astar_on_a_small_task():
+    sc = Scenario((3, 2), (0, 0), ((2, 0),), ((2, 1),), ((0, 1),))
+    task = scenario_task(sc)
+    goal = task.goal_from_atoms(public_goal(sc))
+    ed = ExactDistances(task, goal, RelaxedLayers(task, goal))
+    pub = task.replace(goal=goal)
+    for s in _walk(task, random.Random(1), 4):
+        assert ed(s) == distance(pub, s, unit=True)
+
+
+def test_hand_computed_progress_features():
+    # 4x4 grid, rover at (0,0), one observation cell at (2,0), one resource at (0,3),
+    # one storage at (3,3)
+    sc = Scenario((4, 4), (0, 0), ((0, 3),), ((3, 3),), ((2, 0),))
+    rec = _record(sc, ["(navigate l0 l1)", "(navigate l1 l2)", "(observe l2)",
+                       "(navigate l2 l1)"])
+    items = extract_sequence(rec, "plan,progress")
+    assert len(items) == 5
+    a0, a1, a2, a3, a4 = items
+    assert a0["START"] == 1.0 and "near1=observe" in a0 and "nd1=2" in a0
+    assert {"a=navigate", "a0=l0", "a1=l1", "a.0=navigate:l0", "s=(at l1)"} <= set(a1)
+    assert {"h*=dec", "appr=observe", "apprN=yes", "near0=observe", "aim=load"} <= set(a1)
+    assert "s=(at l0)" not in a1 and "s=(visited l1)" in a1
+    assert {"a=observe", "ach:observed", "h*=dec", "g:observed=done", "near1=load"} <= set(a3)
+    # after observing, moving back west approaches the resource at (0,3) (5 -> 4 moves)
+    assert "appr=load" in a4 and "END" in a4
+
+
+def test_config_parse_and_json():
+    c = FeatureConfig.parse("plan, progress,plan")
+    assert c.families == ("plan", "progress") and str(c) == "plan,progress"
+    assert FeatureConfig.from_json(c.to_json()) == c
+    assert c.extractor_names() == ["plan.action", "plan.state", "progress"]
+    with pytest.raises(InputError, match="unknown feature family"):
+        FeatureConfig.parse("plan,nosuch")
+    with pytest.raises(InputError):
+        FeatureConfig.parse(" , ")
+
+
+def test_suffix_items_are_the_state_free_subset():
+    sc = generate_scenario(random.Random(2), 2)
+    task = scenario_task(sc)
+    goal = task.goal_from_atoms(public_goal(sc))
+    from explicable.search import ff
+
+    ops = ff.solve(task).plan
+    fz = Featurizer(task, goal, "plan,progress")
+    states = fz.states(ops)
+    full = fz.items(ops, states)
+    t = 4
+    mixed = fz.items(ops, states[: t + 1])
+    assert mixed[: t + 1] == full[: t + 1]
+    suffix = fz.suffix(ops)
+    assert mixed[t + 1:] == suffix[t:]
+    for item in suffix:
+        assert item[NOSTATE] == 1.0
+        assert all(k.startswith(("a=", "a0=", "a1=", "a.", "END", NOSTATE)) for k in item)
+    assert "END" in suffix[-1] and "END" not in fz.suffix(ops, end=False)[-1]
+    # incremental items agree with the whole sequence
+    assert fz.first() == full[0]
+    assert fz.step(ops[0], states[0], states[1]) == full[1]
+
+
+def test_tail_augmenter_is_seeded_and_state_free_at_the_tail():
+    from explicable.search import ff
+
+    sc = generate_scenario(random.Random(3), 2)
+    plan = [o.name for o in ff.solve(scenario_task(sc)).plan]
+    labels = [pair("START")] + [pair() for _ in plan]
+    rec = _record(sc, plan, labels=labels)
+    items = extract_sequence(rec)
+    aug = tail_augmenter("plan,progress", copies=2, seed=1)
+    out1 = list(aug(rec, items, labels))
+    out2 = list(aug(rec, items, labels))
+    assert out1 == out2 and len(out1) == 2
+    for x, y in out1:
+        assert len(x) == len(items) and y == labels
+        k = sum(NOSTATE in it for it in x)
+        assert 1 <= k <= len(plan)
+        assert x[: len(x) - k] == items[: len(x) - k]
+        assert all(NOSTATE in it for it in x[len(x) - k:])
+
+
+def test_plugin_extractor():
+    class Count:
+        name = "test.count"
+        needs_state = False
+
+        def extract(self, context):
+            return [{"count": float(i)} for i in range(context.n_items)]
+
+    register_extractor("test.count", Count, "interaction")
+    sc = generate_scenario(random.Random(4), 1)
+    rec = _record(sc, [])
+    assert extract_sequence(rec, "interaction") == [{"count": 0.0}]
+    assert FeatureConfig.parse("plan,test.count").extractor_names()[-1] == "test.count"
+
+
+def test_bad_plan_names_the_record_and_step():
+    sc = Scenario((4, 4), (0, 0), ((0, 3),), ((3, 3),), ((2, 0),))
+    with pytest.raises(InputError, match=r"record 'r': step 2"):
+        extract_sequence(_record(sc, ["(navigate l0 l1)", "(load l1)"]))
