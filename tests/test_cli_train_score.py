@@ -1,0 +1,124 @@
+"""End to end through the console script: train, score, select; bad inputs exit 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from explicable.labels import read_dataset, write_dataset
+from explicable.measures import beta, theta
+
+EXE = str(Path(sys.executable).with_name("explicable"))
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([EXE, *args], capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    from explicable.domains.rover.dataset import generate
+
+    d = tmp_path_factory.mktemp("cli")
+    write_dataset(d / "train.jsonl", generate(40, max_hidden=3, min_hidden=1, seed=1))
+    write_dataset(d / "test.jsonl", generate(8, max_hidden=3, min_hidden=1, seed=2))
+    r = run("train", str(d / "train.jsonl"), "--out", str(d / "model.json"), "--no-cv")
+    assert r.returncode == 0, r.stderr
+    assert "trained on 40 plans (80 sequences)" in r.stdout
+    return d
+
+
+def test_train_is_deterministic(data):
+    r = run("train", str(data / "train.jsonl"), "--out", str(data / "again.json"), "--no-cv",
+            "--quiet")
+    assert r.returncode == 0 and r.stdout == ""
+    assert (data / "again.json").read_bytes() == (data / "model.json").read_bytes()
+    saved = json.loads((data / "model.json").read_text())
+    assert saved["features"] == "plan,progress"
+    assert saved["tasks"] == ["COLLECT", "OBSERVE", "STORE"]
+
+
+def test_score_json_lines(data):
+    r = run("score", str(data / "model.json"), str(data / "test.jsonl"), "--json")
+    assert r.returncode == 0, r.stderr
+    rows = [json.loads(x) for x in r.stdout.splitlines()]
+    recs = read_dataset(data / "test.jsonl")
+    assert [row["id"] for row in rows] == [x.id for x in recs]
+    hits = total = 0
+    for row, rec in zip(rows, recs, strict=True):
+        assert set(row) == {"id", "predicted", "theta", "beta", "theta_true", "beta_true"}
+        assert len(row["predicted"]) == len(rec.plan) + 1
+        assert row["predicted"][0]["current"] == ["START"]
+        assert row["theta_true"] == theta(rec.labels) and row["beta_true"] == beta(rec.labels)
+        from explicable.labels import LabelPair
+
+        pred = [LabelPair.from_json(p) for p in row["predicted"]]
+        assert row["theta"] == pytest.approx(theta(pred))
+        hits += sum(p == t for p, t in zip(pred, rec.labels, strict=True))
+        total += len(pred)
+    # 40 training plans with the progress features already label held-out plans well
+    assert hits / total > 0.9
+    text = run("score", str(data / "model.json"), str(data / "test.jsonl"))
+    assert text.returncode == 0 and text.stdout.splitlines()[0].split()[:3] == ["id", "theta",
+                                                                                "beta"]
+
+
+def test_select_picks_the_highest_predicted_theta(data):
+    r = run("select", str(data / "model.json"), str(data / "test.jsonl"), "--group", "all",
+            "--json")
+    assert r.returncode == 0, r.stderr
+    (row,) = [json.loads(x) for x in r.stdout.splitlines()]
+    scores = [json.loads(x) for x in run("score", str(data / "model.json"),
+                                         str(data / "test.jsonl"), "--json").stdout.splitlines()]
+    best = max(range(len(scores)), key=lambda i: (scores[i]["theta"], -i))
+    assert row["chosen"] == scores[best]["id"] and row["candidates"] == 8
+    assert row["value"] == pytest.approx(scores[best]["theta"])
+    # grouped by problem text: each record is its own problem here
+    r = run("select", str(data / "model.json"), str(data / "test.jsonl"), "--by", "beta")
+    assert r.returncode == 0 and len(r.stdout.splitlines()) == 8
+
+
+def _one_error(r: subprocess.CompletedProcess) -> str:
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:"), r.stderr
+    assert "Traceback" not in r.stderr
+    return lines[0]
+
+
+def test_bad_inputs_exit_2(data, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert "not an explicable model file" in _one_error(
+        run("score", str(bad), str(data / "test.jsonl")))
+    model = json.loads((data / "model.json").read_text())
+    model["crfsuite_sha256"] = "0" * 64
+    damaged = tmp_path / "damaged.json"
+    damaged.write_text(json.dumps(model))
+    assert "malformed model file" in _one_error(
+        run("score", str(damaged), str(data / "test.jsonl")))
+    # another domain's tasks
+    other = tmp_path / "other.jsonl"
+    recs = read_dataset(data / "test.jsonl")
+    recs[1].tasks = ["BUILD"]
+    recs[1].labels = None
+    write_dataset(other, recs)
+    msg = _one_error(run("score", str(data / "model.json"), str(other)))
+    assert f"{other}:2:" in msg and "differ from the model's tasks" in msg
+    msg = _one_error(run("select", str(data / "model.json"), str(other)))
+    assert "differ from the model's tasks" in msg
+    assert "unknown feature family" in _one_error(
+        run("train", str(data / "train.jsonl"), "--out", str(tmp_path / "m"), "--features",
+            "plan,bogus"))
+    assert "not found" in _one_error(run("score", str(tmp_path / "none"), str(other)))
+    # an inapplicable action
+    recs = read_dataset(data / "train.jsonl")[:3]
+    recs[2].plan[0] = "(unload l0)"
+    broken = tmp_path / "broken.jsonl"
+    write_dataset(broken, recs)
+    msg = _one_error(run("train", str(broken), "--out", str(tmp_path / "m"), "--no-cv"))
+    assert f"{broken}:3:" in msg and "step 1" in msg
