@@ -4,9 +4,10 @@
                                                [--plans 50] [--repeat 20]
 
 * **Labelling**: for test plans of about 30 actions, the time of ``LabelModel.predict``
-  (features + decoding) in two regimes -- *cold* (every feature cache emptied before each
-  plan, as for the first plan of a new problem) and *warm* (the plan's task seen before,
-  e.g. inside FF-EXPD's search) -- against CRFsuite's own tagging time
+  (features + decoding) in three regimes -- *cold* (every feature cache emptied before each
+  plan, as for the first plan of a new problem), *known task, new states* (the task's
+  precomputation kept, the per-state caches emptied: FF-EXPD's regime) and *warm* (the same
+  plan again) -- against CRFsuite's own tagging time
   (``pycrfsuite.Tagger.tag``) on the same item sequences, and the feature extraction alone.
 * **Training**: ``LabelModel.fit`` (features, cross-validation of L1/L2, the state-free tail
   augmentation, final training) on ``--train-n`` plans (default 1,900, the paper's E2
@@ -37,6 +38,16 @@ def _clear_caches() -> None:
 
     feats._TASK_CACHES.clear()
     feats._rover_task.cache_clear()
+
+
+def _clear_state_caches() -> None:
+    """Forget the per-state relaxed summaries but keep the per-task precomputation (the
+    relevance analysis and the exact-distance table): a new plan of a known task."""
+    import explicable.features as feats
+
+    for _, cache in feats._TASK_CACHES.values():
+        for gm in cache.get("progress:goals", {}).values():
+            gm.cache.clear()
 
 
 def main() -> None:
@@ -70,7 +81,7 @@ def main() -> None:
     n_actions = statistics.mean(len(r.plan) for r in tests)
     tagger = model.crf._tagger  # CRFsuite's own tagger of the same model
 
-    cold, warm, feat, tag = [], [], [], []
+    cold, warm, task_warm, feat, tag = [], [], [], [], []
     for r in tests:
         _clear_caches()
         t0 = time.perf_counter()
@@ -81,6 +92,10 @@ def main() -> None:
             t0 = time.perf_counter()
             model.predict(r)
             warm.append(time.perf_counter() - t0)
+            _clear_state_caches()
+            t0 = time.perf_counter()
+            model.predict(r)
+            task_warm.append(time.perf_counter() - t0)
             _clear_caches()
             t0 = time.perf_counter()
             extract_sequence(r, model.features)
@@ -94,7 +109,8 @@ def main() -> None:
 
     print(f"labelling {len(tests)} plans of {n_actions:.1f} actions on average (medians):")
     print(f"  predict, cold caches (new problem): {ms(cold)}  (target < 2 ms)")
-    print(f"  predict, warm caches (seen task):   {ms(warm)}")
+    print(f"  predict, known task, new states:    {ms(task_warm)}  (FF-EXPD's regime)")
+    print(f"  predict, warm caches (seen plan):   {ms(warm)}")
     print(f"  features alone, cold:               {ms(feat)}")
     print(f"  CRFsuite Tagger.tag on the items:   {ms(tag)}")
     print(f"  ratio predict(cold) / CRFsuite tag: {statistics.median(cold) / statistics.median(tag):.1f}x;"
