@@ -12,6 +12,7 @@ labels both plans. Reported: the share of explicable actions over all actions of
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from explicable.experiments.common import ModelRef, expd_plan, expd_weights, plan_names, rounded
@@ -52,14 +53,10 @@ def problem_task(item: tuple[Any, ModelRef, float | None, dict[str, float]],
     return row
 
 
-def run(ex: Executor, sizes: Sizes, ref: ModelRef, seed: int,
+def run(ex: Executor, sizes: Sizes, ref: ModelRef, probs: Sequence[Any],
         weights: dict[str, float] | None = None) -> dict[str, Any]:
-    """E6's results object and its per-problem table."""
-    from explicable.domains.blocks.dataset import test_problems
-
-    probs = test_problems(seed)
-    if sizes.e6_problems is not None:
-        probs = probs[: sizes.e6_problems]
+    """E6's results object and its per-problem table, for the blocks test problems
+    ``probs`` (:func:`explicable.domains.blocks.dataset.test_problems`)."""
     w = dict(weights or expd_weights("default"))
     items = [(p, ref, sizes.expd_time_limit, w) for p in probs]
     rows = ex.map(problem_task, items, "E6", "E6 blocks")

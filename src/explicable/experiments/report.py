@@ -197,6 +197,13 @@ def render(results: Mapping[str, Any], info: Mapping[str, Any]) -> str:
         if key in plots:
             lines += ["", f"![{key}]({plots[key]})"]
         lines.append("")
+    trained = [(k, v) for k, v in walls.items() if "model" in k]
+    if trained:
+        lines += ["## Models", "", "E1 trains its own models (its sizes); E2-E5 share one "
+                  "rover model and E6 uses a blocks model, both trained once in this run and "
+                  "saved under `models/`.", ""]
+        lines += [f"* {k}: trained in {_f(v, 1)} s" for k, v in trained]
+        lines.append("")
     sizes = info.get("sizes")
     if sizes:
         lines += ["## Sizes of this run", ""]

@@ -5,6 +5,10 @@ per run on ``model_train`` plans with 1..``model_max_hidden`` hidden goals (the 
 1,900 with 1-3); E6 trains a blocks model on the blocks training set. Both are saved under
 ``DIR/models/`` and shipped to the workers as bytes (:class:`~.common.ModelRef`).
 
+The run has two phases: first the independent, long preparation steps (:data:`PREP`: E1,
+the two models, the blocks test problems) as parallel tasks, then E2, E3/E4 and E6, whose
+problems are the parallel tasks.
+
 Output (``DIR``): ``results.json`` (``interfaces.md`` schema; only the experiments run),
 ``report.md``, ``e1.png`` … ``e6.png``, and ``e*.csv`` (the results rows, plus one row per
 problem / public goal / candidate plan).
@@ -25,7 +29,7 @@ from explicable.experiments import plots
 from explicable.experiments.common import ModelRef
 from explicable.experiments.runner import PRESETS, Executor, Settings, task_seed
 from explicable.experiments.schema import E1_KEYS, check_results
-from explicable.fileio import atomic_write_text
+from explicable.fileio import atomic_write_bytes, atomic_write_text
 
 EXPERIMENTS = ("E1", "E2", "E3", "E4", "E5", "E6")
 #: the features of every model of the run
@@ -53,38 +57,60 @@ def train_model(records: Sequence[Any], seed: int, cv: bool = True) -> Any:
     return e1_train(list(records), ",".join(FEATURES), seed, cv=cv)
 
 
-def rover_model(settings: Settings, out: Path) -> tuple[ModelRef, float]:
-    """The E2-E5 model: trained on ``model_train`` generated rover plans, saved."""
+def rover_model(settings: Settings) -> ModelRef:
+    """The E2-E5 model: trained on ``model_train`` generated rover plans."""
     from explicable.domains.rover import dataset
 
-    t0 = time.perf_counter()
     sz = settings.sizes
     seed = task_seed(settings.seed, "rover-model", 0)
     records = dataset.generate(sz.model_train, max_hidden=sz.model_max_hidden, min_hidden=1,
                                seed=seed)
-    model = train_model(records, seed, sz.cv)
-    path = out / "models" / "rover.crfmodel"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    model.save(path)
-    return ModelRef.from_model(model), time.perf_counter() - t0
+    return ModelRef.from_model(train_model(records, seed, sz.cv))
 
 
-def blocks_model(settings: Settings, out: Path) -> tuple[ModelRef, float]:
-    """The E6 model: trained on the blocks training set of spec 3.3, saved."""
+def blocks_model(settings: Settings) -> ModelRef:
+    """The E6 model: trained on (an evenly spread subset of) the blocks training set."""
     from explicable.domains.blocks import dataset
 
-    t0 = time.perf_counter()
     sz = settings.sizes
     records = dataset.generate("train", settings.seed)
     if sz.blocks_train is not None and sz.blocks_train < len(records):
-        # an evenly spread subset: the records are renamed copies of each base plan in turn
+        # the records are the renamed copies of each base plan in turn, so an evenly spread
+        # subset keeps every base plan once it is at least as large as their number
         step = len(records) / sz.blocks_train
         records = [records[int(i * step)] for i in range(sz.blocks_train)]
-    model = train_model(records, task_seed(settings.seed, "blocks-model", 0), sz.cv)
-    path = out / "models" / "blocks.crfmodel"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    model.save(path)
-    return ModelRef.from_model(model), time.perf_counter() - t0
+    return ModelRef.from_model(train_model(records, task_seed(settings.seed, "blocks-model", 0),
+                                           sz.cv))
+
+
+def blocks_problems(settings: Settings) -> list[Any]:
+    """The blocks test problems of E6 (the first ``e6_problems`` of the 8)."""
+    from explicable.domains.blocks.dataset import test_problems
+
+    probs = test_problems(settings.seed)
+    n = settings.sizes.e6_problems
+    return probs if n is None else probs[:n]
+
+
+def e1_rows(settings: Settings) -> list[dict[str, Any]]:
+    """E1's rows (:func:`explicable.experiments.e1.run_e1`, which trains its own models)."""
+    from explicable.experiments.e1 import run_e1
+
+    sz = settings.sizes
+    kw = {} if sz.e1_ablation else {"ablation": ()}
+    return run_e1(sz.e1_train, sz.e1_test, list(sz.ks), ",".join(FEATURES),
+                  task_seed(settings.seed, "E1", 0), cv=sz.cv, **kw)
+
+
+#: the independent preparation steps, longest first (so two workers balance well)
+PREP = {"blocks problems": blocks_problems, "blocks model": blocks_model, "E1": e1_rows,
+        "rover model": rover_model}
+
+
+def _prep(item: tuple[str, Settings], seed: int) -> tuple[Any, float]:
+    name, settings = item
+    t0 = time.perf_counter()
+    return PREP[name](settings), time.perf_counter() - t0
 
 
 def csv_text(rows: Iterable[dict[str, Any]]) -> str:
@@ -117,8 +143,9 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
                                             "jobs": settings.jobs}}
     tables: dict[str, list[dict[str, Any]]] = {}
     preset = next((k for k, v in PRESETS.items() if v == sz), "custom")
-    info: dict[str, Any] = {"preset": preset, "sizes": sz.to_json(), "wall_s": {}, "plots": {}, "weights": {},
-                            "fallbacks": {}, "ran": tuple(sorted(ran))}
+    info: dict[str, Any] = {"preset": preset, "sizes": sz.to_json(), "wall_s": {},
+                            "plots": {}, "weights": {}, "fallbacks": {},
+                            "ran": tuple(sorted(ran))}
     start = time.perf_counter()
 
     def note(msg: str) -> None:
@@ -127,21 +154,25 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
 
     with Executor(settings) as ex:
         info["backend"] = ex.backend
+        need = [n for n, want in (("blocks problems", "E6" in ran), ("blocks model", "E6" in ran),
+                                  ("E1", "E1" in ran),
+                                  ("rover model", bool(ran & {"E2", "E3", "E4"}))) if want]
+        note("preparing in parallel: " + ", ".join(need))
+        prep = dict(zip(need, ex.map(_prep, [(n, settings) for n in need], "prep",
+                                     "E1 and models"), strict=True))
+        for name, (_, secs) in prep.items():
+            info["wall_s"]["E1" if name == "E1" else name] = secs
+        for name in ("rover model", "blocks model"):
+            if name in prep:
+                path = out / "models" / f"{name.split()[0]}.crfmodel"
+                path.parent.mkdir(parents=True, exist_ok=True)
+                atomic_write_bytes(path, prep[name][0].data)
         if "E1" in ran:
-            from explicable.experiments.e1 import run_e1
-
-            note("E1: training and testing the rover model")
-            t0 = time.perf_counter()
-            kw = {} if sz.e1_ablation else {"ablation": ()}
-            rows = run_e1(sz.e1_train, sz.e1_test, list(sz.ks), ",".join(FEATURES),
-                          task_seed(settings.seed, "E1", 0), cv=sz.cv, **kw)
+            rows = prep["E1"][0]
             results["E1"] = [{k: r.get(k) for k in E1_KEYS} for r in rows]
             tables["e1"] = [dict(r) for r in rows]
-            info["wall_s"]["E1"] = time.perf_counter() - t0
-        if ran & {"E2", "E3", "E4"}:
-            note(f"training the rover model on {sz.model_train} plans")
-            ref, secs = rover_model(settings, out)
-            info["wall_s"]["model"] = secs
+        if "rover model" in prep:
+            ref = prep["rover model"][0]
             if "E2" in ran:
                 from explicable.experiments import e2
 
@@ -173,12 +204,9 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
         if "E6" in ran:
             from explicable.experiments import e6
 
-            note("E6: training the blocks model")
-            t0 = time.perf_counter()
-            ref6, secs = blocks_model(settings, out)
-            info["wall_s"]["blocks model"] = secs
             note("E6: OPT vs FF-EXPD")
-            o = e6.run(ex, sz, ref6, settings.seed)
+            t0 = time.perf_counter()
+            o = e6.run(ex, sz, prep["blocks model"][0], prep["blocks problems"][0])
             results["E6"] = o["summary"]
             tables["e6"] = [o["summary"]]
             tables["e6_problems"] = o["problems"]
