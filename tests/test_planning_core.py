@@ -114,3 +114,22 @@ def test_unsolvable_and_limits():
     task = ground_texts(ROVER_DOMAIN, rover_problem(6, hidden=6))
     limited = astar.solve(task, node_limit=5)
     assert limited.plan is None and limited.solvable is None
+
+
+def test_bucket_and_heap_explorations_agree():
+    import random
+
+    rng = random.Random(7)
+    for problem in (rover_problem(11, hidden=3), costs_problem(EXISTS_TOWER)):
+        domain = ROVER_DOMAIN if "rover" in problem else COSTS_DOMAIN
+        task = ground_texts(domain, problem)
+        rel = Relaxation(task)
+        state = task.init
+        for _ in range(60):
+            for use_max in (True, False):
+                a = rel._explore(state, rel.goal_facts, use_max)
+                b = rel._explore_heap(state, rel.goal_facts, use_max)
+                assert a[2] == b[2]
+                if a[2]:
+                    assert [a[0][f] for f in rel.goal_facts] == [b[0][f] for f in rel.goal_facts]
+            state = task.apply(state, rng.choice(list(task.applicable(state))))

@@ -39,6 +39,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.set_defaults(func=run_stats)
 
+    m = cmds.add_parser("model", help="label plans with the model-based labeller",
+                        description="Label each plan of DATA like a human whose model is "
+                                    "HUMAN.pddl (spec 3.4): an action serves TASK when it "
+                                    "shortens the optimal unit-cost distance to the public "
+                                    "goal in that model.")
+    m.add_argument("data", metavar="DATA", help="dataset (JSON Lines) with plans to label")
+    m.add_argument("--human-domain", required=True, metavar="HUMAN.pddl",
+                   help="the human's view of the domain (e.g. the agent's with unit costs)")
+    m.add_argument("--task", required=True, help="the one task name explicable actions serve")
+    m.add_argument("--out", required=True, metavar="DATA", help="labelled dataset to write")
+    m.set_defaults(func=run_model)
+
 
 def run_serve(args: argparse.Namespace) -> int:
     import uvicorn
@@ -99,4 +111,33 @@ def run_stats(args: argparse.Namespace) -> int:
     out.write("Cronbach's alpha (θ vs score): "
               + (f"{c['alpha']:.3f}" if c["alpha"] is not None else "n/a")
               + f" over {c['pairs']} scored plans\n")
+    return 0
+
+
+def run_model(args: argparse.Namespace) -> int:
+    import dataclasses
+    from pathlib import Path
+
+    from explicable.humans import ModelBasedLabeller
+    from explicable.labels import read_dataset, write_dataset
+    from explicable.model.ground import read_text
+
+    human = read_text(args.human_domain, "human domain")
+    records = read_dataset(args.data)
+    out = []
+    for n, rec in enumerate(records, 1):
+        if not rec.problem:
+            raise InputError(f"record {rec.id!r} has no 'problem'", args.data, n)
+        labeller = ModelBasedLabeller(human, rec.problem, args.task,
+                                      goal_atoms=rec.public_goal or None,
+                                      domain_name=args.human_domain,
+                                      problem_name=f"{args.data}:{n}")
+        try:
+            labels = labeller.label(rec.plan)
+        except InputError as exc:
+            raise InputError(f"record {rec.id!r}: {exc.message}", args.data, n) from None
+        tasks = list(rec.tasks) if args.task in rec.tasks else [*rec.tasks, args.task]
+        out.append(dataclasses.replace(rec, labels=labels, tasks=tasks,
+                                       source="model-based"))
+    write_dataset(Path(args.out), out)
     return 0

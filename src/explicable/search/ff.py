@@ -31,11 +31,15 @@ class Evaluator(Protocol):
 
 
 class FFEvaluator:
-    """The FF heuristic: the cost of a relaxed plan, and its applicable actions as helpful."""
+    """The FF heuristic: the cost of a relaxed plan, and its applicable actions as helpful.
+
+    Values depend on the state only, so they are cached per state (EHC's breadth-first
+    phases meet the same states again)."""
 
     def __init__(self, task: Task, relaxation: Relaxation | None = None):
         self.task = task
         self.relaxation = relaxation or Relaxation(task)
+        self._cache: dict[int, tuple[float, Sequence[Operator]]] = {}
 
     def root_payload(self, state: int) -> None:
         return None
@@ -44,11 +48,12 @@ class FFEvaluator:
         return None
 
     def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
-        rp = self.relaxation.relaxed_plan(node.state)
-        if rp is None:
-            return INF, ()
-        h, plan = rp
-        return h, helpful(node.state, plan)
+        got = self._cache.get(node.state)
+        if got is None:
+            rp = self.relaxation.relaxed_plan(node.state)
+            got = (INF, ()) if rp is None else (rp[0], helpful(node.state, rp[1]))
+            self._cache[node.state] = got
+        return got
 
 
 class FFHeuristic:

@@ -49,37 +49,119 @@ class Relaxation:
                 self.pre_of[f].append(a)
         self.no_pre = [a for a, p in enumerate(pres) if not p]
         self.goal_facts = tuple(iter_bits(task.goal))
+        self._n_facts = n_facts
+        self._inf = [INF] * n_facts
+        self._nosup = [-1] * n_facts
+        self._zeros = [0] * len(pres)
+        relevant = task.goal
+        for pre in pres:
+            for f in pre:
+                relevant |= 1 << f
+        #: facts that some precondition or the goal mentions; the others never matter
+        self._relevant = relevant
+        self._large_costs = max(costs, default=0) > 16 or any(c != int(c) for c in costs)
 
     def _explore(self, state: int, goal_facts: tuple[int, ...], use_max: bool):
-        """Fact costs and best supporters of the facts reached from ``state``."""
-        cost: dict[int, float] = {}
-        sup: dict[int, int] = {}
-        heap: list[tuple[float, int]] = []
-        for f in iter_bits(state):
+        """Fact costs and best supporters of the facts reached from ``state``; stops once
+        every goal fact is reached. A bucket queue over the integer costs when action
+        costs are small, a binary heap otherwise."""
+        if self._large_costs:
+            return self._explore_heap(state, goal_facts, use_max)
+        cost = self._inf[:]
+        sup = self._nosup[:]
+        first: list[int] = []
+        state &= self._relevant if goal_facts is self.goal_facts else \
+            self._relevant | goal_mask(goal_facts)
+        while state:  # the relevant facts of the state, inlined iter_bits
+            low = state & -state
+            f = low.bit_length() - 1
             cost[f] = 0
-            heap.append((0, f))
+            first.append(f)
+            state ^= low
+        need = bytearray(self._n_facts)
+        left = 0
+        for f in goal_facts:
+            if cost[f]:
+                need[f] = 1
+                left += 1
+        buckets: list[list[int]] = [first]
         remaining = self.n_pre[:]
-        acc = [0] * len(remaining)
+        acc = self._zeros[:]
         acts = self.costs
         adds = self.adds
         pre_of = self.pre_of
         for a in self.no_pre:
             c = acts[a]
             for g in adds[a]:
-                if c < cost.get(g, INF):
+                if c < cost[g]:
+                    cost[g] = c
+                    sup[g] = a
+                    while len(buckets) <= c:
+                        buckets.append([])
+                    buckets[c].append(g)
+        c = 0
+        while left and c < len(buckets):
+            bucket = buckets[c]
+            for f in bucket:  # the bucket grows while iterated (zero-cost actions)
+                if cost[f] != c:
+                    continue
+                if need[f]:
+                    left -= 1
+                    if not left:
+                        break
+                for a in pre_of[f]:
+                    r = remaining[a] - 1
+                    remaining[a] = r
+                    if use_max:
+                        if c > acc[a]:
+                            acc[a] = c
+                    else:
+                        acc[a] += c
+                    if not r:
+                        nc = acc[a] + acts[a]
+                        for g in adds[a]:
+                            if nc < cost[g]:
+                                cost[g] = nc
+                                sup[g] = a
+                                if nc == c:
+                                    bucket.append(g)
+                                else:
+                                    while len(buckets) <= nc:
+                                        buckets.append([])
+                                    buckets[nc].append(g)
+            c += 1
+        return cost, sup, left == 0
+
+    def _explore_heap(self, state: int, goal_facts: tuple[int, ...], use_max: bool):
+        """:meth:`_explore` with a binary heap (for large or non-integer costs)."""
+        cost = self._inf[:]
+        sup = self._nosup[:]
+        heap: list[tuple[float, int]] = []
+        for f in iter_bits(state & (self._relevant | goal_mask(goal_facts))):
+            cost[f] = 0
+            heap.append((0, f))
+        need = bytearray(self._n_facts)
+        left = 0
+        for f in goal_facts:
+            if cost[f]:
+                need[f] = 1
+                left += 1
+        remaining = self.n_pre[:]
+        acc = self._zeros[:]
+        acts, adds, pre_of = self.costs, self.adds, self.pre_of
+        for a in self.no_pre:
+            c = acts[a]
+            for g in adds[a]:
+                if c < cost[g]:
                     cost[g] = c
                     sup[g] = a
                     heappush(heap, (c, g))
-        goals = set(goal_facts)
-        goals.difference_update(f for f in goal_facts if state >> f & 1)
-        left = len(goals)
-        done: set[int] = set()
         while heap and left:
             c, f = heappop(heap)
-            if f in done:
+            if cost[f] != c or need[f] == 2:
                 continue
-            done.add(f)
-            if f in goals:
+            if need[f]:
+                need[f] = 2
                 left -= 1
                 if not left:
                     break
@@ -93,7 +175,7 @@ class Relaxation:
                 if not remaining[a]:
                     nc = acc[a] + acts[a]
                     for g in adds[a]:
-                        if nc < cost.get(g, INF):
+                        if nc < cost[g]:
                             cost[g] = nc
                             sup[g] = a
                             heappush(heap, (nc, g))
@@ -125,19 +207,32 @@ class Relaxation:
         stack = [f for f in gf if not state >> f & 1]
         seen: set[int] = set(stack)
         pres = self.pres
+        costs = self.costs
+        total = 0
         while stack:
             f = stack.pop()
             a = sup[f]
             if a in chosen:
                 continue
-            chosen[a] = cost[f] - self.costs[a]
+            ca = costs[a]
+            chosen[a] = cost[f] - ca
+            total += ca
             for p in pres[a]:
                 if p not in seen and not state >> p & 1:
                     seen.add(p)
                     stack.append(p)
-        order = sorted(chosen, key=lambda a: (chosen[a], a))
-        plan = [self.ops[a] for a in order if self.ops[a] is not None]
-        return float(sum(self.costs[a] for a in chosen)), plan  # type: ignore[misc]
+        ops = self.ops
+        plan = [ops[a] for _, a in sorted([(lvl, a) for a, lvl in chosen.items()])
+                if ops[a] is not None]
+        return float(total), plan  # type: ignore[return-value]
+
+
+def goal_mask(facts: tuple[int, ...]) -> int:
+    """The bit set of ``facts``."""
+    m = 0
+    for f in facts:
+        m |= 1 << f
+    return m
 
 
 def helpful(state: int, relaxed_plan: list[Operator]) -> list[Operator]:
