@@ -97,8 +97,8 @@ def test_same_seed_same_results_serial_and_joblib(tmp_path):
 @pytest.mark.slow
 def test_local_dask_cluster_gives_the_same_results(tmp_path):
     pytest.importorskip("distributed")
-    serial = _run(tmp_path / "s", "--only", "E3")
-    dask = _run(tmp_path / "d", "--only", "E3", "--jobs", "2", "--dask", "local")
+    serial = _run(tmp_path / "s", "--only", "E2")
+    dask = _run(tmp_path / "d", "--only", "E2", "--jobs", "2", "--dask", "local")
     assert _strip_times(serial) == _strip_times(dask)
     assert "(dask)" in (tmp_path / "d" / "report.md").read_text()
 

@@ -219,8 +219,8 @@ class Executor:
         calls = [delayed(_call)(fn, item, s) for item, s in zip(items, seeds, strict=True)]
         if self.backend == "dask":
             with parallel_config(backend="dask", n_jobs=-1):
-                out = Parallel(return_as="list")(calls)
-            return list(progress(out, len(items), desc, self.enabled))
+                out = Parallel(return_as="generator")(calls)
+                return list(progress(out, len(items), desc, self.enabled))
         par = Parallel(n_jobs=self.jobs, return_as="generator", batch_size=1)
         return list(progress(par(calls), len(items), desc, self.enabled))
 
