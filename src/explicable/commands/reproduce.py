@@ -6,6 +6,13 @@ numbers beside the paper's, the tests, the plots), one PNG per figure and CSV fi
 tasks on a Dask cluster through joblib's dask backend (``--dask local`` starts a local
 cluster of ``--jobs`` worker processes). Results do not depend on ``--jobs`` or the
 backend: each task's seed is derived from ``--seed`` and its index.
+
+On a cluster (every worker needs this package installed, e.g. pip install
+'explicable[dask]'; trained models travel with the tasks, no shared disk is needed):
+
+    dask scheduler                                   # on the scheduler host
+    dask worker tcp://HOST:8786 --nthreads 1 --nworkers 8   # on each worker host
+    explicable reproduce --dask tcp://HOST:8786 --out results
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ problems. E5 is the plan lengths (``*_steps``) of E4.
 
 The oracle reference is the best ground-truth ``θ`` (and, separately, ``β``) among
 ``oracle_plans`` uniformly random optimal plans for ``G'``. When FF-EXPD finds no plan
-within its time limit, FF's plan stands in for it (counted as a fallback, so a failure
+within its limits (expansions, seconds), FF's plan stands in for it (counted as a fallback, so a failure
 never helps FF-EXPD).
 """
 
@@ -67,7 +67,8 @@ def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
     row["optimal_steps"] = len(optimal[0])
     goal = public_goal(scn)
     for name in variants:
-        res = expd_plan(task, model, goal, weights[name], sizes.expd_time_limit)
+        res = expd_plan(task, model, goal, weights[name], sizes.expd_time_limit,
+                        sizes.expd_node_limit)
         p = plan_names(res)
         pre = name.lower()
         row[f"{pre}_fallback"] = p is None

@@ -21,7 +21,7 @@ from explicable.experiments.stats import mean, paired_t
 from explicable.measures import theta
 
 
-def problem_task(item: tuple[Any, ModelRef, float | None, dict[str, float]],
+def problem_task(item: tuple[Any, ModelRef, Sizes, dict[str, float]],
                  seed: int) -> dict[str, Any]:
     """One blocks test problem: OPT and FF-EXPD plans and their ground-truth labels."""
     from explicable.domains.blocks.dataset import labeller
@@ -29,13 +29,14 @@ def problem_task(item: tuple[Any, ModelRef, float | None, dict[str, float]],
     from explicable.domains.blocks.scenario import domain_text, public_goal
     from explicable.search import fast_downward
 
-    prob, ref, time_limit, weights = item
+    prob, ref, sizes, weights = item
     human = labeller(prob)
     task = agent_task(prob.scenario)
-    opt = fast_downward.solve(domain_text(), prob.problem, time_limit=time_limit)
+    opt = fast_downward.solve(domain_text(), prob.problem, time_limit=sizes.expd_time_limit)
     if opt.plan is None:
         raise RuntimeError(f"Fast Downward found no plan for {prob.group}")
-    res = expd_plan(task, ref.get(), public_goal(prob.scenario), weights, time_limit)
+    res = expd_plan(task, ref.get(), public_goal(prob.scenario), weights,
+                    sizes.expd_time_limit, sizes.expd_node_limit)
     expd = plan_names(res)
     fallback = expd is None
     if expd is None:
@@ -58,7 +59,7 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, probs: Sequence[Any],
     """E6's results object and its per-problem table, for the blocks test problems
     ``probs`` (:func:`explicable.domains.blocks.dataset.test_problems`)."""
     w = dict(weights or expd_weights("default"))
-    items = [(p, ref, sizes.expd_time_limit, w) for p in probs]
+    items = [(p, ref, sizes, w) for p in probs]
     rows = ex.map(problem_task, items, "E6", "E6 blocks")
     steps = {n: sum(r[f"{n}_steps"] for r in rows) for n in ("opt", "expd")}
     share = {n: (sum(r[f"{n}_explicable"] for r in rows) / steps[n]) if steps[n] else None

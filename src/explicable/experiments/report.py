@@ -191,7 +191,7 @@ def render(results: Mapping[str, Any], info: Mapping[str, Any]) -> str:
             lines += [f"Wall time: {_f(walls[key], 1)} s.", ""]
         if key in info.get("weights", {}):
             lines += [f"FF-EXPD weights: `{info['weights'][key]}`; fallbacks to FF's/OPT's "
-                      f"plan (no FF-EXPD plan within the time limit): "
+                      f"plan (no FF-EXPD plan within the limits): "
                       f"{info.get('fallbacks', {}).get(key, 0)}.", ""]
         lines += body()
         if key in plots:

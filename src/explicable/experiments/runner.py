@@ -62,8 +62,10 @@ class Sizes:
     e3_max_hidden: int = 6
     e3_keep_below: float = 0.85
     oracle_plans: int = 20
-    #: search time limit per FF-EXPD call (seconds; None = no limit)
-    expd_time_limit: float | None = 60.0
+    #: limits per FF-EXPD call: expansions (deterministic, so the default) and seconds
+    #: (a safety net; a run that hits it is no longer reproducible to the bit)
+    expd_node_limit: int | None = 20_000
+    expd_time_limit: float | None = None
     #: E6: blocks training records, an evenly spread subset of the ~15,000 renamed copies
     #: (None = all; the full run takes 1,500 because feature extraction costs about 0.2 s a
     #: blocks record, so all 15,000 alone would take ~50 minutes), and how many of the 8
@@ -80,10 +82,10 @@ class Sizes:
 FULL = Sizes()
 QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_goals=10,
               e2_candidates=10, e3_trials=2, e3_problems=20, oracle_plans=10,
-              expd_time_limit=20.0, blocks_train=130)
+              blocks_train=130)
 TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, model_train=30,
              e2_goals=3, e2_candidates=3, e3_trials=1, e3_problems=4, e3_keep_below=1.01,
-             oracle_plans=3, expd_time_limit=10.0, blocks_train=30, e6_problems=2)
+             oracle_plans=3, expd_node_limit=5_000, blocks_train=30, e6_problems=2)
 PRESETS = {"full": FULL, "quick": QUICK, "tiny": TINY}
 
 
