@@ -529,3 +529,21 @@ def test_malformed_model_files_are_input_errors_naming_the_file(model, tmp_path)
             LabelModel.load(path)
         assert info.value.where == str(path)
         assert str(path) in info.value.format()
+
+
+def test_item_scores_fast_path_matches_state_scores():
+    import random as _random
+
+    import pycrfsuite  # noqa: F401
+
+    from explicable.crf import SequenceCRF
+
+    rng = _random.Random(3)
+    xs = [[{f"a{rng.randint(0, 9)}": 1.0, f"b{rng.randint(0, 4)}": rng.random()}
+           for _ in range(6)] for _ in range(30)]
+    ys = [[rng.choice("xyz") for _ in range(6)] for _ in range(30)]
+    crf = SequenceCRF(c1=0.0, c2=0.1).fit(xs, ys)
+    dec = crf.decoder
+    for item in (x for seq in xs[:10] for x in seq):
+        assert np.allclose(dec.item_scores(item), dec.state_scores([item])[0])
+    assert np.allclose(dec.item_scores({"unknown": 1.0}), 0.0)

@@ -81,9 +81,9 @@ def test_relaxed_plan_is_a_relaxed_solution():
     assert h == len(plan) >= rel.hmax(task.init)
 
 
-@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("seed", range(8))
 def test_rover_ff_plans_validate_and_are_no_cheaper_than_optimal(seed):
-    problem = rover_problem(100 + seed, hidden=seed % 7)
+    problem = rover_problem(100 + seed, hidden=seed % 4)
     task = ground_texts(ROVER_DOMAIN, problem)
     fd = fast_downward.solve(ROVER_DOMAIN, problem)
     assert fd.plan is not None
@@ -103,6 +103,17 @@ def test_in_process_astar_matches_fast_downward(seed):
     ours = astar.solve(task, time_limit=30)
     assert validate(task, ours.plan).valid
     assert ours.cost == fd.cost
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(6))
+def test_rover_ff_with_many_hidden_goals_against_fast_downward(seed):
+    problem = rover_problem(300 + seed, hidden=4 + seed % 3)
+    task = ground_texts(ROVER_DOMAIN, problem)
+    fd = fast_downward.solve(ROVER_DOMAIN, problem, search="astar(ipdb())")
+    result = ff.solve(task)
+    assert validate(task, result.plan).valid
+    assert result.cost >= fd.cost == validate(task, fd.plan).cost
 
 
 def test_unsolvable_and_limits():

@@ -369,6 +369,13 @@ class ViterbiDecoder:
         block = self._state_ext[idx.reshape(width, n)] * val.reshape(width, n, 1)
         return block.sum(axis=0)
 
+    def item_scores(self, item: dict[str, float]) -> np.ndarray:
+        """The label scores of one item with numeric values (a fast path for search; the
+        sum runs in another order than CRFsuite's, so it may differ in the last bits)."""
+        get, zero = self.attributes.get, self._zero_row
+        rows = self._state_ext[[get(k, zero) for k in item]]
+        return np.asarray(list(item.values()), dtype=float) @ rows
+
     # -- full decoding ------------------------------------------------------------------
     def decode_indices(self, items: Sequence[Item]) -> list[int]:
         """The Viterbi label indices (into :attr:`labels`) of an item sequence."""

@@ -69,7 +69,7 @@ class FFHeuristic:
 
 def solve(task: Task, time_limit: float | None = None, node_limit: int | None = None,
           evaluator: Evaluator | None = None, name: str = "ff",
-          use_ehc: bool = True) -> SearchResult:
+          use_ehc: bool = True, first_improvement: bool = True) -> SearchResult:
     """Plan with FF (or, given ``evaluator``, with FF's search and that evaluator)."""
     ev = evaluator or FFEvaluator(task)
     limits = Limits(time_limit, node_limit)
@@ -83,7 +83,7 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
         if h0 == INF:
             return SearchResult(None, None, 0, 1, limits.elapsed(), False, name, info)
         if use_ehc:
-            goal = enforced_hill_climbing(task, ev, root, h0, limits)
+            goal = enforced_hill_climbing(task, ev, root, h0, limits, first_improvement)
             if goal is not None:
                 plan = goal.plan()
                 return _result(plan, task.plan_cost(plan), limits, name, info)
@@ -112,10 +112,12 @@ def _child(task: Task, ev: Evaluator, node: Node, op: Operator) -> Node:
 
 
 def enforced_hill_climbing(task: Task, ev: Evaluator, root: Node, h_root: float,
-                           limits: Limits) -> Node | None:
+                           limits: Limits, first_improvement: bool = True) -> Node | None:
     """Standard EHC: from the current node, breadth-first search over helpful actions until
     a node with a strictly better ``h`` (or a goal) is found; keep the best ``h`` so far.
-    Returns a goal node, or None when a breadth-first phase exhausts its space."""
+    With ``first_improvement=False`` all children of the node that found an improvement
+    are evaluated and the best one is taken. Returns a goal node, or None when a
+    breadth-first phase exhausts its space."""
     current, h_best = root, h_root
     _, helpful_ops = ev.evaluate(root)
     helpful_of: dict[Node, Sequence[Operator]] = {root: helpful_ops}
@@ -124,6 +126,7 @@ def enforced_hill_climbing(task: Task, ev: Evaluator, root: Node, h_root: float,
         frontier = deque([current])
         seen = {current.state}
         improved: Node | None = None
+        h_improved = INF
         while frontier and improved is None:
             node = frontier.popleft()
             limits.expand()
@@ -139,10 +142,14 @@ def enforced_hill_climbing(task: Task, ev: Evaluator, root: Node, h_root: float,
                 if h == INF:
                     continue
                 helpful_of[child] = hops
-                if h < h_best:
-                    improved, h_best = child, h
-                    break
+                if h < h_best and (improved is None or h < h_improved):
+                    improved, h_improved = child, h
+                    if first_improvement:
+                        break
+                    continue
                 frontier.append(child)
+            if improved is not None:
+                h_best = h_improved
         if improved is None:
             return None
         # re-anchor: the improved node's path becomes part of the plan

@@ -83,7 +83,8 @@ class ExpdEvaluator:
         return self.decoder.start(self.featurizer.first(state))
 
     def child_payload(self, parent: Node, op: Operator, state: int) -> Any:
-        return parent.payload.extend(self.featurizer.step(op, parent.state, state))
+        item = self.featurizer.step(op, parent.state, state)
+        return parent.payload.extend_scores(self.decoder.item_scores(item))
 
     def _suffix(self, ops: Sequence[Operator]) -> Any:
         key = tuple(op.index for op in ops)
@@ -119,9 +120,11 @@ class ExpdEvaluator:
 
 def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None,
           weights: Mapping[str, float] | str | None = None, time_limit: float | None = None,
-          node_limit: int | None = None) -> SearchResult:
+          node_limit: int | None = None, best_improvement: bool = True) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
-    default the task's goal) is what the human knows and what the features use."""
+    default the task's goal) is what the human knows and what the features use.
+    ``best_improvement``: hill-climbing takes the best improving child of a node rather
+    than the first (more explicable plans for a few more evaluations)."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
@@ -130,7 +133,7 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
         goal = task.goal_from_atoms(public_goal)
     evaluator = ExpdEvaluator(task, model, goal, weights)
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
-                      name="ff-expd")
+                      name="ff-expd", first_improvement=not best_improvement)
     result.info["weights"] = evaluator.weights
     return result
 
