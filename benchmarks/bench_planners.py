@@ -24,11 +24,10 @@ from pathlib import Path
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE.parent / "tests"))
 
-from pddl_cases import rover_problem  # noqa: E402
-
 from explicable.model.ground import ground_texts, sas_text  # noqa: E402
 from explicable.model.simulate import validate  # noqa: E402
 from explicable.search import fast_downward, ff  # noqa: E402
+from pddl_cases import rover_problem  # noqa: E402
 
 ROVER = (HERE / "data" / "rover-strips.pddl").read_text()
 BLOCKS = (HERE / "data" / "blocks-strips.pddl").read_text()
