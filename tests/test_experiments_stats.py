@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import io
 import math
+import sys
 
 import pytest
 from scipy import stats as st
@@ -129,3 +131,21 @@ def test_executor_serial_and_joblib_agree_in_input_order():
     assert a == b
     assert [x for x, _ in a] == [i * i for i in items]
     assert [s for _, s in a] == [runner.task_seed(3, "test", i) for i in items]
+
+
+def test_progress_bars_only_on_a_terminal_without_quiet(monkeypatch):
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = Tty()
+    monkeypatch.setattr(sys, "stderr", tty)
+    assert runner.progress_enabled(quiet=False)
+    assert not runner.progress_enabled(quiet=True)
+    assert list(runner.progress(iter(range(3)), 3, "E9 bar", True)) == [0, 1, 2]
+    assert "E9 bar" in tty.getvalue()
+    pipe = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", pipe)
+    assert not runner.progress_enabled(quiet=False)
+    assert list(runner.progress(iter(range(3)), 3, "E9 bar", False)) == [0, 1, 2]
+    assert pipe.getvalue() == ""
