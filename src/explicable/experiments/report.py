@@ -110,8 +110,12 @@ def _trials(rows: list[dict], beta_target: bool) -> list[str]:
         out.append("* FF-EXPD β above FF with p < 0.001 in every trial: " + _check(every(
             lambda r: r["p_beta"] is not None and r["p_beta"] < 0.001
             and r["expd_beta"] > r["ff_beta"])))
-    out.append("* FF-EXPD θ at or above the oracle on average: " + _check(every(
-        lambda r: r["expd_theta"] >= r["oracle_theta"] - 1e-9) if ok else None))
+    n = sum(r["n"] for r in ok)
+    ex_mean = sum(r["expd_theta"] * r["n"] for r in ok) / n if n else None
+    or_mean = sum(r["oracle_theta"] * r["n"] for r in ok) / n if n else None
+    out.append(f"* FF-EXPD θ at or above the oracle on average ({_f(ex_mean)} vs "
+               f"{_f(or_mean)} over the {n} kept problems): "
+               + _check(None if not n else ex_mean >= or_mean - 1e-9))
     out.append("* FF-EXPD search time at most 5× FF's in every trial: " + _check(every(
         lambda r: r["expd_time_s"] <= 5 * r["ff_time_s"])))
     return out
