@@ -27,10 +27,13 @@ from explicable.search import ff
 from explicable.search.common import Node, SearchResult
 from explicable.search.relaxed import INF, Relaxation, helpful
 
-#: default weights of the combination function (chosen in E3/E4; see the README)
-DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "theta": 2.0, "beta": 0.0}
-THETA_ONLY: dict[str, float] = {"cost": 1.0, "theta": 2.0, "beta": 0.0}
-BETA_ONLY: dict[str, float] = {"cost": 1.0, "theta": 0.0, "beta": 2.0}
+#: default weights of the combination function. Chosen on 20-40 rover problems with up to
+#: 6 hidden goals (seeds apart from the experiments'): theta=1 gave the most explicable
+#: plans per search time; theta=2 or 3 gave no better θ for 2-6x the time, and adding a
+#: β term raised β at some cost in θ. With best-improvement hill-climbing (the default).
+DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "theta": 1.0, "beta": 0.0}
+THETA_ONLY: dict[str, float] = {"cost": 1.0, "theta": 1.0, "beta": 0.0}
+BETA_ONLY: dict[str, float] = {"cost": 1.0, "theta": 0.0, "beta": 1.0}
 
 
 def parse_weights(spec: str | Mapping[str, float] | None) -> dict[str, float]:
