@@ -1,0 +1,109 @@
+"""FF-EXPD: plans reach the agent's full goal, the cached prefix labelling equals labelling
+the whole sequence, and the θ weight makes plans more explicable than FF's."""
+
+from __future__ import annotations
+
+import json
+import random
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from explicable.crf import LabelModel
+from explicable.domains.rover.dataset import generate
+from explicable.domains.rover.human import label_plan
+from explicable.domains.rover.scenario import generate_scenario, problem_pddl, public_goal
+from explicable.domains.rover.template import scenario_task
+from explicable.features import featurizer_for, tail_augmenter
+from explicable.measures import theta
+from explicable.model.ground import ground_texts
+from explicable.model.simulate import validate
+from explicable.search import ff, ff_expd
+from explicable.search.common import Node
+
+EXE = str(Path(sys.executable).with_name("explicable"))
+
+
+@pytest.fixture(scope="module")
+def model(tmp_path_factory):
+    m = LabelModel(cv=False, seed=0)
+    m.fit(generate(150, max_hidden=3, seed=21), augment=tail_augmenter(copies=1))
+    path = tmp_path_factory.mktemp("model") / "rover.model"
+    m.save(path)
+    return m, path
+
+
+def scenarios(n, seed, max_hidden=6):
+    rng = random.Random(seed)
+    return [generate_scenario(rng, max_hidden=max_hidden, min_hidden=4) for _ in range(n)]
+
+
+def test_plans_reach_the_agents_goal(model):
+    m, _ = model
+    domain = Path(__file__).parents[1] / "src/explicable/domains/rover/domain.pddl"
+    for sc in scenarios(6, 1):
+        task = scenario_task(sc)
+        for weights in (ff_expd.THETA_ONLY, ff_expd.BETA_ONLY):
+            res = ff_expd.solve(task, m, public_goal(sc), weights)
+            # validated against the scenario's own PDDL problem, goal G' (hidden goals too)
+            own = ground_texts(domain.read_text(), problem_pddl(sc, goal="agent"))
+            check = validate(own, res.names)
+            assert check.valid, check.reason
+
+
+def test_cached_prefix_scores_equal_labelling_the_whole_sequence(model):
+    m, _ = model
+    sc = scenarios(1, 2)[0]
+    task = scenario_task(sc)
+    goal = task.goal_from_atoms(public_goal(sc))
+    ev = ff_expd.ExpdEvaluator(task, m, goal)
+    fz = featurizer_for(task, goal, m.features)
+    plan = ff.solve(task).plan
+    node = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
+    for op in plan[:-1]:
+        state = task.apply(node.state, op)
+        node = Node(state, node, op, node.g + op.cost, node.depth + 1,
+                    ev.child_payload(node, op, state))
+        relaxed = ev.relaxation.relaxed_plan(node.state)[1]
+        done = node.plan()
+        states = fz.states(done)
+        items = fz.items(done, states)
+        for item in items[1:]:
+            item.pop("END", None)
+        items += fz.suffix(relaxed)
+        full = m.decoder.measures(items)
+        assert np.allclose(ev.measures(node, relaxed), full)
+
+
+@pytest.mark.slow
+def test_theta_weight_gives_more_explicable_plans_than_ff(model):
+    m, _ = model
+    ff_theta, expd_theta = [], []
+    for sc in scenarios(20, 3):
+        task = scenario_task(sc)
+        ff_theta.append(theta(label_plan(sc, ff.solve(task).names)))
+        res = ff_expd.solve(task, m, public_goal(sc), ff_expd.THETA_ONLY)
+        expd_theta.append(theta(label_plan(sc, res.names)))
+    assert np.mean(expd_theta) > np.mean(ff_theta) + 0.03
+
+
+def test_cli_ff_expd(tmp_path, model):
+    _, path = model
+    sc = scenarios(1, 4)[0]
+    domain = Path(__file__).parents[1] / "src/explicable/domains/rover/domain.pddl"
+    prob = tmp_path / "p.pddl"
+    prob.write_text(problem_pddl(sc, goal="agent"))
+    args = [EXE, "plan", str(domain), str(prob), "--planner", "ff-expd", "--model", str(path),
+            "--json"]
+    for atom in public_goal(sc):
+        args += ["--public-goal", atom]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["planner"] == "ff-expd" and out["length"] == len(out["plan"]) > 0
+    bad = subprocess.run(args[:-1] + ["--weights", "theta=x"], capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2 and bad.stderr.startswith("error: ")
