@@ -26,6 +26,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
                    help="an atom of the goal the human knows (ff-expd; default: the "
                         "problem's goal); repeat for several")
+    p.add_argument("--search", metavar="CONFIG", default=None,
+                   help="Fast Downward search configuration for --planner opt (default "
+                        "astar(lmcut()), or astar(blind()) with axioms; e.g. astar(ipdb()))")
     p.add_argument("--time-limit", type=float, default=None, metavar="S")
     p.add_argument("--node-limit", type=int, default=None, metavar="N")
     p.add_argument("--out", metavar="PLAN", help="write the plan here instead of stdout")
@@ -46,7 +49,10 @@ def run(args: argparse.Namespace) -> int:
 
         res = fast_downward.solve(read_text(args.domain, "domain"),
                                   read_text(args.problem, "problem"),
-                                  time_limit=args.time_limit)
+                                  search=args.search, time_limit=args.time_limit)
+        if res.plan is None and res.solvable is None and res.exit_code not in (12, 22, 23):
+            raise InputError(f"Fast Downward failed (exit code {res.exit_code}); check "
+                             "--search")
         plan = res.plan
         cost, expanded, time_s = res.cost, res.expanded, res.time_s
         solvable = res.solvable
