@@ -142,3 +142,8 @@ def plan_names(result: Any) -> list[str] | None:
 def rounded(x: float | None, digits: int = 6) -> float | None:
     """``x`` rounded for the results file (None stays None)."""
     return None if x is None else round(float(x), digits)
+
+
+def significant(p: float | None, digits: int = 4) -> float | None:
+    """``p`` to ``digits`` significant digits (p values: tiny ones stay non-zero)."""
+    return None if p is None else float(f"{float(p):.{digits}g}")

@@ -25,6 +25,7 @@ from explicable.experiments.common import (
     rounded,
     rover_record,
     rover_task,
+    significant,
 )
 from explicable.experiments.runner import Executor, Sizes
 from explicable.experiments.stats import mean, paired_t
@@ -110,7 +111,7 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef) -> dict[str, Any]:
             row[f"expd_{m}"] = rounded(mean(e))
             row[f"rand_{m}"] = rounded(mean(r))
             row[f"oracle_{m}"] = rounded(mean(o))
-            row[f"p_{m}"] = rounded(paired_t(e, r).p, 8)
+            row[f"p_{m}"] = significant(paired_t(e, r).p)
         results.append({key: row[key] for key in (
             "k", "n_goals", "expd_theta", "rand_theta", "oracle_theta", "p_theta",
             "expd_beta", "rand_beta", "oracle_beta", "p_beta")})

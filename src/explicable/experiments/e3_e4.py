@@ -30,6 +30,7 @@ from explicable.experiments.common import (
     rover_record,
     rover_task,
     rover_truth,
+    significant,
 )
 from explicable.experiments.runner import Executor, Sizes
 from explicable.experiments.stats import mean, paired_t
@@ -88,7 +89,7 @@ def _trial_row(trial: int, rows: list[dict[str, Any]], pre: str) -> dict[str, An
         ex = [r[f"{pre}_{m}"] for r in kept]
         out[f"ff_{m}"] = rounded(mean(ff))
         out[f"expd_{m}"] = rounded(mean(ex))
-        out[f"p_{m}"] = rounded(paired_t(ex, ff).p, 8)
+        out[f"p_{m}"] = significant(paired_t(ex, ff).p)
     out["ff_steps"] = rounded(mean([r["ff_steps"] for r in kept]), 4)
     out["expd_steps"] = rounded(mean([r[f"{pre}_steps"] for r in kept]), 4)
     out["ff_time_s"] = rounded(mean([r["ff_time_s"] for r in kept]), 5)

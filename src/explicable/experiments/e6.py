@@ -15,7 +15,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from explicable.experiments.common import ModelRef, expd_plan, expd_weights, plan_names, rounded
+from explicable.experiments.common import (
+    ModelRef,
+    expd_plan,
+    expd_weights,
+    plan_names,
+    rounded,
+    significant,
+)
 from explicable.experiments.runner import Executor, Sizes
 from explicable.experiments.stats import mean, paired_t
 from explicable.measures import theta
@@ -69,7 +76,7 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, probs: Sequence[Any],
                "opt_explicable_share": rounded(share["opt"]),
                "expd_explicable_share": rounded(share["expd"]),
                "opt_theta": rounded(mean(ot)), "expd_theta": rounded(mean(et)),
-               "p_theta": rounded(paired_t(et, ot).p, 8),
+               "p_theta": significant(paired_t(et, ot).p),
                "opt_cost": rounded(mean([r["opt_cost"] for r in rows]), 4),
                "expd_cost": rounded(mean([r["expd_cost"] for r in rows]), 4)}
     return {"summary": summary, "problems": rows, "weights": w,
