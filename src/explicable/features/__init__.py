@@ -140,18 +140,35 @@ def _rover_task(scenario_json: str) -> Task:
     return scenario_task(Scenario.from_json(json.loads(scenario_json)), goal="agent")
 
 
+@lru_cache(maxsize=4096)
+def _blocks_task(scenario_json: str) -> Task:
+    """A blocks record's task for features: the template of its block names and height
+    with the record's initial state. Features use the human's unit costs, so the agent's
+    lifting costs are left out, and all problems with the same names and height share
+    the template's operators (and so the per-task caches, e.g. exact distances)."""
+    from explicable.domains.blocks.plans import _template
+    from explicable.domains.blocks.scenario import Scenario, initial_atoms
+
+    sc = Scenario.from_json(json.loads(scenario_json))
+    template = _template(tuple(sc.blocks), sc.height)
+    return template.replace(init=template.state_from_atoms(initial_atoms(sc)))
+
+
 def ground_record(record: Any, base_dir: str | Path | None = None) -> tuple[Task, int]:
     """The grounded task of a record (its ``problem``, i.e. the agent's goal ``G'``) and the
     public goal's bit set (``record.public_goal``; the problem's goal when it is empty).
 
-    Rover records with a ``scenario`` use the fast template task of their grid; others are
-    grounded from ``domain`` + ``problem`` (cached on the texts).
+    Rover and blocks records with a ``scenario`` use the fast template task of their grid
+    (block names and height); others are grounded from ``domain`` + ``problem`` (cached on
+    the texts).
     """
     from explicable.domains import domain_text
     from explicable.model.ground import ground_texts
 
     if record.domain == "rover" and isinstance(record.scenario, dict):
         task = _rover_task(json.dumps(record.scenario, sort_keys=True))
+    elif record.domain == "blocks" and isinstance(record.scenario, dict):
+        task = _blocks_task(json.dumps(record.scenario, sort_keys=True))
     else:
         if not record.problem:
             raise InputError(f"record {record.id!r} has no 'problem' (PDDL text); features "
