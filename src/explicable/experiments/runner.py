@@ -67,10 +67,9 @@ class Sizes:
     expd_node_limit: int | None = 20_000
     expd_time_limit: float | None = None
     #: E6: blocks training records, an evenly spread subset of the ~15,000 renamed copies
-    #: (None = all; the full run takes 1,500 because feature extraction costs about 0.2 s a
-    #: blocks record, so all 15,000 alone would take ~50 minutes), and how many of the 8
+    #: (None = all, the paper's setting; about 1.5 minutes to train), and how many of the 8
     #: test problems (None = all)
-    blocks_train: int | None = 1500
+    blocks_train: int | None = None
     e6_problems: int | None = None
 
     def to_json(self) -> dict[str, Any]:
@@ -82,7 +81,7 @@ class Sizes:
 FULL = Sizes()
 QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_goals=10,
               e2_candidates=10, e3_trials=2, e3_problems=20, oracle_plans=10,
-              blocks_train=130)
+              blocks_train=500)
 TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, model_train=30,
              e2_goals=3, e2_candidates=3, e3_trials=1, e3_problems=4, e3_keep_below=1.01,
              oracle_plans=3, expd_node_limit=5_000, blocks_train=30, e6_problems=2)
