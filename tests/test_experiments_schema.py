@@ -73,4 +73,4 @@ def test_report_renders_targets_and_empty_trials():
     assert "at most 5× FF's in every trial: **not met**" in e3  # 0.06 > 5 * 0.01
     assert "(0.950 vs 0.850 over the 40 kept problems): met" in e3
     e5 = text.split("## E5")[1].split("## E6")[0]
-    assert "9.1 % longer" in e5 and "at most 10 %: met" in e5  # 24 / 22 - 1
+    assert "9.1 % longer" in e5 and "at most 10 % longer: met" in e5  # 24 / 22 - 1

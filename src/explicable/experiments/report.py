@@ -135,8 +135,11 @@ def _e5(rows: list[dict]) -> list[str]:
     ff = [r["ff_steps"] * r["n"] for r in rows if r["n"]]
     ex = [r["expd_steps"] * r["n"] for r in rows if r["n"]]
     ratio = sum(ex) / sum(ff) - 1 if ff and sum(ff) else None
-    out += ["", f"Over all kept problems FF-EXPD's plans are {_pct(ratio)} longer than FF's "
-                f"(target: at most 10 %: {_check(None if ratio is None else ratio <= 0.10)})."]
+    how = "longer" if ratio is None or ratio >= 0 else "shorter"
+    size = ratio if ratio is None or ratio >= 0 else -ratio
+    out += ["", f"Over all kept problems FF-EXPD's plans are {_pct(size)} {how} than FF's "
+                f"(target: at most 10 % longer: "
+                f"{_check(None if ratio is None else ratio <= 0.10)})."]
     return out
 
 
