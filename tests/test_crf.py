@@ -547,3 +547,15 @@ def test_item_scores_fast_path_matches_state_scores():
     for item in (x for seq in xs[:10] for x in seq):
         assert np.allclose(dec.item_scores(item), dec.state_scores([item])[0])
     assert np.allclose(dec.item_scores({"unknown": 1.0}), 0.0)
+
+
+def test_parallel_feature_extraction_gives_the_same_model(tmp_path):
+    from explicable.crf import LabelModel
+    from explicable.domains.rover.dataset import generate
+
+    records = generate(210, max_hidden=2, seed=5)
+    a = LabelModel(cv=False, n_jobs=1).fit(records)
+    b = LabelModel(cv=False, n_jobs=2).fit(records)
+    a.save(tmp_path / "a.model")
+    b.save(tmp_path / "b.model")
+    assert (tmp_path / "a.model").read_bytes() == (tmp_path / "b.model").read_bytes()

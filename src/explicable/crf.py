@@ -302,6 +302,14 @@ def _default_featurizer(model: LabelModel) -> Featurizer:
     return featurize
 
 
+def _extract_chunk(records: Sequence[Record], features: str,
+                   base_dir: str | Path | None) -> list[list[Item]]:
+    """Items of a chunk of records (run in a worker process by :meth:`LabelModel.fit`)."""
+    from explicable.features import extract_sequence
+
+    return [list(extract_sequence(r, features, base_dir=base_dir)) for r in records]
+
+
 class LabelModel:
     """The learned labelling scheme: features of a plan -> label pairs -> θ̂, β̂.
 
@@ -363,6 +371,7 @@ class LabelModel:
         if not records:
             raise InputError("no training records (the dataset is empty)")
         tasks = frozenset(records[0].tasks)
+        precomputed = self._parallel_items(records)
         xseqs: list[list[Item]] = []
         yseqs: list[list[str]] = []
         groups: list[int] = []
@@ -377,7 +386,14 @@ class LabelModel:
             if len(r.labels) != len(r.plan) + 1:
                 raise InputError(f"record {r.id!r}: {len(r.labels)} label pairs for "
                                  f"{len(r.plan)} actions (expected {len(r.plan) + 1})")
-            items = self._items(r, len(r.labels))
+            if precomputed is not None:
+                items = precomputed[g]
+                if len(items) != len(r.labels):
+                    raise InputError(f"record {r.id!r}: the features give {len(items)} items "
+                                     f"for {len(r.labels)} label pairs (one per action plus "
+                                     "a_0)")
+            else:
+                items = self._items(r, len(r.labels))
             xseqs.append(items)
             yseqs.append([lp.key() for lp in r.labels])
             groups.append(g)
@@ -408,6 +424,20 @@ class LabelModel:
         self.tasks = tuple(sorted(tasks))
         self.n_sequences = len(xseqs)
         return self
+
+    def _parallel_items(self, records: list[Record]) -> list[list[Item]] | None:
+        """With ``n_jobs > 1`` and the default featurizer, the items of all records from
+        worker processes (joblib), in record order; otherwise None (computed serially)."""
+        if self.n_jobs <= 1 or self.custom_featurizer or len(records) < 200:
+            return None
+        from joblib import Parallel, delayed
+
+        n = max(1, min(self.n_jobs, len(records)))
+        size = -(-len(records) // (4 * n))
+        chunks = [records[i:i + size] for i in range(0, len(records), size)]
+        out = Parallel(n_jobs=n)(delayed(_extract_chunk)(c, self.features, self.base_dir)
+                                 for c in chunks)
+        return [items for chunk in out for items in chunk]
 
     # -- prediction -----------------------------------------------------------------------
     def _require(self) -> SequenceCRF:

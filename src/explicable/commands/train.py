@@ -28,6 +28,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--augment", type=int, default=1, metavar="N",
                    help="extra copies of each plan whose tail has only state-free features, "
                         "so the model can label relaxed-plan suffixes (default 1; 0: none)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="worker processes for feature extraction and cross-validation "
+                        "(default 1; the model does not depend on it)")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.set_defaults(func=run)
 
@@ -72,7 +75,10 @@ def run(args: argparse.Namespace) -> int:
     records, lines = load_records(args.data)
     if not records:
         raise InputError("no records (the dataset is empty)", args.data)
+    if args.jobs < 1:
+        raise InputError(f"--jobs must be at least 1, not {args.jobs}")
     model = LabelModel(features=str(config), c1=args.c1, c2=args.c2, cv=not args.no_cv,
+                       n_jobs=args.jobs,
                        seed=args.seed)
     augment = tail_augmenter(config, copies=args.augment, seed=args.seed) if args.augment else None
     try:

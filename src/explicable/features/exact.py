@@ -48,68 +48,73 @@ class ExactDistances:
         self.dist: dict[int, int] = {}
         self.failed = False
 
-    def _successors(self, s: int) -> list[int]:
-        out = []
-        rel = self.relevant
-        task = self.task
-        for bit, ops in self._triggers:
-            if bit == -1 or s & bit:
-                for op in ops:
-                    if s & op.pre == op.pre:
-                        n = (s & ~op.clear) | op.add
-                        if self._axioms:
-                            n = task.evaluate_axioms(n)
-                        out.append(n & rel)
-        return out
-
     def _build(self, root: int) -> None:
-        succ: dict[int, list[int]] = {}
-        stack = [root]
-        seen = {root}
-        while stack:
-            s = stack.pop()
-            out = self._successors(s)
-            succ[s] = out
-            for n in out:
-                if n not in seen and n not in self.dist:
-                    seen.add(n)
-                    stack.append(n)
-            if len(seen) > self.max_states:
-                self.failed = True
-                return
-        pred: dict[int, list[int]] = {}
-        for s, out in succ.items():
-            for n in out:
-                pred.setdefault(n, []).append(s)
+        """Explore the projected states reachable from ``root`` (stopping at states whose
+        distance is already known), then sweep backwards from the goal states and the
+        known states, breadth-first, to get every new state's distance."""
+        known = self.dist
+        rel = self.relevant
         goal = self.goal
-        dist: dict[int, int] = {}
-        frontier = [s for s in succ if s & goal == goal]
-        # states already known from an earlier root seed the sweep with their distances
-        known = sorted({(self.dist[n], n) for out in succ.values() for n in out
-                        if n in self.dist})
-        for s in frontier:
-            dist[s] = 0
-        d = 0
-        ki = 0
-        while frontier or ki < len(known):
-            while ki < len(known) and known[ki][0] == d:
-                if known[ki][1] not in dist:
-                    dist[known[ki][1]] = d
-                    frontier.append(known[ki][1])
-                ki += 1
-            if not frontier:
+        task = self.task
+        axioms = self._axioms
+        triggers = [(bit, [(op.pre, ~op.clear, op.add) for op in ops])
+                    for bit, ops in self._triggers]
+        index = {root: 0}
+        states = [root]
+        preds: list[list[int]] = [[]]
+        limit = self.max_states
+        i = 0
+        while i < len(states):
+            s = states[i]
+            if s not in known:  # known states are not expanded again
+                for bit, ops in triggers:
+                    if bit == -1 or s & bit:
+                        for pre, keep, add in ops:
+                            if s & pre == pre:
+                                n = (s & keep) | add
+                                if axioms:
+                                    n = task.evaluate_axioms(n)
+                                n &= rel
+                                j = index.get(n)
+                                if j is None:
+                                    index[n] = len(states)
+                                    states.append(n)
+                                    preds.append([i])
+                                else:
+                                    preds[j].append(i)
+                if len(states) > limit:
+                    self.failed = True
+                    return
+            i += 1
+        # seeds: new goal states at 0, known states at their distance (bucketed)
+        dist = [-1] * len(states)
+        buckets: dict[int, list[int]] = {}
+        for j, s in enumerate(states):
+            d = known.get(s)
+            if d is None and s & goal == goal:
+                d = 0
+            if d is not None and d < UNSOLVABLE:
+                buckets.setdefault(d, []).append(j)
+        if buckets:
+            d = min(buckets)
+            top = max(buckets)
+            frontier: list[int] = []
+            while frontier or d <= top:
+                for j in buckets.pop(d, ()):
+                    if dist[j] < 0:
+                        dist[j] = d
+                        frontier.append(j)
+                nxt = []
+                for j in frontier:
+                    for p in preds[j]:
+                        if dist[p] < 0:
+                            dist[p] = d + 1
+                            nxt.append(p)
+                frontier = nxt
                 d += 1
-                continue
-            nxt = []
-            for s in frontier:
-                for p in pred.get(s, ()):
-                    if p not in dist:
-                        dist[p] = d + 1
-                        nxt.append(p)
-            frontier = nxt
-            d += 1
-        for s in succ:
-            self.dist[s] = dist.get(s, UNSOLVABLE)
+        for j, s in enumerate(states):
+            if s not in known:
+                known[s] = dist[j] if dist[j] >= 0 else UNSOLVABLE
 
     def __call__(self, state: int) -> int | None:
         """``h*(state)``, or None when the state space is too large."""
