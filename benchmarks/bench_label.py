@@ -58,6 +58,8 @@ def main() -> None:
     ap.add_argument("--plans", type=int, default=50, help="test plans of 25-35 actions")
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--no-train", action="store_true", help="skip the training benchmark")
+    ap.add_argument("--jobs", type=int, default=2,
+                    help="worker processes for training (default 2, as train --jobs 2)")
     args = ap.parse_args()
 
     from explicable.crf import LabelModel
@@ -66,13 +68,13 @@ def main() -> None:
 
     train = _records(args, args.train_n, 0)
     t0 = time.perf_counter()
-    model = LabelModel(features="plan,progress", seed=0).fit(
+    model = LabelModel(features="plan,progress", seed=0, n_jobs=args.jobs).fit(
         train if not args.no_train else train[:200],
         augment=tail_augmenter("plan,progress", copies=1, seed=0))
     train_s = time.perf_counter() - t0
     if not args.no_train:
-        print(f"training on {len(train)} plans (+1 augmented copy each, CV of c1/c2): "
-              f"{train_s:.1f} s  (target < 30 s)")
+        print(f"training on {len(train)} plans (+1 augmented copy each, CV of c1/c2, "
+              f"{args.jobs} job(s)): {train_s:.1f} s  (target < 30 s)")
 
     pool = read_dataset(args.test) if args.test else _records(args, 400, 99, max_hidden=6)
     tests = [r for r in pool if 25 <= len(r.plan) <= 35][: args.plans]

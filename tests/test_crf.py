@@ -552,10 +552,11 @@ def test_item_scores_fast_path_matches_state_scores():
 def test_parallel_feature_extraction_gives_the_same_model(tmp_path):
     from explicable.crf import LabelModel
     from explicable.domains.rover.dataset import generate
+    from explicable.features import tail_augmenter
 
     records = generate(210, max_hidden=2, seed=5)
-    a = LabelModel(cv=False, n_jobs=1).fit(records)
-    b = LabelModel(cv=False, n_jobs=2).fit(records)
+    a = LabelModel(n_jobs=1).fit(records, augment=tail_augmenter(copies=1))
+    b = LabelModel(n_jobs=2).fit(records, augment=tail_augmenter(copies=1))
     a.save(tmp_path / "a.model")
     b.save(tmp_path / "b.model")
     assert (tmp_path / "a.model").read_bytes() == (tmp_path / "b.model").read_bytes()
