@@ -252,6 +252,12 @@ def cross_validate(xseqs: Sequence[Sequence[Item]], yseqs: Sequence[Sequence[str
         f = fold_of_group.get(g)
         if f is not None:
             members[f].append(i)
+    # only the sampled sequences go to the fits (and to worker processes), re-indexed
+    used = sorted(i for m in members for i in m)
+    local = {i: j for j, i in enumerate(used)}
+    xseqs = [xseqs[i] for i in used]
+    yseqs = [yseqs[i] for i in used]
+    members = [[local[i] for i in m] for m in members]
     jobs = []
     for c1, c2 in grid:
         for f in range(k):
@@ -302,12 +308,20 @@ def _default_featurizer(model: LabelModel) -> Featurizer:
     return featurize
 
 
-def _extract_chunk(records: Sequence[Record], features: str,
-                   base_dir: str | Path | None) -> list[list[Item]]:
-    """Items of a chunk of records (run in a worker process by :meth:`LabelModel.fit`)."""
+def _extract_chunk(records: Sequence[Record], features: str, base_dir: str | Path | None,
+                   augment: Augmenter | None) -> list[tuple[list[Item], list]]:
+    """Items of a chunk of records and their augmented sequences (run in a worker process
+    by :meth:`LabelModel.fit`)."""
     from explicable.features import extract_sequence
 
-    return [list(extract_sequence(r, features, base_dir=base_dir)) for r in records]
+    out = []
+    for r in records:
+        items = list(extract_sequence(r, features, base_dir=base_dir))
+        extra = []
+        if augment is not None and r.labels is not None and len(items) == len(r.labels):
+            extra = [(list(ax), list(ay)) for ax, ay in augment(r, items, r.labels)]
+        out.append((items, extra))
+    return out
 
 
 class LabelModel:
@@ -371,7 +385,7 @@ class LabelModel:
         if not records:
             raise InputError("no training records (the dataset is empty)")
         tasks = frozenset(records[0].tasks)
-        precomputed = self._parallel_items(records)
+        precomputed = self._parallel_items(records, augment)
         xseqs: list[list[Item]] = []
         yseqs: list[list[str]] = []
         groups: list[int] = []
@@ -386,8 +400,9 @@ class LabelModel:
             if len(r.labels) != len(r.plan) + 1:
                 raise InputError(f"record {r.id!r}: {len(r.labels)} label pairs for "
                                  f"{len(r.plan)} actions (expected {len(r.plan) + 1})")
+            extra = None
             if precomputed is not None:
-                items = precomputed[g]
+                items, extra = precomputed[g]
                 if len(items) != len(r.labels):
                     raise InputError(f"record {r.id!r}: the features give {len(items)} items "
                                      f"for {len(r.labels)} label pairs (one per action plus "
@@ -398,7 +413,7 @@ class LabelModel:
             yseqs.append([lp.key() for lp in r.labels])
             groups.append(g)
             if augment is not None:
-                for ax, ay in augment(r, items, r.labels):
+                for ax, ay in (extra if extra is not None else augment(r, items, r.labels)):
                     ay = [y if isinstance(y, str) else y.key() for y in ay]
                     if len(ax) != len(ay) or not ay:
                         raise ValueError(f"augmented sequence of {r.id!r}: {len(ax)} items, "
@@ -425,9 +440,11 @@ class LabelModel:
         self.n_sequences = len(xseqs)
         return self
 
-    def _parallel_items(self, records: list[Record]) -> list[list[Item]] | None:
-        """With ``n_jobs > 1`` and the default featurizer, the items of all records from
-        worker processes (joblib), in record order; otherwise None (computed serially)."""
+    def _parallel_items(self, records: list[Record], augment: Augmenter | None
+                        ) -> list[tuple[list[Item], list]] | None:
+        """With ``n_jobs > 1`` and the default featurizer, the items of all records (and
+        their augmented sequences) from worker processes (joblib), in record order;
+        otherwise None (computed serially)."""
         if self.n_jobs <= 1 or self.custom_featurizer or len(records) < 200:
             return None
         from joblib import Parallel, delayed
@@ -435,8 +452,8 @@ class LabelModel:
         n = max(1, min(self.n_jobs, len(records)))
         size = -(-len(records) // (4 * n))
         chunks = [records[i:i + size] for i in range(0, len(records), size)]
-        out = Parallel(n_jobs=n)(delayed(_extract_chunk)(c, self.features, self.base_dir)
-                                 for c in chunks)
+        out = Parallel(n_jobs=n)(delayed(_extract_chunk)(c, self.features, self.base_dir,
+                                                         augment) for c in chunks)
         return [items for chunk in out for items in chunk]
 
     # -- prediction -----------------------------------------------------------------------
