@@ -56,17 +56,6 @@ class FFEvaluator:
         return got
 
 
-class FFHeuristic:
-    """``h(state) -> (h^FF, relaxed plan)``: the FF heuristic as a plain function."""
-
-    def __init__(self, task: Task, unit: bool = False):
-        self.relaxation = Relaxation(task, unit=unit)
-
-    def __call__(self, state: int) -> tuple[float, list[Operator]]:
-        rp = self.relaxation.relaxed_plan(state)
-        return (INF, []) if rp is None else rp
-
-
 def solve(task: Task, time_limit: float | None = None, node_limit: int | None = None,
           evaluator: Evaluator | None = None, name: str = "ff",
           use_ehc: bool = True, first_improvement: bool = True) -> SearchResult:

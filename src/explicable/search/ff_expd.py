@@ -41,17 +41,14 @@ def parse_weights(spec: str | Mapping[str, float] | None) -> dict[str, float]:
     out = dict(DEFAULT_WEIGHTS)
     if spec is None:
         return out
+    items: Iterable[tuple[str, Any]]
     if isinstance(spec, str):
-        items: Iterable[tuple[str, Any]] = []
-        pairs = []
-        for part in spec.split(","):
-            if not part.strip():
-                continue
+        items = []
+        for part in filter(str.strip, spec.split(",")):
             if "=" not in part:
                 raise InputError(f"--weights: expected NAME=VALUE, got {part.strip()!r}")
             k, v = part.split("=", 1)
-            pairs.append((k.strip(), v.strip()))
-        items = pairs
+            items.append((k.strip(), v.strip()))
     else:
         items = spec.items()
     for k, v in items:
@@ -80,7 +77,6 @@ class ExpdEvaluator:
         self.featurizer = featurizer_for(task, public_goal, model.features)
         self.decoder = model.decoder
         self._suffix_cache: dict[tuple[int, ...], Any] = {}
-        self.last_measures: tuple[float, float] = (1.0, 1.0)
 
     def root_payload(self, state: int) -> Any:
         return self.decoder.start(self.featurizer.first(state))

@@ -78,12 +78,7 @@ class Relaxation:
             cost[f] = 0
             first.append(f)
             state ^= low
-        need = bytearray(self._n_facts)
-        left = 0
-        for f in goal_facts:
-            if cost[f]:
-                need[f] = 1
-                left += 1
+        need, left = self._needed(cost, goal_facts)
         buckets: list[list[int]] = [first]
         remaining = self.n_pre[:]
         acc = self._zeros[:]
@@ -132,6 +127,16 @@ class Relaxation:
             c += 1
         return cost, sup, left == 0
 
+    def _needed(self, cost: list, goal_facts: tuple[int, ...]) -> tuple[bytearray, int]:
+        """Flags of the goal facts not yet reached (``cost`` not 0) and their number."""
+        need = bytearray(self._n_facts)
+        left = 0
+        for f in goal_facts:
+            if cost[f]:
+                need[f] = 1
+                left += 1
+        return need, left
+
     def _explore_heap(self, state: int, goal_facts: tuple[int, ...], use_max: bool):
         """:meth:`_explore` with a binary heap (for large or non-integer costs)."""
         cost = self._inf[:]
@@ -140,12 +145,7 @@ class Relaxation:
         for f in iter_bits(state & (self._relevant | goal_mask(goal_facts))):
             cost[f] = 0
             heap.append((0, f))
-        need = bytearray(self._n_facts)
-        left = 0
-        for f in goal_facts:
-            if cost[f]:
-                need[f] = 1
-                left += 1
+        need, left = self._needed(cost, goal_facts)
         remaining = self.n_pre[:]
         acc = self._zeros[:]
         acts, adds, pre_of = self.costs, self.adds, self.pre_of
