@@ -107,3 +107,47 @@ def test_cli_ff_expd(tmp_path, model):
     bad = subprocess.run(args[:-1] + ["--weights", "theta=x"], capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 2 and bad.stderr.startswith("error: ")
+
+
+def test_split_cost_is_the_exact_public_distance_plus_the_private_relaxed_extra(model):
+    """h_cost = h*_G + w_private · max(0, h_FF − h_FF,G): with w_private = 0 it is the
+    optimal plan length to the public goal (the rover's exact solver), on the states of a
+    plan; with w_private = 1.5 the difference is 1.5 times the relaxed extra."""
+    from explicable.domains.rover.solver import Solver
+    from explicable.domains.rover.state import apply_action, board, initial_state
+
+    m, _ = model
+    sc = scenarios(1, 5)[0]
+    task = scenario_task(sc)
+    goal = task.goal_from_atoms(public_goal(sc))
+    ev = ff_expd.ExpdEvaluator(task, m, goal)
+    assert ev.h_cost == "split"
+    solver, b = Solver(sc.grid), board(sc.grid)
+    plan = ff.solve(task).plan
+    state, rs = task.init, initial_state(sc)
+    seen_extra = False
+    for op in plan:
+        h_ff = ev.relaxation.relaxed_plan(state)[0]
+        exact = ev.public(state, h_ff, 0.0)
+        assert exact == solver.public_cost(rs)
+        extra = max(0.0, h_ff - ev.public.gm.summary(state).hff)
+        assert ev.public(state, h_ff, 1.5) == pytest.approx(exact + 1.5 * extra)
+        seen_extra |= extra > 0
+        state, rs = task.apply(state, op), apply_action(b, rs, op.name)
+    assert seen_extra  # the hidden goals make a difference somewhere on the plan
+
+
+def test_split_cost_needs_unit_costs(model):
+    """A task with non-unit costs (heavy blocks) falls back to h_FF; an unknown h_cost is
+    an input error."""
+    from explicable.domains.blocks.dataset import test_problems
+    from explicable.domains.blocks.plans import agent_task
+    from explicable.errors import InputError
+
+    m, _ = model
+    task = agent_task(test_problems()[0].scenario)
+    assert any(op.cost != 1 for op in task.operators)
+    ev = ff_expd.ExpdEvaluator(task, m, task.goal)
+    assert ev.h_cost == "ff" and ev.public is None
+    with pytest.raises(InputError, match="unknown h_cost"):
+        ff_expd.ExpdEvaluator(task, m, task.goal, h_cost="magic")

@@ -5,11 +5,24 @@ Each successor ``n`` is scored by labelling ``π̄`` = (the plan to ``n``, with 
 features) + (FF's relaxed plan from ``n``, with the state-free features only) with the
 learned model, and combining ``θ̂``, ``β̂`` with the relaxed plan's cost:
 
-    h(n) = w_cost · h_FF(n) + w_θ · (1 − θ̂) · N̄ + w_β · (1 − β̂) · (N̄ + 1)
+    h(n) = w_cost · h_cost(n) + w_θ · (1 − θ̂) · N̄ + w_β · (1 − β̂) · (N̄ + 1)
 
 where ``N̄`` is the number of actions of ``π̄``: the penalty terms are the predicted number
 of inexplicable actions and of unpredictable label pairs of ``π̄``, in the same unit as
-``h_FF`` (actions). ``w_β = 0`` gives the paper's θ-only variant, ``w_θ = 0`` the β-only one.
+``h_cost`` (actions). ``w_β = 0`` gives the paper's θ-only variant, ``w_θ = 0`` the β-only one.
+
+``h_cost`` is the cost-to-go estimate. ``"ff"`` is FF's ``h_FF`` for the agent's goal.
+``"split"`` (the default) separates what the human knows from what they do not:
+
+    h_cost(n) = h*_G(n) + w_private · max(0, h_FF(n) − h_FF,G(n))
+
+``h*_G`` is the exact distance to the public goal that the progress features already
+compute (:mod:`explicable.features.exact`), and the second term is the relaxed plan's extra
+cost for the agent's private goals (``G'`` minus ``G``). The exact public part routes the
+plan along paths the human sees as progress, and the private part is what pulls the plan
+towards the hidden goals. The split applies when every action costs 1, which is the unit
+of ``h*_G``, and when the exact table is available (small tasks). Otherwise
+``h_cost = h_FF``.
 
 The labelling of the plan so far is cached in each node (a Viterbi prefix state), so
 scoring a successor costs one feature item and the suffix, not the whole prefix. FF-EXPD
@@ -27,13 +40,15 @@ from explicable.search import ff
 from explicable.search.common import Node, SearchResult
 from explicable.search.relaxed import INF, Relaxation, helpful
 
-#: default weights of the combination function. Chosen on 20-40 rover problems with up to
-#: 6 hidden goals (seeds apart from the experiments'): theta=1 gave the most explicable
-#: plans per search time; theta=2 or 3 gave no better θ for 2-6x the time, and adding a
-#: β term raised β at some cost in θ. With best-improvement hill-climbing (the default).
-DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "theta": 1.0, "beta": 0.0}
-THETA_ONLY: dict[str, float] = {"cost": 1.0, "theta": 1.0, "beta": 0.0}
-BETA_ONLY: dict[str, float] = {"cost": 1.0, "theta": 0.0, "beta": 1.0}
+#: default weights of the combination function. Chosen on 40 rover problems with up to
+#: 6 hidden goals (seeds apart from the experiments'; ``benchmarks/sweep_expd.py``), with
+#: best-improvement hill-climbing (the default) and the split ``h_cost``.
+DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
+THETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
+BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta": 1.0}
+
+#: the cost-to-go estimates ``h_cost`` (see the module docstring)
+H_COSTS = ("split", "ff")
 
 
 def parse_weights(spec: str | Mapping[str, float] | None) -> dict[str, float]:
@@ -68,15 +83,20 @@ class ExpdEvaluator:
     """The FF-EXPD node evaluator (see the module docstring)."""
 
     def __init__(self, task: Task, model: Any, public_goal: int,
-                 weights: Mapping[str, float] | str | None = None):
+                 weights: Mapping[str, float] | str | None = None, h_cost: str = "split"):
         from explicable.features import featurizer_for
 
+        if h_cost not in H_COSTS:
+            raise InputError(f"unknown h_cost {h_cost!r} (known: {', '.join(H_COSTS)})")
         self.task = task
         self.weights = parse_weights(weights)
         self.relaxation = Relaxation(task)
         self.featurizer = featurizer_for(task, public_goal, model.features)
         self.decoder = model.decoder
         self._suffix_cache: dict[tuple[int, ...], Any] = {}
+        self.public = _PublicDistance.create(task, public_goal, self.featurizer.cache) \
+            if h_cost == "split" else None
+        self.h_cost = "split" if self.public is not None else "ff"
 
     def root_payload(self, state: int) -> Any:
         return self.decoder.start(self.featurizer.first(state))
@@ -107,8 +127,13 @@ class ExpdEvaluator:
         rp = self.relaxation.relaxed_plan(node.state)
         if rp is None:
             return INF, ()
-        h_cost, plan = rp
+        h_ff, plan = rp
         w = self.weights
+        h_cost = h_ff
+        if self.public is not None:
+            split = self.public(node.state, h_ff, w["private"])
+            if split is not None:
+                h_cost = split
         h = w["cost"] * h_cost
         if w["theta"] or w["beta"]:
             theta_hat, beta_hat = self.measures(node, plan)
@@ -117,23 +142,63 @@ class ExpdEvaluator:
         return h, helpful(node.state, plan)
 
 
+class _PublicDistance:
+    """``h*_G`` (exact, unit cost) and the unit-cost ``h_FF`` of the public goal ``G`` from
+    the progress features' per-goal model, for the split ``h_cost``."""
+
+    def __init__(self, goal_model: Any):
+        from explicable.features.exact import ExactDistances
+
+        self.gm = goal_model
+        if goal_model.exact is None:
+            goal_model.exact = ExactDistances(goal_model.task, goal_model.goal,
+                                              goal_model.layers)
+
+    @classmethod
+    def create(cls, task: Task, goal: int, cache: dict[str, Any]) -> _PublicDistance | None:
+        """The estimator, or None when the task has non-unit costs (``h*_G`` is unit-cost)."""
+        from explicable.features.base import FeatureContext
+        from explicable.features.progress import goal_model
+
+        if any(op.cost != 1 for op in task.operators):
+            return None
+        return cls(goal_model(FeatureContext(task, goal, [], [], cache)))
+
+    def __call__(self, state: int, h_ff: float, w_private: float) -> float | None:
+        """``h*_G + w_private · max(0, h_FF − h_FF,G)``, or None when ``h*_G`` is not
+        available (the state space is too large) or the public goal is unreachable."""
+        from explicable.features.exact import UNSOLVABLE
+        from explicable.features.layers import UNREACHED
+
+        hstar = self.gm.exact(state)
+        if hstar is None or hstar >= UNSOLVABLE:
+            return None
+        hff_public = self.gm.summary(state).hff
+        if hff_public >= UNREACHED:
+            return None
+        return hstar + w_private * max(0.0, h_ff - hff_public)
+
+
 def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None,
           weights: Mapping[str, float] | str | None = None, time_limit: float | None = None,
-          node_limit: int | None = None, best_improvement: bool = True) -> SearchResult:
+          node_limit: int | None = None, best_improvement: bool = True,
+          h_cost: str = "split") -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
-    than the first (more explicable plans for a few more evaluations)."""
+    than the first (more explicable plans for a few more evaluations). ``h_cost``:
+    ``"split"`` or ``"ff"`` (module docstring)."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
         goal = public_goal
     else:
         goal = task.goal_from_atoms(public_goal)
-    evaluator = ExpdEvaluator(task, model, goal, weights)
+    evaluator = ExpdEvaluator(task, model, goal, weights, h_cost)
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
                       name="ff-expd", first_improvement=not best_improvement)
     result.info["weights"] = evaluator.weights
+    result.info["h_cost"] = evaluator.h_cost
     return result
 
 

@@ -1,0 +1,97 @@
+"""Sweep of FF-EXPD's combination function on rover problems (not a test).
+
+Draws ``--problems`` rover scenarios with 1-6 hidden goals (seed ``--seed``, apart from the
+experiments' seeds), solves each with FF and with FF-EXPD for every weight setting given,
+and prints the ground-truth θ and β (the simulated human of spec 3.2), plan length, CPU
+search time and its ratio to FF's measured in the same run, beside the oracle reference of
+E3/E4: the best θ (and β) among 20 random optimal plans for ``G'``.
+
+    .venv/bin/python benchmarks/sweep_expd.py --model MODEL \\
+        "theta=1" "theta=1,private=1.5" "h_cost=ff,theta=1" "theta=0,beta=1"
+
+A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.search.ff_expd`, plus
+``h_cost=split|ff`` and ``best=1|0`` (best- or first-improvement hill-climbing). Without
+``--model`` a model is trained on 1,000 generated plans first (about a minute).
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import statistics
+import time
+from functools import partial
+
+
+def _model(path: str | None):
+    from explicable.crf import LabelModel
+    from explicable.domains.rover.dataset import generate
+    from explicable.features import tail_augmenter
+
+    if path:
+        return LabelModel.load(path)
+    model = LabelModel()
+    model.fit(generate(1000, max_hidden=3, min_hidden=1, seed=7), augment=tail_augmenter())
+    return model
+
+
+def _cpu(fn):
+    t = time.process_time()
+    out = fn()
+    return out, time.process_time() - t
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("settings", nargs="*", default=["theta=1"])
+    ap.add_argument("--model", help="a rover model file (default: train one)")
+    ap.add_argument("--problems", type=int, default=40)
+    ap.add_argument("--seed", type=int, default=11)
+    args = ap.parse_args()
+
+    from explicable.domains.rover.human import label_plan
+    from explicable.domains.rover.scenario import generate_scenario, public_goal
+    from explicable.domains.rover.solver import random_optimal_plans
+    from explicable.domains.rover.template import scenario_task
+    from explicable.measures import beta, theta
+    from explicable.search import ff, ff_expd
+
+    model = _model(args.model)
+    rng = random.Random(args.seed)
+    scenarios = [generate_scenario(rng, max_hidden=6, min_hidden=1)
+                 for _ in range(args.problems)]
+    tasks = [scenario_task(sc) for sc in scenarios]
+
+    def measure(plans: list[list[str]]) -> tuple[float, float]:
+        labels = [label_plan(sc, p) for sc, p in zip(scenarios, plans, strict=True)]
+        return (statistics.fmean(theta(x) for x in labels),
+                statistics.fmean(beta(x) for x in labels))
+
+    oracle_t, oracle_b = [], []
+    for sc in scenarios:
+        labels = [label_plan(sc, p) for p in random_optimal_plans(sc, 20, random.Random(1))]
+        oracle_t.append(max(theta(x) for x in labels))
+        oracle_b.append(max(beta(x) for x in labels))
+    runs = [_cpu(lambda t=t: ff.solve(t)) for t in tasks]
+    ff_time = statistics.fmean(t for _, t in runs)
+    th, be = measure([r.names for r, _ in runs])
+    print(f"{'oracle':34s} θ {statistics.fmean(oracle_t):.3f} β {statistics.fmean(oracle_b):.3f}")
+    print(f"{'FF':34s} θ {th:.3f} β {be:.3f} len "
+          f"{statistics.fmean(len(r.plan) for r, _ in runs):5.1f} time {ff_time * 1e3:6.1f} ms")
+    for setting in args.settings:
+        opts = dict(part.split("=", 1) for part in setting.split(",") if part)
+        h_cost = opts.pop("h_cost", "split")
+        best = opts.pop("best", "1") == "1"
+        weights = ff_expd.parse_weights(opts)
+        runs = [_cpu(partial(ff_expd.solve, task, model, public_goal(sc), weights,
+                             best_improvement=best, h_cost=h_cost))
+                for sc, task in zip(scenarios, tasks, strict=True)]
+        th, be = measure([r.names for r, _ in runs])
+        t = statistics.fmean(t for _, t in runs)
+        print(f"{setting:34s} θ {th:.3f} β {be:.3f} len "
+              f"{statistics.fmean(len(r.plan) for r, _ in runs):5.1f} time {t * 1e3:6.1f} ms "
+              f"({t / ff_time:4.1f}x FF)", flush=True)
+
+
+if __name__ == "__main__":
+    main()
