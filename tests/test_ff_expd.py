@@ -110,9 +110,9 @@ def test_cli_ff_expd(tmp_path, model):
 
 
 def test_split_cost_is_the_exact_public_distance_plus_the_private_relaxed_extra(model):
-    """h_cost = h*_G + w_private · max(0, h_FF − h_FF,G): with w_private = 0 it is the
-    optimal plan length to the public goal (the rover's exact solver), on the states of a
-    plan; with w_private = 1.5 the difference is 1.5 times the relaxed extra."""
+    """h_cost = h*_G + w_private · (h_FF − h_FF,G): ``h*_G`` is the optimal plan length to
+    the public goal (the rover's exact solver) on the states of a plan, and the relaxed
+    extra of the hidden goals is never negative and sometimes positive."""
     from explicable.domains.rover.solver import Solver
     from explicable.domains.rover.state import apply_action, board, initial_state
 
@@ -121,17 +121,18 @@ def test_split_cost_is_the_exact_public_distance_plus_the_private_relaxed_extra(
     task = scenario_task(sc)
     goal = task.goal_from_atoms(public_goal(sc))
     ev = ff_expd.ExpdEvaluator(task, m, goal)
-    assert ev.h_cost == "split"
+    assert ev.h_cost == "split" and ev.public.goal == goal
     solver, b = Solver(sc.grid), board(sc.grid)
     plan = ff.solve(task).plan
     state, rs = task.init, initial_state(sc)
     seen_extra = False
     for op in plan:
-        h_ff = ev.relaxation.relaxed_plan(state)[0]
-        exact = ev.public(state, h_ff, 0.0)
-        assert exact == solver.public_cost(rs)
-        extra = max(0.0, h_ff - ev.public.gm.summary(state).hff)
-        assert ev.public(state, h_ff, 1.5) == pytest.approx(exact + 1.5 * extra)
+        h_ff, _, h_ff_public = ev.relaxation.relaxed_plan_split(state, goal)
+        assert ev.public.hstar(state) == solver.public_cost(rs)
+        extra = h_ff - h_ff_public
+        assert extra >= 0
+        assert ev.public.cost(state, h_ff, h_ff_public, 1.5) == pytest.approx(
+            solver.public_cost(rs) + 1.5 * extra)
         seen_extra |= extra > 0
         state, rs = task.apply(state, op), apply_action(b, rs, op.name)
     assert seen_extra  # the hidden goals make a difference somewhere on the plan

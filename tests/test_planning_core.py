@@ -144,3 +144,35 @@ def test_bucket_and_heap_explorations_agree():
                 if a[2]:
                     assert [a[0][f] for f in rel.goal_facts] == [b[0][f] for f in rel.goal_facts]
             state = task.apply(state, rng.choice(list(task.applicable(state))))
+
+
+def test_relaxed_plan_split_is_the_relaxed_plan_and_a_subplan_for_the_part():
+    """relaxed_plan_split gives FF's relaxed plan unchanged, and the cost of its part that
+    supports a subset of the goal facts: between 0 (no facts) and the whole (all facts),
+    and a relaxed solution for that subset on its own."""
+    import random
+
+    from explicable.model.task import iter_bits
+
+    rng = random.Random(3)
+    task = ground_texts(ROVER_DOMAIN, rover_problem(5, hidden=3))
+    rel = Relaxation(task)
+    goal_facts = list(iter_bits(task.goal))
+    state = task.init
+    for _ in range(40):
+        whole = rel.relaxed_plan(state)
+        part = sum(1 << f for f in goal_facts if rng.random() < 0.5)
+        h, plan, h_part = rel.relaxed_plan_split(state, part)
+        assert (h, plan) == whole
+        assert 0 <= h_part <= h
+        assert rel.relaxed_plan_split(state, 0)[2] == 0
+        assert rel.relaxed_plan_split(state, task.goal)[2] == h
+        chosen, cost = rel._extract(state, tuple(iter_bits(part)), *rel._explore(
+            state, rel.goal_facts, False)[:2])
+        reached = state
+        for a, _ in sorted(chosen.items(), key=lambda x: (x[1], x[0])):
+            op = rel.ops[a]
+            assert reached & op.pre == op.pre
+            reached |= op.add
+        assert reached & part == part and cost == h_part
+        state = task.apply(state, rng.choice(list(task.applicable(state))))

@@ -14,11 +14,13 @@ of inexplicable actions and of unpredictable label pairs of ``π̄``, in the sam
 ``h_cost`` is the cost-to-go estimate. ``"ff"`` is FF's ``h_FF`` for the agent's goal.
 ``"split"`` (the default) separates what the human knows from what they do not:
 
-    h_cost(n) = h*_G(n) + w_private · max(0, h_FF(n) − h_FF,G(n))
+    h_cost(n) = h*_G(n) + w_private · (h_FF(n) − h_FF,G(n))
 
 ``h*_G`` is the exact distance to the public goal that the progress features already
 compute (:mod:`explicable.features.exact`), and the second term is the relaxed plan's extra
-cost for the agent's private goals (``G'`` minus ``G``). The exact public part routes the
+cost for the agent's private goals (``G'`` minus ``G``): the cost of FF's relaxed plan for
+``G'`` minus that of its part that supports ``G`` (the same exploration, so the difference
+is never negative). The exact public part routes the
 plan along paths the human sees as progress, and the private part is what pulls the plan
 towards the hidden goals. The split applies when every action costs 1, which is the unit
 of ``h*_G``, and when the exact table is available (small tasks). Otherwise
@@ -124,16 +126,18 @@ class ExpdEvaluator:
         return node.payload.finish_scores(scores)
 
     def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
-        rp = self.relaxation.relaxed_plan(node.state)
-        if rp is None:
-            return INF, ()
-        h_ff, plan = rp
         w = self.weights
-        h_cost = h_ff
         if self.public is not None:
-            split = self.public(node.state, h_ff, w["private"])
-            if split is not None:
-                h_cost = split
+            rp = self.relaxation.relaxed_plan_split(node.state, self.public.goal)
+            if rp is None:
+                return INF, ()
+            h_ff, plan, h_ff_public = rp
+            h_cost = self.public.cost(node.state, h_ff, h_ff_public, w["private"])
+        else:
+            rp2 = self.relaxation.relaxed_plan(node.state)
+            if rp2 is None:
+                return INF, ()
+            h_cost, plan = rp2
         h = w["cost"] * h_cost
         if w["theta"] or w["beta"]:
             theta_hat, beta_hat = self.measures(node, plan)
@@ -143,13 +147,14 @@ class ExpdEvaluator:
 
 
 class _PublicDistance:
-    """``h*_G`` (exact, unit cost) and the unit-cost ``h_FF`` of the public goal ``G`` from
-    the progress features' per-goal model, for the split ``h_cost``."""
+    """The split ``h_cost``: ``h*_G`` (exact, unit cost) from the progress features'
+    per-goal model, plus the weighted relaxed extra of the private goals."""
 
     def __init__(self, goal_model: Any):
         from explicable.features.exact import ExactDistances
 
         self.gm = goal_model
+        self.goal = goal_model.goal
         if goal_model.exact is None:
             goal_model.exact = ExactDistances(goal_model.task, goal_model.goal,
                                               goal_model.layers)
@@ -164,19 +169,20 @@ class _PublicDistance:
             return None
         return cls(goal_model(FeatureContext(task, goal, [], [], cache)))
 
-    def __call__(self, state: int, h_ff: float, w_private: float) -> float | None:
-        """``h*_G + w_private · max(0, h_FF − h_FF,G)``, or None when ``h*_G`` is not
-        available (the state space is too large) or the public goal is unreachable."""
+    def hstar(self, state: int) -> int | None:
+        """``h*_G(state)``; None when unknown (too large a state space) or unsolvable."""
         from explicable.features.exact import UNSOLVABLE
-        from explicable.features.layers import UNREACHED
 
-        hstar = self.gm.exact(state)
-        if hstar is None or hstar >= UNSOLVABLE:
-            return None
-        hff_public = self.gm.summary(state).hff
-        if hff_public >= UNREACHED:
-            return None
-        return hstar + w_private * max(0.0, h_ff - hff_public)
+        d = self.gm.exact(state)
+        return None if d is None or d >= UNSOLVABLE else d
+
+    def cost(self, state: int, h_ff: float, h_ff_public: float, w_private: float) -> float:
+        """``h*_G + w_private · (h_FF − h_FF,G)``, where ``h_FF,G`` is the part of the relaxed
+        plan that supports the public goal; ``h_FF`` when ``h*_G`` is unknown."""
+        hstar = self.hstar(state)
+        if hstar is None:
+            return h_ff
+        return hstar + w_private * (h_ff - h_ff_public)
 
 
 def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None,

@@ -203,12 +203,35 @@ class Relaxation:
         cost, sup, ok = self._explore(state, gf, use_max=False)
         if not ok:
             return None
-        chosen: dict[int, float] = {}
-        stack = [f for f in gf if not state >> f & 1]
+        chosen, total = self._extract(state, gf, cost, sup)
+        return total, self._ordered(chosen)
+
+    def relaxed_plan_split(self, state: int, part: int
+                           ) -> tuple[float, list[Operator], float] | None:
+        """The relaxed plan of the task's goal (as :meth:`relaxed_plan`) and the cost of its
+        part that supports the facts of ``part`` (a bit set of goal facts), extracted from
+        the same exploration: ``(cost, actions, cost of the part)``; the part is a subset
+        of the plan, so its cost is at most the whole's. None when unreachable."""
+        gf = self.goal_facts
+        cost, sup, ok = self._explore(state, gf, use_max=False)
+        if not ok:
+            return None
+        sub = tuple(f for f in gf if part >> f & 1)
+        chosen, part_cost = self._extract(state, sub, cost, sup)
+        rest = tuple(f for f in gf if not part >> f & 1)
+        chosen, total = self._extract(state, rest, cost, sup, chosen, part_cost)
+        return total, self._ordered(chosen), part_cost
+
+    def _extract(self, state: int, goal_facts: tuple[int, ...], cost: list, sup: list[int],
+                 chosen: dict[int, float] | None = None, total: float = 0
+                 ) -> tuple[dict[int, float], float]:
+        """Backchain from ``goal_facts`` through the supporters, adding to ``chosen``
+        (action -> the h^add level at which it became applicable) and its cost ``total``."""
+        chosen = {} if chosen is None else dict(chosen)
+        stack = [f for f in goal_facts if not state >> f & 1]
         seen: set[int] = set(stack)
         pres = self.pres
         costs = self.costs
-        total = 0
         while stack:
             f = stack.pop()
             a = sup[f]
@@ -221,10 +244,12 @@ class Relaxation:
                 if p not in seen and not state >> p & 1:
                     seen.add(p)
                     stack.append(p)
+        return chosen, float(total)
+
+    def _ordered(self, chosen: dict[int, float]) -> list[Operator]:
         ops = self.ops
-        plan = [ops[a] for _, a in sorted([(lvl, a) for a, lvl in chosen.items()])
+        return [ops[a] for _, a in sorted([(lvl, a) for a, lvl in chosen.items()])  # type: ignore[misc]
                 if ops[a] is not None]
-        return float(total), plan  # type: ignore[return-value]
 
 
 def goal_mask(facts: tuple[int, ...]) -> int:
