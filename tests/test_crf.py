@@ -325,6 +325,38 @@ def test_prescored_items_give_the_same_result():
         assert want == measures_of(dec.decode(items))
 
 
+def test_suffix_messages_give_the_forward_result():
+    """Joining a prefix with a suffix's backward messages gives the tagger's θ/β, for a
+    trained model and for random weights, with one suffix's messages shared by several
+    prefixes; an empty suffix too."""
+    def check(dec, seqs, rng):
+        for x in seqs:
+            cut = rng.randint(1, len(x))
+            msg = dec.suffix_messages(dec.state_scores(x[cut:]))
+            assert msg.n == len(x) - cut
+            assert dec.prefix(x[:cut]).finish_messages(msg) == measures_of(dec.decode(x))
+            other = x[:1] + list(reversed(x[1:cut]))   # another prefix, the same suffix
+            assert dec.prefix(other).finish_messages(msg) == \
+                dec.prefix(other).finish(x[cut:])
+
+    prng = random.Random(10)
+    rng = np.random.default_rng(10)
+    check(random_decoder(rng, all_keys()),
+          [[{f"f{prng.randrange(30)}": 1.0} for _ in range(prng.randint(1, 20))]
+           for _ in range(200)], prng)
+
+
+def test_suffix_messages_for_a_trained_model(trained):
+    dec = trained.decoder
+    rng = random.Random(11)
+    for _ in range(300):
+        x = [random_item(rng) | {f"tok{rng.randint(0, 9)}": 1.0}
+             for _ in range(rng.randint(1, 30))]
+        cut = rng.randint(1, len(x))
+        msg = dec.suffix_messages(dec.state_scores(x[cut:]))
+        assert dec.prefix(x[:cut]).finish_messages(msg) == measures_of(trained.tag(x))
+
+
 def test_prefix_states_are_immutable_and_shareable():
     rng = np.random.default_rng(4)
     keys = all_keys()

@@ -186,6 +186,16 @@ def _readonly(*arrays: np.ndarray) -> None:
 
 
 @dataclass(frozen=True, eq=False)
+class SuffixMessages:
+    """Backward Viterbi messages of a suffix of ``n`` items: ``best[y]`` is the best score
+    of the suffix after an item labelled ``y``, ``paths[y]`` its labels."""
+
+    n: int
+    best: np.ndarray
+    paths: list[list[int]]
+
+
+@dataclass(frozen=True, eq=False)
 class PrefixState:
     """The Viterbi decoding of a prefix ``a_0 … a_t`` of items, for planning.
 
@@ -264,6 +274,18 @@ class PrefixState:
             path.append(y)
         path.reverse()
         return int(backs[0][path[0]]), path
+
+    def finish_messages(self, suffix: SuffixMessages) -> tuple[float, float]:
+        """``(θ̂, β̂)`` of ``prefix + suffix`` from the suffix's backward messages
+        (:meth:`ViterbiDecoder.suffix_messages`): ``O(L)`` to join them with the prefix plus
+        ``O(len(suffix))`` to count. Many prefixes can share one suffix's messages (the
+        same relaxed plan after different nodes), which is what FF-EXPD caches. Gives the
+        same labelling as :meth:`finish_scores` except, at most, between exactly tied
+        labellings."""
+        if suffix.n == 0:
+            return self.decoder._finish(self, int(self.delta.argmax()), [])
+        last = int((self.delta + suffix.best).argmax())
+        return self.decoder._finish(self, last, suffix.paths[last])
 
     def finish(self, suffix: Sequence[Item] = ()) -> tuple[float, float]:
         """``(θ̂, β̂)`` of the Viterbi labelling of ``prefix + suffix``, in
@@ -375,6 +397,32 @@ class ViterbiDecoder:
         get, zero = self.attributes.get, self._zero_row
         rows = self._state_ext[[get(k, zero) for k in item]]
         return np.asarray(list(item.values()), dtype=float) @ rows
+
+    def suffix_messages(self, scores: np.ndarray) -> SuffixMessages:
+        """The backward Viterbi messages of a suffix with label scores ``scores``
+        (``(m, L)``): for each label of the item before it, the best score of the suffix and
+        the suffix's labels that reach it (see :meth:`PrefixState.finish_messages`)."""
+        rows = np.asarray(scores, dtype=float).reshape(-1, self.n_labels)
+        m = len(rows)
+        if m == 0:
+            return SuffixMessages(0, np.zeros(self.n_labels), [[] for _ in self.labels])
+        trans = self.trans                    # trans[from, to]
+        best = np.zeros(self.n_labels)
+        args = []
+        for row in rows[::-1]:
+            s = trans + (row + best)          # s[prev, y]
+            a = s.argmax(1)
+            args.append(a)
+            best = s[self.arange, a]
+        args.reverse()
+        paths = np.empty((self.n_labels, m), dtype=np.intp)
+        y = args[0]
+        paths[:, 0] = y
+        for t in range(1, m):
+            y = args[t][y]
+            paths[:, t] = y
+        _readonly(best)
+        return SuffixMessages(m, best, paths.tolist())
 
     # -- full decoding ------------------------------------------------------------------
     def decode_indices(self, items: Sequence[Item]) -> list[int]:

@@ -112,7 +112,8 @@ class ExpdEvaluator:
         got = self._suffix_cache.get(key)
         if got is None:
             items = self.featurizer.suffix(list(ops))
-            got = self.decoder.state_scores(items) if items else None
+            got = self.decoder.suffix_messages(self.decoder.state_scores(items)) \
+                if items else None
             if len(self._suffix_cache) > 50_000:
                 self._suffix_cache.clear()
             self._suffix_cache[key] = got
@@ -123,7 +124,7 @@ class ExpdEvaluator:
         scores = self._suffix(relaxed)
         if scores is None:
             return node.payload.finish(())
-        return node.payload.finish_scores(scores)
+        return node.payload.finish_messages(scores)
 
     def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
         w = self.weights
