@@ -109,12 +109,12 @@ def test_cli_ff_expd(tmp_path, model):
     assert bad.returncode == 2 and bad.stderr.startswith("error: ")
 
 
-def test_split_cost_is_the_exact_public_distance_plus_the_private_relaxed_extra(model):
-    """h_cost = h*_G + w_private · (h_FF − h_FF,G): ``h*_G`` is the optimal plan length to
-    the public goal (the rover's exact solver) on the states of a plan, and the relaxed
-    extra of the hidden goals is never negative and sometimes positive."""
+def test_split_cost_is_the_exact_public_distance_plus_each_private_goals_exact_extra(model):
+    """h_cost = h*_G + w_private · Σ_g (h*_{G+g} − h*_G), checked against the rover's exact
+    solver on the states of a plan: ``h*_G`` is the optimal plan length to the public goal,
+    ``h*_{G+g}`` to the public goal plus a visit of hidden cell ``g``."""
     from explicable.domains.rover.solver import Solver
-    from explicable.domains.rover.state import apply_action, board, initial_state
+    from explicable.domains.rover.state import apply_action, bits, board, initial_state
 
     m, _ = model
     sc = scenarios(1, 5)[0]
@@ -122,20 +122,39 @@ def test_split_cost_is_the_exact_public_distance_plus_the_private_relaxed_extra(
     goal = task.goal_from_atoms(public_goal(sc))
     ev = ff_expd.ExpdEvaluator(task, m, goal)
     assert ev.h_cost == "split" and ev.public.goal == goal
+    assert len(ev.public.private) == len(sc.hidden)
     solver, b = Solver(sc.grid), board(sc.grid)
     plan = ff.solve(task).plan
     state, rs = task.init, initial_state(sc)
-    seen_extra = False
     for op in plan:
         h_ff, _, h_ff_public = ev.relaxation.relaxed_plan_split(state, goal)
-        assert ev.public.hstar(state) == solver.public_cost(rs)
-        extra = h_ff - h_ff_public
-        assert extra >= 0
-        assert ev.public.cost(state, h_ff, h_ff_public, 1.5) == pytest.approx(
-            solver.public_cost(rs) + 1.5 * extra)
-        seen_extra |= extra > 0
+        p = solver.public_cost(rs)
+        assert ev.public.hstar(state) == p
+        extra = sum(solver._cost(rs.cell, rs.loaded, rs.resources, rs.empty, rs.unobserved,
+                                 1 << c) - p for c in bits(rs.unvisited))
+        assert ev.public.cost(state, h_ff, h_ff_public, 1.5) == pytest.approx(p + 1.5 * extra)
         state, rs = task.apply(state, op), apply_action(b, rs, op.name)
-    assert seen_extra  # the hidden goals make a difference somewhere on the plan
+
+
+def test_split_cost_falls_back_to_the_relaxed_extra():
+    """With too many private facts for their own projections, the private part is the
+    relaxed plan's extra cost (never negative)."""
+    from explicable.search.relaxed import Relaxation
+
+    sc = scenarios(1, 6)[0]
+    task = scenario_task(sc)
+    goal = task.goal_from_atoms(public_goal(sc))
+    old = ff_expd.MAX_PRIVATE
+    try:
+        ff_expd.MAX_PRIVATE = 0
+        from explicable.features import featurizer_for
+        est = ff_expd._PublicDistance.create(task, goal, featurizer_for(task, goal).cache)
+    finally:
+        ff_expd.MAX_PRIVATE = old
+    assert est.private is None
+    h_ff, _, h_pub = Relaxation(task).relaxed_plan_split(task.init, goal)
+    assert h_ff - h_pub > 0
+    assert est.cost(task.init, h_ff, h_pub, 2.0) == est.hstar(task.init) + 2.0 * (h_ff - h_pub)
 
 
 def test_split_cost_needs_unit_costs(model):

@@ -14,16 +14,18 @@ of inexplicable actions and of unpredictable label pairs of ``π̄``, in the sam
 ``h_cost`` is the cost-to-go estimate. ``"ff"`` is FF's ``h_FF`` for the agent's goal.
 ``"split"`` (the default) separates what the human knows from what they do not:
 
-    h_cost(n) = h*_G(n) + w_private · (h_FF(n) − h_FF,G(n))
+    h_cost(n) = h*_G(n) + w_private · Σ_g (h*_{G+g}(n) − h*_G(n))
 
 ``h*_G`` is the exact distance to the public goal that the progress features already
-compute (:mod:`explicable.features.exact`), and the second term is the relaxed plan's extra
-cost for the agent's private goals (``G'`` minus ``G``): the cost of FF's relaxed plan for
-``G'`` minus that of its part that supports ``G`` (the same exploration, so the difference
-is never negative). The exact public part routes the
-plan along paths the human sees as progress, and the private part is what pulls the plan
-towards the hidden goals. The split applies when every action costs 1, which is the unit
-of ``h*_G``, and when the exact table is available (small tasks). Otherwise
+compute (:mod:`explicable.features.exact`); ``h*_{G+g}`` is the exact distance to the public
+goal plus one private goal fact ``g`` of ``G'`` (one more projection per private fact, each
+a little larger than the public one), so each term is the exact extra cost of ``g`` on top
+of ``G``. The public part routes the plan along paths the human sees as progress; the
+private part pulls it towards the hidden goals where they cost least. When a projection is
+too large, or there are more than :data:`MAX_PRIVATE` private facts, the private part is the
+relaxed plan's extra cost instead: the cost of FF's relaxed plan for ``G'`` minus that of
+its part that supports ``G`` (one exploration, never negative). The split applies when
+every action costs 1 (the unit of ``h*``) and ``h*_G`` is available; otherwise
 ``h_cost = h_FF``.
 
 The labelling of the plan so far is cached in each node (a Viterbi prefix state), so
@@ -37,7 +39,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from explicable.errors import InputError
-from explicable.model.task import Operator, Task
+from explicable.model.task import Operator, Task, iter_bits
 from explicable.search import ff
 from explicable.search.common import Node, SearchResult
 from explicable.search.relaxed import INF, Relaxation, helpful
@@ -48,6 +50,11 @@ from explicable.search.relaxed import INF, Relaxation, helpful
 DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
 THETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
 BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta": 1.0}
+
+#: the most private goal facts that get their own exact projection (see the module docstring)
+MAX_PRIVATE = 16
+#: the largest projected state space of one private fact's exact distances
+PRIVATE_MAX_STATES = 50_000
 
 #: the cost-to-go estimates ``h_cost`` (see the module docstring)
 H_COSTS = ("split", "ff")
@@ -134,6 +141,8 @@ class ExpdEvaluator:
                 return INF, ()
             h_ff, plan, h_ff_public = rp
             h_cost = self.public.cost(node.state, h_ff, h_ff_public, w["private"])
+            if h_cost == INF:
+                return INF, ()
         else:
             rp2 = self.relaxation.relaxed_plan(node.state)
             if rp2 is None:
@@ -148,27 +157,36 @@ class ExpdEvaluator:
 
 
 class _PublicDistance:
-    """The split ``h_cost``: ``h*_G`` (exact, unit cost) from the progress features'
-    per-goal model, plus the weighted relaxed extra of the private goals."""
+    """The split ``h_cost`` (module docstring): ``h*_G`` from the progress features'
+    per-goal model, plus the weighted extra cost of the private goal facts."""
 
-    def __init__(self, goal_model: Any):
+    def __init__(self, task: Task, goal_model: Any, index: Any):
         from explicable.features.exact import ExactDistances
+        from explicable.features.layers import RelaxedLayers
 
         self.gm = goal_model
-        self.goal = goal_model.goal
+        self.goal = goal = goal_model.goal
         if goal_model.exact is None:
-            goal_model.exact = ExactDistances(goal_model.task, goal_model.goal,
-                                              goal_model.layers)
+            goal_model.exact = ExactDistances(task, goal, goal_model.layers)
+        private = list(iter_bits(task.goal & ~goal))
+        self.private: list[Any] | None = None
+        if len(private) <= MAX_PRIVATE:
+            self.private = []
+            for f in private:
+                g = goal | (1 << f)
+                self.private.append(ExactDistances(task, g, RelaxedLayers(task, g, index),
+                                                   PRIVATE_MAX_STATES))
 
     @classmethod
     def create(cls, task: Task, goal: int, cache: dict[str, Any]) -> _PublicDistance | None:
-        """The estimator, or None when the task has non-unit costs (``h*_G`` is unit-cost)."""
+        """The estimator, or None when the task has non-unit costs (``h*`` is unit-cost)."""
         from explicable.features.base import FeatureContext
         from explicable.features.progress import goal_model
 
         if any(op.cost != 1 for op in task.operators):
             return None
-        return cls(goal_model(FeatureContext(task, goal, [], [], cache)))
+        gm = goal_model(FeatureContext(task, goal, [], [], cache))
+        return cls(task, gm, cache.get("progress:index"))
 
     def hstar(self, state: int) -> int | None:
         """``h*_G(state)``; None when unknown (too large a state space) or unsolvable."""
@@ -178,11 +196,26 @@ class _PublicDistance:
         return None if d is None or d >= UNSOLVABLE else d
 
     def cost(self, state: int, h_ff: float, h_ff_public: float, w_private: float) -> float:
-        """``h*_G + w_private · (h_FF − h_FF,G)``, where ``h_FF,G`` is the part of the relaxed
-        plan that supports the public goal; ``h_FF`` when ``h*_G`` is unknown."""
+        """``h_cost`` of ``state`` given FF's relaxed plan cost for ``G'`` and its public
+        part's: ``inf`` when some private fact cannot be reached with ``G`` (a dead end),
+        ``h_FF`` when ``h*_G`` is unknown."""
+        from explicable.features.exact import UNSOLVABLE
+
         hstar = self.hstar(state)
         if hstar is None:
             return h_ff
+        if self.private is not None:
+            extra = 0
+            for table in self.private:
+                d = table(state)
+                if d is None:   # too large: the relaxed extra from now on
+                    self.private = None
+                    break
+                if d >= UNSOLVABLE:
+                    return INF
+                extra += d - hstar
+            else:
+                return hstar + w_private * extra
         return hstar + w_private * (h_ff - h_ff_public)
 
 
