@@ -60,8 +60,8 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
           evaluator: Evaluator | None = None, name: str = "ff",
           use_ehc: bool = True, first_improvement: bool = True) -> SearchResult:
     """Plan with FF (or, given ``evaluator``, with FF's search and that evaluator)."""
+    limits = Limits(time_limit, node_limit)  # the evaluator's set-up counts as search time
     ev = evaluator or FFEvaluator(task)
-    limits = Limits(time_limit, node_limit)
     root = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
     info: dict[str, Any] = {"ehc": use_ehc, "fallback": False}
     try:

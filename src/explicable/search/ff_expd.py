@@ -35,7 +35,9 @@ still achieves the agent's full goal ``G'``: the relaxed plan and the goal test 
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 from explicable.errors import InputError
@@ -234,12 +236,17 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
         goal = public_goal
     else:
         goal = task.goal_from_atoms(public_goal)
+    start = time.perf_counter()
     evaluator = ExpdEvaluator(task, model, goal, weights, h_cost)
+    setup = time.perf_counter() - start
+    if time_limit is not None:
+        time_limit = max(0.0, time_limit - setup)
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
                       name="ff-expd", first_improvement=not best_improvement)
-    result.info["weights"] = evaluator.weights
-    result.info["h_cost"] = evaluator.h_cost
-    return result
+    info = {**result.info, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
+            "setup_s": setup}
+    # the evaluator's set-up (features, exact tables) is part of FF-EXPD's search time
+    return replace(result, time_s=result.time_s + setup, info=info)
 
 
 def solve_files(task: Task, domain: str, problem: str, model_path: str,
