@@ -41,6 +41,7 @@ from dataclasses import replace
 from typing import Any
 
 from explicable.errors import InputError
+from explicable.features.exact import UNSOLVABLE
 from explicable.model.task import Operator, Task, iter_bits
 from explicable.search import ff
 from explicable.search.common import Node, SearchResult
@@ -192,8 +193,6 @@ class _PublicDistance:
 
     def hstar(self, state: int) -> int | None:
         """``h*_G(state)``; None when unknown (too large a state space) or unsolvable."""
-        from explicable.features.exact import UNSOLVABLE
-
         d = self.gm.exact(state)
         return None if d is None or d >= UNSOLVABLE else d
 
@@ -201,8 +200,6 @@ class _PublicDistance:
         """``h_cost`` of ``state`` given FF's relaxed plan cost for ``G'`` and its public
         part's: ``inf`` when some private fact cannot be reached with ``G`` (a dead end),
         ``h_FF`` when ``h*_G`` is unknown."""
-        from explicable.features.exact import UNSOLVABLE
-
         hstar = self.hstar(state)
         if hstar is None:
             return h_ff
