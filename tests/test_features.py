@@ -14,6 +14,7 @@ from explicable.features import (
     FeatureConfig,
     Featurizer,
     extract_sequence,
+    ground_record,
     register_extractor,
     tail_augmenter,
 )
@@ -94,6 +95,43 @@ def test_exact_distance_equals_astar_on_a_small_task():
     pub = task.replace(goal=goal)
     for s in _walk(task, random.Random(1), 4):
         assert ed(s) == distance(pub, s, unit=True)
+
+
+def test_compressed_exact_distances_equal_the_plain_search():
+    """The transport-compressed search gives every state the plain breadth-first
+    search's distance: public goals, goals that also fix the rover's cell, sub-goals, and
+    roots from another initial state (a build that starts from known states)."""
+    rng = random.Random(21)
+    checked = 0
+    for k in range(24):
+        sc = generate_scenario(rng, rng.randint(1, 4))
+        task = scenario_task(sc)
+        goal = task.goal_from_atoms(public_goal(sc))
+        if k % 3 == 1:
+            goal |= 1 << task.fact(f"(at l{rng.randrange(16)})")
+        elif k % 3 == 2:
+            bits = [1 << f for f in range(len(task.facts)) if goal >> f & 1]
+            goal = sum(rng.sample(bits, rng.randint(1, len(bits))))
+        layers = RelaxedLayers(task, goal)
+        fast = ExactDistances(task, goal, layers)
+        plain = ExactDistances(task, goal, layers, compress=False)
+        assert fast.transport is not None and plain.transport is None
+        other = scenario_task(generate_scenario(rng, 2)).init
+        for s in _walk(task, rng, 30) + _walk(task.replace(init=other), rng, 10):
+            assert fast(s) == plain(s)
+            checked += 1
+    assert checked == 24 * 42
+    # with axioms (the blocks world's derived goal) there is no compression
+    from explicable.domains.blocks import dataset as blocks
+
+    for r in random.Random(2).sample(blocks.generate("train", 0), 3):
+        task, goal = ground_record(r)
+        layers = RelaxedLayers(task, goal)
+        fast = ExactDistances(task, goal, layers)
+        assert fast.transport is None
+        plain = ExactDistances(task, goal, layers, compress=False)
+        for s in _walk(task, rng, 8):
+            assert fast(s) == plain(s)
 
 
 def test_hand_computed_progress_features():

@@ -41,7 +41,9 @@ class Exploration:
 
 class _Index:
     """Per-task precomputation shared by every goal: preconditions, effects and the
-    achievers of each fact (operators first, then axioms)."""
+    achievers of each fact (operators first, then axioms), each operator's schema and
+    whether it is a *transport* operator (its whole precondition is on one variable that it
+    changes, e.g. ``navigate``), and a cache of transport graphs' distance tables."""
 
     def __init__(self, task: Task):
         pres: list[tuple[int, ...]] = [op.pre_facts for op in task.operators]
@@ -58,13 +60,94 @@ class _Index:
             for f in add:
                 adders[f].append(a)
         self.adders = [tuple(x) for x in adders]
+        self.schemas = tuple(op.schema for op in task.operators)
+        fv = task.fact_var
+        transport = []
+        for op in task.operators:
+            pre = op.pre_facts
+            if len(pre) == 1:
+                v = fv[pre[0]]
+                transport.append(any(fv[f] == v for f in op.add_facts))
+            else:
+                pre_vars = {fv[f] for f in pre}
+                transport.append(len(pre_vars) == 1
+                                 and pre_vars <= {fv[f] for f in op.add_facts})
+        self.transport = tuple(transport)
+        #: (variable, its moves, its relevant facts) -> :class:`_Moves`
+        self.moves: dict[tuple[int, tuple[int, ...], int], _Moves] = {}
+
+
+class _Moves:
+    """The distance table of one pure transport variable (its moves and relevant facts)
+    and, per value, the starting point of :meth:`RelaxedLayers.explore`: the layers of the
+    variable's facts and of the moves from that value."""
+
+    def __init__(self, values: list[int], succ: dict[int, list[int]], relevant: int,
+                 moves: tuple[int, ...], pres: list[tuple[int, ...]], n_facts: int,
+                 n_acts: int):
+        self.table: dict[int, list[tuple[int, int]]] = {}
+        for x in values:
+            dist = {x: 0}
+            frontier = [x]
+            d = 0
+            while frontier:
+                d += 1
+                nxt = []
+                for y in frontier:
+                    for z in succ.get(y, ()):
+                        if z not in dist:
+                            dist[z] = d
+                            nxt.append(z)
+                frontier = nxt
+            self.table[x] = sorted((d, f) for f, d in dist.items() if relevant >> f & 1)
+        self._moves, self._pres = moves, pres
+        self._n_facts, self._n_acts = n_facts, n_acts
+        self._starts: dict[int, tuple[list[int], list[int], tuple[int, ...],
+                                      dict[int, tuple[int, ...]], int]] = {}
+        self._bits: dict[int, dict[int, int]] | None = None
+
+    def bit_table(self) -> dict[int, dict[int, int]]:
+        """The table by bits: ``{1 << x: {1 << f: distance}}`` (built once)."""
+        if self._bits is None:
+            self._bits = {1 << x: {1 << f: d for d, f in reach}
+                          for x, reach in self.table.items()}
+        return self._bits
+
+    def start(self, x: int) -> tuple[list[int], list[int], tuple[int, ...],
+                                     dict[int, tuple[int, ...]], int]:
+        """For value ``x`` (-1: none): the fact layers of the variable's facts and the
+        operator layers of its moves (to be copied), the facts at layer 0, the later ones
+        by layer, and the last such layer."""
+        got = self._starts.get(x)
+        if got is None:
+            reach = self.table.get(x, ())
+            facts = [UNREACHED] * self._n_facts
+            zero: list[int] = []
+            later: dict[int, list[int]] = {}
+            for d, f in reach:
+                facts[f] = d
+                if d == 0:
+                    zero.append(f)
+                else:
+                    later.setdefault(d, []).append(f)
+            acts = [UNREACHED] * self._n_acts
+            for a in self._moves:
+                acts[a] = facts[self._pres[a][0]]
+            got = (facts, acts, tuple(zero), {d: tuple(fs) for d, fs in later.items()},
+                   max(later, default=0))
+            self._starts[x] = got
+        return got
 
 
 class RelaxedLayers:
     """The unit-cost delete relaxation of a task restricted to what is relevant for
     ``goal``: the facts the goal needs (backwards through the achievers' preconditions) and
     the operators and axioms that add one of them. Facts outside are ignored, so a state's
-    irrelevant facts (e.g. ``visited`` in the rover for the public goal) cost nothing."""
+    irrelevant facts (e.g. ``visited`` in the rover for the public goal) cost nothing.
+
+    ``adders[f]`` are the achievers of a relevant fact ``f`` (empty for the others);
+    ``pre_of[f]`` the relevant operators other than pure transport moves with ``f`` in
+    their precondition."""
 
     def __init__(self, task: Task, goal: int, index: _Index | None = None):
         idx = index or _Index(task)
@@ -72,85 +155,90 @@ class RelaxedLayers:
         self.goal = goal
         self.n_ops = idx.n_ops
         self.n_facts = n_facts = len(task.facts)
+        all_adders, all_pres = idx.adders, idx.pres
         relevant = goal
         stack = list(iter_bits(goal))
         acts: set[int] = set()
         while stack:
             f = stack.pop()
-            for a in idx.adders[f]:
+            for a in all_adders[f]:
                 if a in acts:
                     continue
                 acts.add(a)
-                for p in idx.pres[a]:
+                for p in all_pres[a]:
                     if not relevant >> p & 1:
                         relevant |= 1 << p
                         stack.append(p)
         self.relevant = relevant
-        self.actions = tuple(sorted(acts))
-        self.pres = idx.pres
+        self.actions = actions = tuple(sorted(acts))
+        self.pres = all_pres
         self.costs = idx.costs
-        self.adds = [()] * len(idx.pres)
-        self.n_pre = [1 << 30] * len(idx.pres)
-        tmp: list[list[int]] = [[] for _ in range(n_facts)]
-        no_pre = []
-        for a in self.actions:
-            self.adds[a] = tuple(f for f in idx.adds[a] if relevant >> f & 1)
-            self.n_pre[a] = len(idx.pres[a])
-            if not idx.pres[a]:
-                no_pre.append(a)
-            for f in idx.pres[a]:
-                tmp[f].append(a)
-        self.pre_of = [tuple(x) for x in tmp]
-        self.adders = [tuple(a for a in x if a in acts) for x in idx.adders]
-        self.no_pre = tuple(no_pre)
-        self._find_transport(task)
+        n = len(all_pres)
+        adds: list[tuple[int, ...]] = [()] * n
+        n_pre = [1 << 30] * n
+        all_adds = idx.adds
+        for a in actions:
+            adds[a] = tuple(f for f in all_adds[a] if relevant >> f & 1)
+            n_pre[a] = len(all_pres[a])
+        self.adds, self.n_pre = adds, n_pre
+        self.no_pre = tuple(a for a in actions if not all_pres[a])
+        # every achiever of a relevant fact is relevant
+        adders: list[tuple[int, ...]] = [()] * n_facts
+        for f in iter_bits(relevant):
+            adders[f] = all_adders[f]
+        self.adders = adders
+        self._find_transport(task, idx)
+        pure = self.is_pure
+        pre_of: list[list[int]] = [[] for _ in range(n_facts)]
+        for a in actions:
+            if not pure[a]:
+                for f in all_pres[a]:
+                    pre_of[f].append(a)
+        self.pre_of = [tuple(x) for x in pre_of]
 
-    def _find_transport(self, task: Task) -> None:
+    def _find_transport(self, task: Task, idx: _Index) -> None:
         """Find the *pure transport* variables: every relevant fact of the variable is
         added only by operators whose whole precondition is one fact of the same variable
         and whose relevant effects stay on it (e.g. the rover's position, moved by
         ``navigate``). Their facts' layers are the distances in the variable's transition
-        graph from its current value, precomputed here, so :meth:`explore` need not push
-        the relaxed graph through every move."""
+        graph from its current value, precomputed here (shared through ``idx`` by the goals
+        with the same moves), so :meth:`explore` need not push the relaxed graph through
+        every move."""
         fv = task.fact_var
         var_facts: dict[int, list[int]] = {}
         for f in iter_bits(self.relevant):
             var_facts.setdefault(fv[f], []).append(f)
-        self.is_pure = [False] * len(self.pres)
+        n = len(self.pres)
+        self.is_pure = [False] * n
         self.pure_vars: list[tuple[int, dict[int, list[tuple[int, int]]]]] = []
+        #: (mask, distance table) of each pure transport variable, as `pure_vars`
+        self.moves: list[tuple[int, _Moves]] = []
+        costs, pres, adds, adders = self.costs, self.pres, self.adds, self.adders
         for v, facts in sorted(var_facts.items()):
             if v in task.derived_vars:
                 continue
-            achievers = {a for f in facts for a in self.adders[f]}
+            achievers = {a for f in facts for a in adders[f]}
             if not achievers:
                 continue
-            ok = all(self.costs[a] == 1 and len(self.pres[a]) == 1 and fv[self.pres[a][0]] == v
-                     and all(fv[g] == v for g in self.adds[a]) for a in achievers)
+            ok = all(costs[a] == 1 and len(pres[a]) == 1 and fv[pres[a][0]] == v
+                     and all(fv[g] == v for g in adds[a]) for a in achievers)
             if not ok:
                 continue
-            succ: dict[int, list[int]] = {}
-            for a in achievers:
-                succ.setdefault(self.pres[a][0], []).extend(self.adds[a])
-            values = [i for i in iter_bits(task.var_masks[v])]
-            table: dict[int, list[tuple[int, int]]] = {}
-            for x in values:
-                dist = {x: 0}
-                frontier = [x]
-                while frontier:
-                    nxt = []
-                    for y in frontier:
-                        for z in succ.get(y, ()):
-                            if z not in dist:
-                                dist[z] = dist[y] + 1
-                                nxt.append(z)
-                    frontier = nxt
-                table[x] = sorted(((d, f) for f, d in dist.items()
-                                   if self.relevant >> f & 1), key=lambda t: t)
-            self.pure_vars.append((task.var_masks[v], table))
+            mask = task.var_masks[v]
+            moves = tuple(sorted(achievers))
+            key = (v, moves, self.relevant & mask)
+            mv = idx.moves.get(key)
+            if mv is None:
+                succ: dict[int, list[int]] = {}
+                for a in moves:
+                    succ.setdefault(pres[a][0], []).extend(adds[a])
+                mv = idx.moves[key] = _Moves(list(iter_bits(mask)), succ, self.relevant,
+                                             moves, pres, self.n_facts, n)
+            self.pure_vars.append((mask, mv.table))
+            self.moves.append((mask, mv))
             for a in achievers:
                 self.is_pure[a] = True
         pure = self.is_pure
-        self.pre_of = [tuple(a for a in x if not pure[a]) for x in self.pre_of]
         self.pure_ops = tuple(a for a, p in enumerate(pure) if p)
         self.pure_mask = 0
         for m, _ in self.pure_vars:
@@ -159,21 +247,32 @@ class RelaxedLayers:
     def explore(self, state: int) -> Exploration:
         """The layered fixpoint from ``state`` and the relaxed plan to the goal."""
         goal = self.goal
-        n_facts = self.n_facts
-        fact_layer = [UNREACHED] * n_facts
-        act_layer = [UNREACHED] * len(self.pres)
-        remaining = self.n_pre[:]
         pre_of, adds, costs = self.pre_of, self.adds, self.costs
-        current: list[int] = []
-        later: dict[int, list[int]] = {}
-        for m, table in self.pure_vars:
-            x = (state & m).bit_length() - 1
-            for d, f in table.get(x, ()):
-                fact_layer[f] = d
-                if d == 0:
-                    current.append(f)
-                else:
-                    later.setdefault(d, []).append(f)
+        remaining = self.n_pre[:]
+        if len(self.moves) == 1:
+            # one transport variable: start from its precomputed layers
+            m, mv = self.moves[0]
+            facts, acts, zero, later, last = mv.start((state & m).bit_length() - 1)
+            fact_layer = facts[:]
+            act_layer = acts[:]
+            current = list(zero)
+            moves_done = True
+        else:
+            fact_layer = [UNREACHED] * self.n_facts
+            act_layer = [UNREACHED] * len(self.pres)
+            current = []
+            lists: dict[int, list[int]] = {}
+            for m, table in self.pure_vars:
+                x = (state & m).bit_length() - 1
+                for d, f in table.get(x, ()):
+                    fact_layer[f] = d
+                    if d == 0:
+                        current.append(f)
+                    else:
+                        lists.setdefault(d, []).append(f)
+            later = {d: tuple(fs) for d, fs in lists.items()}
+            last = max(later, default=0)
+            moves_done = False
         for f in iter_bits(state & self.relevant & ~self.pure_mask):
             fact_layer[f] = 0
             current.append(f)
@@ -189,15 +288,15 @@ class RelaxedLayers:
                     else:
                         fact_layer[g] = 0
                         current.append(g)
-        last = max(later, default=0)
         while current or layer < last:
             i = 0
             while i < len(current):
                 f = current[i]
                 i += 1
                 for a in pre_of[f]:
-                    remaining[a] -= 1
-                    if remaining[a] == 0:
+                    r = remaining[a] - 1
+                    remaining[a] = r
+                    if not r:
                         act_layer[a] = layer
                         if costs[a]:
                             for g in adds[a]:
@@ -214,11 +313,14 @@ class RelaxedLayers:
             nxt = []
             if layer in later:
                 current.extend(later[layer])
-        pres = self.pres
-        for a in self.pure_ops:
-            act_layer[a] = fact_layer[pres[a][0]]
+        if not moves_done:
+            pres = self.pres
+            for a in self.pure_ops:
+                act_layer[a] = fact_layer[pres[a][0]]
         plan, needed = self._extract(state, goal, fact_layer, act_layer)
-        return Exploration(fact_layer, act_layer[: self.n_ops], plan, needed)
+        if len(act_layer) != self.n_ops:
+            act_layer = act_layer[: self.n_ops]
+        return Exploration(fact_layer, act_layer, plan, needed)
 
     def _extract(self, state: int, goal: int, fact_layer: list[int], act_layer: list[int]
                  ) -> tuple[tuple[int, ...] | None, int]:
@@ -226,31 +328,33 @@ class RelaxedLayers:
         first achiever applicable at layer ``k - 1`` (``k`` for an axiom)."""
         open_goals = goal & ~state
         needed = open_goals
-        chosen: list[int] = []
-        picked: set[int] = set()
         stack = list(iter_bits(open_goals))
         for f in stack:
             if fact_layer[f] == UNREACHED:
                 return None, needed
         adders, pres, costs = self.adders, self.pres, self.costs
+        chosen: list[tuple[int, int]] = []
+        picked: set[int] = set()
         seen = set(stack)
+        n_ops = self.n_ops
         while stack:
             f = stack.pop()
             k = fact_layer[f]
-            best = -1
             for a in adders[f]:
                 if act_layer[a] + costs[a] == k:
-                    best = a
                     break
-            if best < 0 or best in picked:
+            else:
                 continue
-            picked.add(best)
-            chosen.append(best)
-            for p in pres[best]:
+            if a in picked:
+                continue
+            picked.add(a)
+            if a < n_ops:
+                chosen.append((act_layer[a], a))
+            for p in pres[a]:
                 if p not in seen and not state >> p & 1:
                     seen.add(p)
                     needed |= 1 << p
                     stack.append(p)
-        n_ops = self.n_ops
-        plan = tuple(sorted((a for a in chosen if a < n_ops), key=lambda a: (act_layer[a], a)))
+        chosen.sort()
+        plan = tuple(a for _, a in chosen)
         return plan, needed

@@ -36,9 +36,16 @@ class ActionFeatures:
         return f
 
     def extract(self, context: FeatureContext) -> list[Features]:
+        # by operator index, kept with the task (shared by its problems)
+        memo = context.cache.get("plan.action:ops")
+        if memo is None:
+            memo = context.cache["plan.action:ops"] = {}
         items: list[Features] = [{"START": 1.0}]
         for op in context.ops:
-            items.append(dict(self.describe(op.name)))
+            f = memo.get(op.index)
+            if f is None:
+                f = memo[op.index] = self.describe(op.name)
+            items.append(dict(f))
         if context.ops:
             items[-1]["END"] = 1.0
         return items
@@ -51,12 +58,22 @@ class StateFeatures:
     needs_state = True
 
     def extract(self, context: FeatureContext) -> list[Features]:
-        atom_bits = context.cache.get("plan.state:atoms")
-        if atom_bits is None:
-            task = context.task
-            atom_bits = [(bit, "s=" + name) for bit, name in task._atom_bits]
-            context.cache["plan.state:atoms"] = atom_bits
+        atoms = context.cache.get("plan.state:atoms")
+        if atoms is None:
+            names: dict[int, str] = {}
+            mask = 0
+            for bit, name in context.task._atom_bits:
+                names[bit] = "s=" + name
+                mask |= bit
+            atoms = context.cache["plan.state:atoms"] = (mask, names)
+        mask, names = atoms
         items: list[Features] = []
         for state in context.states:
-            items.append({name: 1.0 for bit, name in atom_bits if state & bit})
+            true = state & mask
+            f: Features = {}
+            while true:  # ascending, as the atoms are listed
+                low = true & -true
+                f[names[low]] = 1.0
+                true ^= low
+            items.append(f)
         return items

@@ -60,17 +60,16 @@ class _GoalModel:
         self.goal = goal
         self.layers = RelaxedLayers(task, goal, index)
         self.relevant = self.layers.relevant
-        self.schemas = [op.schema for op in task.operators]
-        fv = task.fact_var
-        self.transport = []
-        for op in task.operators:
-            pre_vars = {fv[f] for f in op.pre_facts}
-            add_vars = {fv[f] for f in op.add_facts}
-            self.transport.append(len(pre_vars) == 1 and pre_vars <= add_vars)
+        self.schemas = index.schemas
+        self.transport = index.transport
+        n_ops = len(task.operators)
+        ops = task.operators
+        transport = self.transport
         self.targets = tuple(a for a in self.layers.actions
-                             if a < len(task.operators) and not self.transport[a])
-        self.target_adds = {a: sum(1 << f for f in task.operators[a].add_facts)
-                            for a in self.targets}
+                             if a < n_ops and not transport[a])
+        self.target_adds = {a: sum(1 << f for f in ops[a].add_facts) for a in self.targets}
+        #: (operator index, bits it adds, schema) of each target
+        self._targets = tuple((a, self.target_adds[a], self.schemas[a]) for a in self.targets)
         self.group_of: dict[int, str] = {}
         for f in iter_bits(goal):
             name = task.facts[f]
@@ -89,25 +88,27 @@ class _GoalModel:
         open_goals = self.goal & ~state
         gd: dict[str, int] = {}
         hmax = 0
+        group_of = self.group_of
         for f in iter_bits(open_goals):
-            g = self.group_of[f]
+            g = group_of[f]
             d = fl[f]
-            hmax = max(hmax, d)
+            if d > hmax:
+                hmax = d
             if d < gd.get(g, UNREACHED + 1):
                 gd[g] = d
         needed = ex.needed
         targets = []
         best = UNREACHED
         names: set[str] = set()
-        for a in self.targets:
+        for a, adds, schema in self._targets:
             d = ol[a]
-            if d >= UNREACHED or not self.target_adds[a] & needed:
+            if d >= UNREACHED or not adds & needed:
                 continue
             targets.append((a, d))
             if d < best:
-                best, names = d, {self.schemas[a]}
+                best, names = d, {schema}
             elif d == best:
-                names.add(self.schemas[a])
+                names.add(schema)
         s = Summary(len(ex.plan) if ex.plan is not None else UNREACHED, hmax, open_goals, gd,
                     "+".join(sorted(names)) or "none", best, ol, tuple(targets))
         if len(self.cache) > _MAX_CACHE:
@@ -190,9 +191,12 @@ class ProgressFeatures:
                                           self.max_states)
             hstar = [gm.exact(s) for s in states]
         first = sums[0]
+        closest = [_closest_groups(x.group_dist) for x in sums]
         items: list[Features] = [{"near1=" + first.near: 1.0, "nd1=" + _bucket(first.near_d): 1.0,
-                                  "cg1=" + _closest_groups(first.group_dist): 1.0}]
+                                  "cg1=" + closest[0]: 1.0}]
+        transport = gm.transport
         schemas = gm.schemas
+        group_of = gm.group_of
         for i in range(1, len(states)):
             op = context.ops[i - 1]
             b, a = sums[i - 1], sums[i]
@@ -209,29 +213,29 @@ class ProgressFeatures:
                 hs = "inf" if max(hb, ha) >= UNSOLVABLE else _sign(ha - hb)
                 f["h*=" + hs] = 1.0
             f["hmax=" + _sign(a.hmax - b.hmax)] = 1.0
-            achieved = b.open_goals & ~a.open_goals
-            destroyed = a.open_goals & ~b.open_goals
-            for g in iter_bits(achieved):
-                f["ach:" + gm.group_of[g]] = 1.0
-            for g in iter_bits(destroyed):
-                f["del:" + gm.group_of[g]] = 1.0
+            if b.open_goals != a.open_goals:
+                for g in iter_bits(b.open_goals & ~a.open_goals):
+                    f["ach:" + group_of[g]] = 1.0
+                for g in iter_bits(a.open_goals & ~b.open_goals):
+                    f["del:" + group_of[g]] = 1.0
             for g, d in b.group_dist.items():
                 if g not in a.group_dist:
                     f[f"g:{g}=done"] = 1.0
                 else:
                     f[f"g:{g}={_sign(a.group_dist[g] - d)}"] = 1.0
-            f["cg0=" + _closest_groups(b.group_dist)] = 1.0
-            f["cg1=" + _closest_groups(a.group_dist)] = 1.0
+            f["cg0=" + closest[i - 1]] = 1.0
+            f["cg1=" + closest[i]] = 1.0
             f["near0=" + b.near] = 1.0
             f["near1=" + a.near] = 1.0
             f["nd1=" + _bucket(a.near_d)] = 1.0
             # targets approached by this action (distance drops), the nearest of them
-            own = op.schema
+            own = schemas[op.index]
             best = UNREACHED
             aimed: list[int] = []
             n_closer = n_farther = 0
+            moving = transport[op.index]
             for t, d in b.targets:
-                if schemas[t] == own and not gm.transport[op.index]:
+                if not moving and schemas[t] == own:
                     continue
                 d2 = a.op_layer[t]
                 if d2 < d:
@@ -242,13 +246,16 @@ class ProgressFeatures:
                         aimed.append(t)
                 elif d2 > d:
                     n_farther += 1
-            appr = "+".join(sorted({schemas[t] for t in aimed})) or "none"
+            if len(aimed) == 1:
+                appr = schemas[aimed[0]]
+            else:
+                appr = "+".join(sorted({schemas[t] for t in aimed})) or "none"
             f["appr=" + appr] = 1.0
             nearest = "yes" if aimed and best == b.near_d else "no"
             f["apprN=" + nearest] = 1.0
             if n_closer == 0 and n_farther:
                 f["retreat"] = 1.0
-            if gm.transport[op.index]:
+            if moving:
                 outs = set()
                 for t in aimed:
                     outs.add(gm.summary(gm.after_target(states[i - 1], t)).near)
