@@ -4,11 +4,14 @@
                                                [--plans 50] [--repeat 20]
 
 * **Labelling**: for test plans of about 30 actions, the time of ``LabelModel.predict``
-  (features + decoding) in three regimes -- *cold* (every feature cache emptied before each
-  plan, as for the first plan of a new problem), *known task, new states* (the task's
-  precomputation kept, the per-state caches emptied: FF-EXPD's regime) and *warm* (the same
-  plan again) -- against CRFsuite's own tagging time
-  (``pycrfsuite.Tagger.tag``) on the same item sequences, and the feature extraction alone.
+  (features + decoding) in four regimes -- *cold* (the first plan of a new problem: every
+  cache that depends on the problem's initial state or goal emptied before each plan, as
+  ``features.clear_caches(problems_only=True)`` does; what depends only on the grid's
+  operators is kept, like the grounded template task), *first problem of its grid* (every
+  feature cache emptied), *known task, new states* (the task's precomputation kept, the
+  per-state caches emptied: FF-EXPD's regime) and *warm* (the same plan again) -- against
+  CRFsuite's own tagging time (``pycrfsuite.Tagger.tag``) on the same item sequences, and
+  the feature extraction alone (cold).
 * **Training**: ``LabelModel.fit`` (features, cross-validation of L1/L2, the state-free tail
   augmentation, final training) on ``--train-n`` plans (default 1,900, the paper's E2
   model), read from ``--data`` or generated with the rover generator.
@@ -34,10 +37,18 @@ def _records(args: argparse.Namespace, count: int, seed: int, max_hidden: int = 
 
 
 def _clear_caches() -> None:
-    import explicable.features as feats
+    """Forget every cached task and all feature precomputation."""
+    from explicable.features import clear_caches
 
-    feats._TASK_CACHES.clear()
-    feats._rover_task.cache_clear()
+    clear_caches()
+
+
+def _clear_problem_caches() -> None:
+    """Forget what depends on a problem (its task, goal models, exact distances, relaxed
+    summaries); keep what depends only on the grid's operators: a new problem."""
+    from explicable.features import clear_caches
+
+    clear_caches(problems_only=True)
 
 
 def _clear_state_caches() -> None:
@@ -83,9 +94,13 @@ def main() -> None:
     n_actions = statistics.mean(len(r.plan) for r in tests)
     tagger = model.crf._tagger  # CRFsuite's own tagger of the same model
 
-    cold, warm, task_warm, feat, tag = [], [], [], [], []
+    cold, first, warm, task_warm, feat, tag = [], [], [], [], [], []
     for r in tests:
         _clear_caches()
+        t0 = time.perf_counter()
+        model.predict(r)
+        first.append(time.perf_counter() - t0)
+        _clear_problem_caches()
         t0 = time.perf_counter()
         model.predict(r)
         cold.append(time.perf_counter() - t0)
@@ -98,7 +113,7 @@ def main() -> None:
             t0 = time.perf_counter()
             model.predict(r)
             task_warm.append(time.perf_counter() - t0)
-            _clear_caches()
+            _clear_problem_caches()
             t0 = time.perf_counter()
             extract_sequence(r, model.features)
             feat.append(time.perf_counter() - t0)
@@ -111,6 +126,7 @@ def main() -> None:
 
     print(f"labelling {len(tests)} plans of {n_actions:.1f} actions on average (medians):")
     print(f"  predict, cold caches (new problem): {ms(cold)}  (target < 2 ms)")
+    print(f"  predict, first problem of its grid: {ms(first)}")
     print(f"  predict, known task, new states:    {ms(task_warm)}  (FF-EXPD's regime)")
     print(f"  predict, warm caches (seen plan):   {ms(warm)}")
     print(f"  features alone, cold:               {ms(feat)}")

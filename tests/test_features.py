@@ -13,6 +13,7 @@ from explicable.features import (
     NOSTATE,
     FeatureConfig,
     Featurizer,
+    clear_caches,
     extract_sequence,
     ground_record,
     register_extractor,
@@ -132,6 +133,39 @@ def test_compressed_exact_distances_equal_the_plain_search():
         plain = ExactDistances(task, goal, layers, compress=False)
         for s in _walk(task, rng, 8):
             assert fast(s) == plain(s)
+
+
+def test_rover_record_task_equals_the_scenario_task():
+    import dataclasses
+    import json
+
+    from explicable.features import _rover_task
+
+    rng = random.Random(6)
+    for _ in range(20):
+        sc = generate_scenario(rng, rng.randint(1, 6))
+        want = scenario_task(sc)
+        got = _rover_task(json.dumps(sc.to_json(), sort_keys=True))
+        for f in dataclasses.fields(want):
+            assert getattr(got, f.name) == getattr(want, f.name), f.name
+
+
+def test_clearing_problem_caches_keeps_the_operator_caches():
+    import explicable.features as feats
+
+    sc = generate_scenario(random.Random(9), 3)
+    from explicable.search import ff
+
+    rec = _record(sc, [o.name for o in ff.solve(scenario_task(sc)).plan])
+    items = extract_sequence(rec)
+    clear_caches(problems_only=True)
+    kept = [set(cache) for _, cache in feats._TASK_CACHES.values()]
+    assert kept and all(k <= feats._OPERATOR_KEYS for k in kept)
+    assert any("progress:index" in k for k in kept)
+    assert extract_sequence(rec) == items
+    clear_caches()
+    assert not feats._TASK_CACHES
+    assert extract_sequence(rec) == items
 
 
 def test_hand_computed_progress_features():

@@ -20,6 +20,7 @@ The protocol for plug-in extractors is in :mod:`explicable.features.base`.
 
 from __future__ import annotations
 
+import copy
 import json
 import random
 import zlib
@@ -42,12 +43,12 @@ from explicable.features.base import (
 )
 from explicable.features.plan import ActionFeatures, StateFeatures
 from explicable.features.progress import ProgressFeatures
-from explicable.model.task import Operator, Task
+from explicable.model.task import Operator, Task, iter_bits
 
 __all__ = [
     "FAMILIES", "Extractor", "FeatureConfig", "FeatureContext", "Featurizer", "Features",
-    "NOSTATE", "extract_sequence", "extract_suffix", "featurizer_for", "ground_record",
-    "register_extractor", "registered", "tail_augmenter",
+    "NOSTATE", "clear_caches", "extract_sequence", "extract_suffix", "featurizer_for",
+    "ground_record", "register_extractor", "registered", "tail_augmenter",
 ]
 
 register_extractor("plan.action", ActionFeatures, "plan")
@@ -118,6 +119,25 @@ def _parse(spec: str) -> FeatureConfig:
 
 _TASK_CACHES: dict[int, tuple[tuple[Operator, ...], dict[str, Any]]] = {}
 
+#: task-cache entries that depend only on the operators (kept by ``clear_caches(True)``)
+_OPERATOR_KEYS = frozenset({"progress:index", "plan.action:ops", "plan.state:atoms"})
+
+
+def clear_caches(problems_only: bool = False) -> None:
+    """Forget the cached tasks and feature precomputation. With ``problems_only``, keep
+    what depends only on a task's operators (shared by every problem of a template, like
+    the template task itself) and forget everything that depends on a problem's initial
+    state or goal: the state of the process when it meets a new problem of a known grid
+    (for benchmarks and tests)."""
+    _rover_task.cache_clear()
+    _blocks_task.cache_clear()
+    if not problems_only:
+        _TASK_CACHES.clear()
+        return
+    for _, cache in _TASK_CACHES.values():
+        for key in [k for k in cache if k not in _OPERATOR_KEYS]:
+            del cache[key]
+
 
 def _task_cache(task: Task) -> dict[str, Any]:
     """A dict that lives as long as the task's operators (shared by tasks that differ only
@@ -134,10 +154,65 @@ def _task_cache(task: Task) -> dict[str, Any]:
 
 @lru_cache(maxsize=4096)
 def _rover_task(scenario_json: str) -> Task:
-    from explicable.domains.rover.scenario import Scenario
-    from explicable.domains.rover.template import scenario_task
+    """A rover record's task: its grid's template task with the scenario's initial state
+    and agent goal (what ``scenario_task(..., goal="agent")`` builds, with the initial
+    state from :func:`_fast_state`)."""
+    from explicable.domains.rover.scenario import Scenario, agent_goal, init_atoms
+    from explicable.domains.rover.template import template_task
 
-    return scenario_task(Scenario.from_json(json.loads(scenario_json)), goal="agent")
+    sc = Scenario.from_json(json.loads(scenario_json))
+    tpl = template_task(tuple(sc.grid))
+    return _with_problem(tpl, _fast_state(tpl, init_atoms(sc)),
+                         tpl.goal_from_atoms(agent_goal(sc)))
+
+
+def _with_problem(tpl: Task, init: int, goal: int) -> Task:
+    """``tpl.replace(init=init, goal=goal)`` without rebuilding the lookup tables that
+    ``Task`` derives from its facts and operators (they are the template's, so the copy
+    shares them; a test checks every field against ``replace``)."""
+    task = copy.copy(tpl)
+    task.init, task.goal = init, goal
+    return task
+
+
+@lru_cache(maxsize=16)
+def _state_table(tpl: Task) -> tuple[dict[str, int], int]:
+    """For :func:`_fast_state`: each fluent fact's index by name and the state of the
+    default facts (each variable's first ``(not …)``/``(none-of …)`` value), or -1 when a
+    variable has no default value."""
+    index = {name: f for f, name in enumerate(tpl.facts)}
+    default = 0
+    for v, mask in enumerate(tpl.var_masks):
+        if v in tpl.derived_vars:
+            continue
+        values = [f for f in iter_bits(mask)
+                  if tpl.facts[f].startswith(("(not ", "(none-of "))]
+        if not values:
+            return index, -1
+        default |= 1 << values[0]
+    return index, default
+
+
+def _fast_state(tpl: Task, atoms: Sequence[str]) -> int:
+    """``tpl.state_from_atoms(atoms)`` for atoms written as the template's facts are
+    (``(at l0)``), from a table built once per template; anything else -- another
+    spelling, a static atom, two values of one variable -- goes to ``state_from_atoms``,
+    which also reports the errors."""
+    index, state = _state_table(tpl)
+    if state < 0:
+        return tpl.state_from_atoms(atoms)
+    fv, vm = tpl.fact_var, tpl.var_masks
+    seen = 0
+    for a in atoms:
+        f = index.get(a)
+        if f is None:
+            return tpl.state_from_atoms(atoms)
+        m = vm[fv[f]]
+        if seen & m and not state >> f & 1:
+            return tpl.state_from_atoms(atoms)
+        seen |= m
+        state = (state & ~m) | (1 << f)
+    return tpl.evaluate_axioms(state)
 
 
 @lru_cache(maxsize=4096)
