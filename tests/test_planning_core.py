@@ -85,7 +85,10 @@ def test_relaxed_plan_is_a_relaxed_solution():
 def test_rover_ff_plans_validate_and_are_no_cheaper_than_optimal(seed):
     problem = rover_problem(100 + seed, hidden=seed % 4)
     task = ground_texts(ROVER_DOMAIN, problem)
-    fd = fast_downward.solve(ROVER_DOMAIN, problem)
+    # the default astar(lmcut()) with up to one hidden goal; with more, LM-cut can take
+    # minutes on these tasks, and astar(ipdb()) is as optimal and far faster
+    search = None if seed % 4 < 2 else "astar(ipdb())"
+    fd = fast_downward.solve(ROVER_DOMAIN, problem, search=search)
     assert fd.plan is not None
     result = ff.solve(task)
     check = validate(task, result.plan)
