@@ -135,6 +135,39 @@ def test_compressed_exact_distances_equal_the_plain_search():
             assert fast(s) == plain(s)
 
 
+def test_compressed_exact_distances_with_marker_facts_equal_the_plain_search():
+    """Goals with ``visited`` facts (the public goal plus hidden goals, one or several, or
+    the agent's whole goal): the moves also set markers, the compressed search still gives
+    the plain search's distances, from the initial state and from states on the way, also
+    when the rover stands on an unvisited marker cell."""
+    from explicable.model.task import iter_bits
+
+    rng = random.Random(5)
+    checked = 0
+    for k in range(16):
+        sc = generate_scenario(rng, rng.randint(1, 5))
+        task = scenario_task(sc)
+        public = task.goal_from_atoms(public_goal(sc))
+        private = list(iter_bits(task.goal & ~public))
+        if k % 4 == 0:
+            goal = task.goal
+        else:
+            goal = public | sum(1 << f for f in rng.sample(private, rng.randint(1, len(private))))
+        layers = RelaxedLayers(task, goal)
+        fast = ExactDistances(task, goal, layers)
+        plain = ExactDistances(task, goal, layers, compress=False)
+        assert fast.transport is not None and fast.transport.markers
+        states = _walk(task, rng, 30)
+        # the rover on a hidden cell it has not visited (a state no plan reaches)
+        cell = sc.hidden[0]
+        at = task.fact(f"(at l{cell[1] * sc.grid[0] + cell[0]})")
+        s0 = states[0] & ~task.var_masks[task.fact_var[at]] | (1 << at)
+        for s in [s0] + states:
+            assert fast(s) == plain(s)
+            checked += 1
+    assert checked == 16 * 32
+
+
 def test_rover_record_task_equals_the_scenario_task():
     import dataclasses
     import json

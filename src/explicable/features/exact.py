@@ -39,9 +39,30 @@ from explicable.model.task import Task
 #: the distance of a state from which the goal is unreachable
 UNSOLVABLE = 1 << 30
 
-#: one operator of a search: (precondition, bits kept, bits added, transport value it
-#: needs as a bit or 0)
-_Op = tuple[int, int, int, int]
+def _bits_of(mask: int) -> list[int]:
+    """The single bits of ``mask``, lowest first."""
+    out = []
+    while mask:
+        low = mask & -mask
+        out.append(low)
+        mask ^= low
+    return out
+
+
+def vm_of(bits: int, fv: tuple, vm: tuple) -> int:
+    """The union of the variable masks of the facts in ``bits``."""
+    out = 0
+    for b in _bits_of(bits):
+        out |= vm[fv[b.bit_length() - 1]]
+    return out
+
+
+#: one operator of the compressed search: (precondition, bits kept, bits added, transport
+#: value it needs as a bit or 0, its own cost: 1, or 0 for the visit of a marker value)
+_Op = tuple[int, int, int, int, int]
+#: one edge of the compressed search from a value: (precondition, bits kept, bits set,
+#: weight); the successor of ``s`` is ``(s & kept) | set``
+_Edge = tuple[int, int, int, int]
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,16 +81,24 @@ class _Transport:
     ops: tuple[_Op, ...]
     goal_rest: int
     goal_value: int
+    #: value bit -> the marker facts a move into that value adds (see :meth:`_with_markers`)
+    markers: dict[int, int]
+    #: value bit -> the fewest moves to leave it and come back (for the visit of the
+    #: current value's markers)
+    cycle: dict[int, int]
 
     @classmethod
     def find(cls, task: Task, goal: int, layers: RelaxedLayers) -> _Transport | None:
         """The transport variable with the most relevant values among the pure transport
-        variables of ``layers`` (:meth:`RelaxedLayers._find_transport`), or None when there
-        is none or the compression would not be exact: the task has axioms, a relevant
+        variables of ``layers`` (:meth:`RelaxedLayers._find_transport`), else one whose
+        moves also set *marker* facts (:meth:`_with_markers`), or None when there is none
+        or the compression would not be exact: the task has axioms, a relevant
         non-transport operator changes the variable, a transport operator changes another
         relevant fact, or the goal names two values of the variable."""
-        if task.axioms or not layers.moves:
+        if task.axioms:
             return None
+        if not layers.moves:
+            return cls._with_markers(task, goal, layers)
         rel = layers.relevant
         mask, mv = max(layers.moves, key=lambda mt: (mt[0] & rel).bit_count())
         if (goal & mask).bit_count() > 1:
@@ -88,8 +117,130 @@ class _Transport:
                 continue
             if (op.clear | op.add) & mask:
                 return None
-            ops.append((op.pre & ~mask, ~op.clear, op.add, pre_v))
-        return cls(mask, mv.bit_table(), tuple(ops), goal & ~mask, goal & mask)
+            ops.append((op.pre & ~mask, ~op.clear, op.add, pre_v, 1))
+        return cls(mask, mv.bit_table(), tuple(ops), goal & ~mask, goal & mask, {}, {})
+
+    @classmethod
+    def _with_markers(cls, task: Task, goal: int, layers: RelaxedLayers
+                      ) -> _Transport | None:
+        """A transport variable whose moves may also add *marker* facts: relevant facts
+        that no relevant operator needs or removes, added only by moves, each move into a
+        value adding the same ones (e.g. the rover's ``visited`` facts of hidden goals).
+        A move that passes through a marker value on the way gets the marker only if the
+        compressed search stops there, which costs nothing more (the stop splits a shortest
+        path), so the distances stay exact. The moves cost 1 and have one precondition,
+        on the variable; the variable is the one with the most relevant values."""
+        rel = layers.relevant
+        n_ops = len(task.operators)
+        if any(a >= n_ops for a in layers.actions):
+            return None
+        ops = [task.operators[a] for a in layers.actions]
+        fv, vm = task.fact_var, task.var_masks
+        counts: dict[int, int] = {}
+        for f in range(len(task.facts)):
+            if rel >> f & 1:
+                counts[fv[f]] = counts.get(fv[f], 0) + 1
+        for v in sorted(counts, key=lambda v: (-counts[v], v)):
+            if counts[v] < 2 or v in task.derived_vars:
+                continue
+            got = cls._markers_of(ops, vm[v], rel, goal, fv, vm)
+            if got is not None:
+                return got
+        return None
+
+    @classmethod
+    def _markers_of(cls, ops: list, mask: int, rel: int, goal: int, fv: tuple, vm: tuple
+                    ) -> _Transport | None:
+        if (goal & mask).bit_count() > 1:
+            return None
+        moves = [op for op in ops if (op.add & mask) and len(op.pre_facts) == 1
+                 and (1 << op.pre_facts[0]) & mask]
+        if not moves:
+            return None
+        move_ids = {id(op) for op in moves}
+        markers: dict[int, int] = {}
+        marker_bits = 0
+        for op in moves:
+            if op.cost != 1:
+                return None
+            dest = op.add & mask
+            m = op.add & rel & ~mask
+            if markers.setdefault(dest, m) != m:
+                return None
+            marker_bits |= m
+        others = [op for op in ops if id(op) not in move_ids]
+        marker_vars = 0
+        for f in range(marker_bits.bit_length()):
+            if marker_bits >> f & 1:
+                marker_vars |= vm[fv[f]]
+        for op in ops:
+            if op.pre & marker_vars:
+                return None                 # a marker is needed by some operator
+            if (op.clear & marker_vars) and id(op) not in move_ids:
+                return None                 # changed by something other than a move
+        for op in moves:
+            # a move changes no relevant fact but the variable and its markers
+            if (op.clear | op.add) & rel & ~mask & ~marker_vars:
+                return None
+            if (op.clear & marker_vars) & ~vm_of(op.add & marker_bits, fv, vm):
+                return None
+        out: list[_Op] = []
+        for op in others:
+            if (op.clear | op.add) & mask or op.add & marker_bits:
+                return None
+            out.append((op.pre & ~mask, ~op.clear, op.add, op.pre & mask, 1))
+        for dest, m in sorted(markers.items()):
+            if m:
+                out.append((0, -1, m, dest, 0))
+        succ: dict[int, set[int]] = {}
+        for op in moves:
+            succ.setdefault(op.pre & mask, set()).add(op.add & mask)
+        table: dict[int, dict[int, int]] = {}
+        for x in _bits_of(mask):
+            dist = {x: 0}
+            frontier = [x]
+            d = 0
+            while frontier:
+                d += 1
+                nxt = []
+                for y in frontier:
+                    for z in succ.get(y, ()):
+                        if z not in dist:
+                            dist[z] = d
+                            nxt.append(z)
+                frontier = nxt
+            table[x] = dist
+        cycle: dict[int, int] = {}
+        for x in table:
+            best = min((d + table[z].get(x, UNSOLVABLE) for z, d in table[x].items() if z != x),
+                       default=UNSOLVABLE)
+            if best < UNSOLVABLE:
+                cycle[x] = best
+        return cls(mask, table, tuple(out), goal & ~mask, goal & mask,
+                   {d: m for d, m in markers.items() if m}, cycle)
+
+    def edges(self, here: int, ops: list[_Op] | tuple[_Op, ...], keep_rest: int
+              ) -> list[_Edge]:
+        """The compressed search's edges from value bit ``here``: each operator preceded by
+        the shortest moves to its value (whose markers it gets); a marker visit of the
+        current value leaves and comes back."""
+        reach = self.moves.get(here, {})
+        markers = self.markers
+        out: list[_Edge] = []
+        for pre, keep, add, value, cost in ops:
+            if not value or value == here:
+                if not cost:  # visiting the current value again
+                    c = self.cycle.get(here)
+                    if c is None:
+                        continue
+                    out.append((pre, keep & keep_rest, (add & keep_rest) | here, c))
+                else:
+                    out.append((pre, keep & keep_rest, (add & keep_rest) | here, cost))
+            elif value in reach:
+                out.append((pre, keep & keep_rest,
+                             ((add | markers.get(value, 0)) & keep_rest) | value,
+                             reach[value] + cost))
+        return out
 
     def reachable_ops(self, root: int) -> list[_Op]:
         """The operators whose precondition (without the variable) is reachable from
@@ -129,6 +280,7 @@ class ExactDistances:
         self._triggers: tuple[tuple[int, tuple[tuple[int, int, int], ...]], ...] | None = None
         self._axioms = bool(task.axioms)
         self.transport = _Transport.find(task, goal, layers) if compress else None
+        self._edges: dict[int, list[_Edge]] = {}
         self.dist: dict[int, int] = {}
         self.failed = False
 
@@ -238,9 +390,8 @@ class ExactDistances:
         ops = tr.reachable_ops(root)
         goal_rest, goal_value = tr.goal_rest, tr.goal_value
         no_moves: dict[int, int] = {}
-        # per value of the variable: (pre, bits kept, bits set, edge weight) of each
-        # operator whose value is reachable from there; the successor is (s & kept) | set
-        by_value: dict[int, list[tuple[int, int, int, int]]] = {}
+        # per value of the variable: the edges of the operators whose value is reachable
+        by_value: dict[int, list[_Edge]] = {}
         index = {root: 0}
         states = [root]
         preds: list[list[tuple[int, int]]] = [[]]
@@ -254,14 +405,7 @@ class ExactDistances:
             here = s & mask
             edges = by_value.get(here)
             if edges is None:
-                reach = moves.get(here, no_moves)
-                edges = by_value[here] = []
-                for pre, keep, add, value in ops:
-                    if not value:
-                        edges.append((pre, keep & keep_rest, (add & keep_rest) | here, 1))
-                    elif value in reach:
-                        edges.append((pre, keep & keep_rest, (add & keep_rest) | value,
-                                      reach[value] + 1))
+                edges = by_value[here] = tr.edges(here, ops, keep_rest)
             for pre, keep, add, w in edges:
                 if s & pre == pre:
                     n = (s & keep) | add
@@ -310,27 +454,21 @@ class ExactDistances:
         """``h*`` of ``key`` from its compressed successors' known distances (a state on
         the way between two non-transport actions), or None when one is unknown."""
         known = self.dist
-        keep_rest = self.relevant & ~tr.mask
         here = key & tr.mask
-        reach = tr.moves.get(here, {})
+        edges = self._edges.get(here)
+        if edges is None:
+            edges = self._edges[here] = tr.edges(here, tr.ops, self.relevant & ~tr.mask)
         best = UNSOLVABLE
         if key & tr.goal_rest == tr.goal_rest:
-            best = reach.get(tr.goal_value, UNSOLVABLE) if tr.goal_value else 0
-        for pre, keep, add, value in tr.ops:
+            best = tr.moves.get(here, {}).get(tr.goal_value, UNSOLVABLE) \
+                if tr.goal_value else 0
+        for pre, keep, add, w in edges:
             if key & pre == pre:
-                if value:
-                    d = reach.get(value)
-                    if d is None:
-                        continue
-                    h = known.get((((key & keep) | add) & keep_rest) | value)
-                    d += 1
-                else:
-                    h = known.get((((key & keep) | add) & keep_rest) | here)
-                    d = 1
+                h = known.get((key & keep) | add)
                 if h is None:
                     return None
-                if d + h < best:
-                    best = d + h
+                if w + h < best:
+                    best = w + h
         return best
 
     def __call__(self, state: int) -> int | None:
