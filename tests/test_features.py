@@ -157,13 +157,17 @@ def test_compressed_exact_distances_with_marker_facts_equal_the_plain_search():
         fast = ExactDistances(task, goal, layers)
         plain = ExactDistances(task, goal, layers, compress=False)
         assert fast.transport is not None and fast.transport.markers
+        # seeded with the public goal's distances where the hidden goals are done
+        based = ExactDistances(task, goal, layers,
+                               base=ExactDistances(task, public, RelaxedLayers(task, public)))
+        assert based.base is not None
         states = _walk(task, rng, 30)
         # the rover on a hidden cell it has not visited (a state no plan reaches)
         cell = sc.hidden[0]
         at = task.fact(f"(at l{cell[1] * sc.grid[0] + cell[0]})")
         s0 = states[0] & ~task.var_masks[task.fact_var[at]] | (1 << at)
         for s in [s0] + states:
-            assert fast(s) == plain(s)
+            assert fast(s) == plain(s) == based(s)
             checked += 1
     assert checked == 16 * 32
 

@@ -271,7 +271,8 @@ class ExactDistances:
     """
 
     def __init__(self, task: Task, goal: int, layers: RelaxedLayers,
-                 max_states: int = 200_000, compress: bool = True):
+                 max_states: int = 200_000, compress: bool = True,
+                 base: ExactDistances | None = None):
         self.task = task
         self.goal = goal
         self.relevant = layers.relevant
@@ -283,6 +284,18 @@ class ExactDistances:
         self._edges: dict[int, list[_Edge]] = {}
         self.dist: dict[int, int] = {}
         self.failed = False
+        #: ``base``: the distances of a sub-goal whose missing facts are markers (monotone
+        #: facts no operator needs, :meth:`_Transport._with_markers`); a state that has them
+        #: all is at the sub-goal's distance and is not searched again
+        self.base = None
+        self._extra = 0
+        if base is not None and self.transport is not None:
+            extra = goal & ~base.goal
+            markers = 0
+            for m in self.transport.markers.values():
+                markers |= m
+            if extra and extra & ~markers == 0 and base.goal & ~goal == 0:
+                self.base, self._extra = base, extra
 
     def _build(self, root: int) -> None:
         """Give ``root`` and every new state reachable from it its distance."""
@@ -397,10 +410,13 @@ class ExactDistances:
         preds: list[list[tuple[int, int]]] = [[]]
         limit = self.max_states
         fresh = not known
+        extra, base = self._extra, self.base
         i = -1
         for s in states:  # grows while it is read
             i += 1
             if not fresh and s in known:  # known states are not expanded again
+                continue
+            if extra and s & extra == extra:  # at the base's distance
                 continue
             here = s & mask
             edges = by_value.get(here)
@@ -424,6 +440,11 @@ class ExactDistances:
         buckets: list[list[int]] = []
         for j, s in enumerate(states):
             d = None if fresh else known.get(s)
+            if d is None and extra and s & extra == extra:
+                d = base(s)
+                if d is None:
+                    self.failed = True
+                    return
             if d is None and s & goal_rest == goal_rest:
                 d = moves.get(s & mask, no_moves).get(goal_value) if goal_value else 0
             if d is not None and d < UNSOLVABLE:

@@ -178,7 +178,8 @@ class _PublicDistance:
             for f in private:
                 g = goal | (1 << f)
                 self.private.append(ExactDistances(task, g, RelaxedLayers(task, g, index),
-                                                   PRIVATE_MAX_STATES))
+                                                   PRIVATE_MAX_STATES,
+                                                   base=goal_model.exact))
 
     @classmethod
     def create(cls, task: Task, goal: int, cache: dict[str, Any]) -> _PublicDistance | None:
