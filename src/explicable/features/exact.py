@@ -498,6 +498,12 @@ class ExactDistances:
             return None
         key = state & self.relevant
         d = self.dist.get(key)
+        if d is None and self._extra and key & self._extra == self._extra:
+            d = self.base(key)  # type: ignore[misc]
+            if d is None:
+                self.failed = True
+                return None
+            self.dist[key] = d
         if d is None:
             if self.transport is not None:
                 d = self._lookahead(key, self.transport)
