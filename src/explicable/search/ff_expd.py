@@ -40,6 +40,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any
 
+import numpy as np
+
 from explicable.errors import InputError
 from explicable.features.exact import UNSOLVABLE
 from explicable.model.task import Operator, Task, iter_bits
@@ -58,6 +60,10 @@ BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta"
 MAX_PRIVATE = 16
 #: the largest projected state space of one private fact's exact distances
 PRIVATE_MAX_STATES = 50_000
+
+#: state-free extractors that describe each action on its own (its suffix item does not
+#: depend on the other actions), so FF-EXPD can cache each operator's label scores
+PER_ACTION = frozenset({"plan.action"})
 
 #: the cost-to-go estimates ``h_cost`` (see the module docstring)
 H_COSTS = ("split", "ff")
@@ -106,6 +112,10 @@ class ExpdEvaluator:
         self.featurizer = featurizer_for(task, public_goal, model.features)
         self.decoder = model.decoder
         self._suffix_cache: dict[tuple[int, ...], Any] = {}
+        #: per operator, the label scores of its state-free item inside / at the end of a
+        #: suffix, when the state-free extractors describe each action on its own
+        self._op_rows: dict[tuple[int, bool], Any] | None = \
+            {} if {e.name for e in self.featurizer.state_free} <= PER_ACTION else None
         self.public = _PublicDistance.create(task, public_goal, self.featurizer.cache) \
             if h_cost == "split" else None
         self.h_cost = "split" if self.public is not None else "ff"
@@ -121,13 +131,28 @@ class ExpdEvaluator:
         key = tuple(op.index for op in ops)
         got = self._suffix_cache.get(key)
         if got is None:
-            items = self.featurizer.suffix(list(ops))
-            got = self.decoder.suffix_messages(self.decoder.state_scores(items)) \
-                if items else None
+            if not ops:
+                got = None
+            elif self._op_rows is not None:
+                last = len(ops) - 1
+                got = self.decoder.suffix_messages(np.array(
+                    [self._op_row(op, i == last) for i, op in enumerate(ops)]))
+            else:
+                got = self.decoder.suffix_messages(
+                    self.decoder.state_scores(self.featurizer.suffix(list(ops))))
             if len(self._suffix_cache) > 50_000:
                 self._suffix_cache.clear()
             self._suffix_cache[key] = got
         return got
+
+    def _op_row(self, op: Operator, last: bool) -> Any:
+        rows = self._op_rows
+        key = (op.index, last)
+        row = rows.get(key)  # type: ignore[union-attr]
+        if row is None:
+            item = self.featurizer.suffix([op], end=last)
+            row = rows[key] = self.decoder.state_scores(item)[0]  # type: ignore[index]
+        return row
 
     def measures(self, node: Node, relaxed: Sequence[Operator]) -> tuple[float, float]:
         """``(θ̂, β̂)`` of the node's plan so far followed by ``relaxed``."""
