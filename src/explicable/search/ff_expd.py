@@ -49,11 +49,15 @@ from explicable.search import ff
 from explicable.search.common import Node, SearchResult
 from explicable.search.relaxed import INF, Relaxation, helpful
 
-#: default weights of the combination function. Chosen on 40 rover problems with up to
-#: 6 hidden goals (seeds apart from the experiments'; ``benchmarks/sweep_expd.py``), with
-#: best-improvement hill-climbing (the default) and the split ``h_cost``.
-DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
-THETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
+#: default weights of the combination function, chosen with ``benchmarks/sweep_expd.py``
+#: on 3 x 40 rover problems with up to 6 hidden goals (seeds 11-13, apart from the
+#: experiments'), best-improvement hill-climbing and the split ``h_cost``: theta=0.9 gave
+#: the θ of theta=1-2 (0.87-0.90) in 20-30 % less time (a weight just under 1 keeps an
+#: inexplicable step from tying with a step of progress, which makes plateaus); private=1.5
+#: was best among 1-2. For β only, beta=1 gave a higher β than 0.5-0.9 (0.67-0.75 against
+#: 0.63-0.73) for about 1.5x the time.
+DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.9, "beta": 0.0}
+THETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.9, "beta": 0.0}
 BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta": 1.0}
 
 #: the most private goal facts that get their own exact projection (see the module docstring)
