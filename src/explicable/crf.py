@@ -27,6 +27,7 @@ import os
 import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -324,6 +325,12 @@ def _extract_chunk(records: Sequence[Record], features: str, base_dir: str | Pat
     return out
 
 
+@lru_cache(maxsize=4096)
+def _label_pair(key: str) -> LabelPair:
+    """:meth:`LabelPair.from_key`, memoised (label pairs are immutable)."""
+    return LabelPair.from_key(key)
+
+
 class LabelModel:
     """The learned labelling scheme: features of a plan -> label pairs -> θ̂, β̂.
 
@@ -488,7 +495,7 @@ class LabelModel:
     def predict_items(self, items: Sequence[Item]) -> list[LabelPair]:
         """The label pairs of an item sequence (CRFsuite's tagger; the numpy
         :attr:`decoder` gives the same labels)."""
-        return [LabelPair.from_key(k) for k in self._require().tag(items)]
+        return [_label_pair(k) for k in self._require().tag(items)]
 
     def predict(self, record: Record) -> list[LabelPair]:
         """The predicted label pairs of a plan: ``N + 1`` pairs, the first for ``a_0``."""
