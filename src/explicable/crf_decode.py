@@ -188,11 +188,21 @@ def _readonly(*arrays: np.ndarray) -> None:
 @dataclass(frozen=True, eq=False)
 class SuffixMessages:
     """Backward Viterbi messages of a suffix of ``n`` items: ``best[y]`` is the best score
-    of the suffix after an item labelled ``y``, ``paths[y]`` its labels."""
+    of the suffix after an item labelled ``y``; ``args[t][y]`` the best label of item ``t``
+    after label ``y`` at item ``t - 1`` (the previous item for ``t = 0``)."""
 
     n: int
     best: np.ndarray
-    paths: list[list[int]]
+    args: list[list[int]]
+
+    def path(self, before: int) -> list[int]:
+        """The suffix's labels after label ``before`` (``O(n)``)."""
+        out = []
+        y = before
+        for a in self.args:
+            y = a[y]
+            out.append(y)
+        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -285,7 +295,7 @@ class PrefixState:
         if suffix.n == 0:
             return self.decoder._finish(self, int(self.delta.argmax()), [])
         last = int((self.delta + suffix.best).argmax())
-        return self.decoder._finish(self, last, suffix.paths[last])
+        return self.decoder._finish(self, last, suffix.path(last))
 
     def finish(self, suffix: Sequence[Item] = ()) -> tuple[float, float]:
         """``(θ̂, β̂)`` of the Viterbi labelling of ``prefix + suffix``, in
@@ -403,26 +413,18 @@ class ViterbiDecoder:
         (``(m, L)``): for each label of the item before it, the best score of the suffix and
         the suffix's labels that reach it (see :meth:`PrefixState.finish_messages`)."""
         rows = np.asarray(scores, dtype=float).reshape(-1, self.n_labels)
-        m = len(rows)
-        if m == 0:
-            return SuffixMessages(0, np.zeros(self.n_labels), [[] for _ in self.labels])
         trans = self.trans                    # trans[from, to]
+        ar = self.arange
         best = np.zeros(self.n_labels)
         args = []
         for row in rows[::-1]:
             s = trans + (row + best)          # s[prev, y]
             a = s.argmax(1)
-            args.append(a)
-            best = s[self.arange, a]
+            args.append(a.tolist())
+            best = s[ar, a]
         args.reverse()
-        paths = np.empty((self.n_labels, m), dtype=np.intp)
-        y = args[0]
-        paths[:, 0] = y
-        for t in range(1, m):
-            y = args[t][y]
-            paths[:, t] = y
         _readonly(best)
-        return SuffixMessages(m, best, paths.tolist())
+        return SuffixMessages(len(rows), best, args)
 
     # -- full decoding ------------------------------------------------------------------
     def decode_indices(self, items: Sequence[Item]) -> list[int]:

@@ -49,14 +49,16 @@ from explicable.search import ff
 from explicable.search.common import Node, SearchResult
 from explicable.search.relaxed import INF, Relaxation, helpful
 
-#: default weights of the combination function, chosen with ``benchmarks/sweep_expd.py``
-#: on 3 x 40 rover problems with up to 6 hidden goals (seeds 11-13, apart from the
-#: experiments'), best-improvement hill-climbing and the split ``h_cost``: theta=0.9 gave
-#: the θ of theta=1-2 (0.87-0.90) in 20-30 % less time (a weight just under 1 keeps an
-#: inexplicable step from tying with a step of progress, which makes plateaus); private=1.5
-#: was best among 1-2. For β only, beta=1 gave a higher β than 0.5-0.9 (0.67-0.75 against
-#: 0.63-0.73) for about 1.5x the time.
-DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.9, "beta": 0.0}
+#: weights of the combination function, chosen with ``benchmarks/sweep_expd.py`` on
+#: 3 x 40 rover problems with up to 6 hidden goals (seeds 11-13, apart from the
+#: experiments'), best-improvement hill-climbing and the split ``h_cost``. θ only (E3):
+#: theta=0.9 gave the θ of theta=1-2 (0.87-0.90) in 20-30 % less time (a weight just under
+#: 1 keeps an inexplicable step from tying with a step of progress, which makes plateaus);
+#: private=1.5 was best among 1-2. β only (E4): beta=1 gave a higher β than 0.5-0.9
+#: (0.67-0.75 against 0.63-0.73) for about 1.5x the time. The default (the command line's
+#: and E6's) keeps theta=1: on the blocks world, whose lifting costs are not 1, theta=0.9
+#: left 1 of the 8 test plans with inexplicable actions (92 % explicable, against 100 %).
+DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
 THETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.9, "beta": 0.0}
 BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta": 1.0}
 
@@ -118,8 +120,14 @@ class ExpdEvaluator:
         self._suffix_cache: dict[tuple[int, ...], Any] = {}
         #: per operator, the label scores of its state-free item inside / at the end of a
         #: suffix, when the state-free extractors describe each action on its own
-        self._op_rows: dict[tuple[int, bool], Any] | None = \
-            {} if {e.name for e in self.featurizer.state_free} <= PER_ACTION else None
+        self._op_rows: dict[tuple[int, bool], Any] | None = None
+        if {e.name for e in self.featurizer.state_free} <= PER_ACTION:
+            # kept with the task's operators (shared by the problems of one grid)
+            key = ("ff_expd:op_rows", str(self.featurizer.config))
+            got = self.featurizer.cache.get(key)
+            if got is None or got[0] is not self.decoder:
+                got = self.featurizer.cache[key] = (self.decoder, {})
+            self._op_rows = got[1]
         self.public = _PublicDistance.create(task, public_goal, self.featurizer.cache) \
             if h_cost == "split" else None
         self.h_cost = "split" if self.public is not None else "ff"
@@ -138,9 +146,14 @@ class ExpdEvaluator:
             if not ops:
                 got = None
             elif self._op_rows is not None:
+                rows = self._op_rows
                 last = len(ops) - 1
-                got = self.decoder.suffix_messages(np.array(
-                    [self._op_row(op, i == last) for i, op in enumerate(ops)]))
+                stack = [rows.get((i, False)) for i in key]
+                stack[last] = rows.get((key[last], True))
+                for j, row in enumerate(stack):
+                    if row is None:
+                        stack[j] = self._op_row(ops[j], j == last)
+                got = self.decoder.suffix_messages(np.array(stack))
             else:
                 got = self.decoder.suffix_messages(
                     self.decoder.state_scores(self.featurizer.suffix(list(ops))))
@@ -201,14 +214,15 @@ class _PublicDistance:
         if goal_model.exact is None:
             goal_model.exact = ExactDistances(task, goal, goal_model.layers)
         private = list(iter_bits(task.goal & ~goal))
-        self.private: list[Any] | None = None
+        #: (private fact bit, its exact distances) per private goal fact
+        self.private: list[tuple[int, Any]] | None = None
         if len(private) <= MAX_PRIVATE:
             self.private = []
             for f in private:
                 g = goal | (1 << f)
-                self.private.append(ExactDistances(task, g, RelaxedLayers(task, g, index),
-                                                   PRIVATE_MAX_STATES,
-                                                   base=goal_model.exact))
+                self.private.append((1 << f, ExactDistances(
+                    task, g, RelaxedLayers(task, g, index), PRIVATE_MAX_STATES,
+                    base=goal_model.exact)))
 
     @classmethod
     def create(cls, task: Task, goal: int, cache: dict[str, Any]) -> _PublicDistance | None:
@@ -235,7 +249,9 @@ class _PublicDistance:
             return h_ff
         if self.private is not None:
             extra = 0
-            for table in self.private:
+            for bit, table in self.private:
+                if state & bit and table.base is not None:
+                    continue  # a marker that holds stays: no extra cost
                 d = table(state)
                 if d is None:   # too large: the relaxed extra from now on
                     self.private = None
