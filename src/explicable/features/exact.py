@@ -32,6 +32,7 @@ of ``benchmarks/bench_label.py``): building the table for a new problem takes â‰
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 from explicable.features.layers import RelaxedLayers
 from explicable.model.task import Task
@@ -47,6 +48,39 @@ def _bits_of(mask: int) -> list[int]:
         out.append(low)
         mask ^= low
     return out
+
+
+@lru_cache(maxsize=256)
+def _move_tables(mask: int, edges: frozenset[tuple[int, int]]
+                 ) -> tuple[dict[int, dict[int, int]], dict[int, int]]:
+    """For a transport variable (value bits of ``mask``) with the moves ``edges`` (from
+    bit, to bit): the fewest moves between every two values, and from each value out and
+    back (shared by the goals and problems with the same moves)."""
+    succ: dict[int, list[int]] = {}
+    for a, b in sorted(edges):
+        succ.setdefault(a, []).append(b)
+    table: dict[int, dict[int, int]] = {}
+    for x in _bits_of(mask):
+        dist = {x: 0}
+        frontier = [x]
+        d = 0
+        while frontier:
+            d += 1
+            nxt = []
+            for y in frontier:
+                for z in succ.get(y, ()):
+                    if z not in dist:
+                        dist[z] = d
+                        nxt.append(z)
+            frontier = nxt
+        table[x] = dist
+    cycle: dict[int, int] = {}
+    for x, reach in table.items():
+        best = min((d + table[z].get(x, UNSOLVABLE) for z, d in reach.items() if z != x),
+                   default=UNSOLVABLE)
+        if best < UNSOLVABLE:
+            cycle[x] = best
+    return table, cycle
 
 
 def vm_of(bits: int, fv: tuple, vm: tuple) -> int:
@@ -151,6 +185,8 @@ class _Transport:
     @classmethod
     def _markers_of(cls, ops: list, mask: int, rel: int, goal: int, fv: tuple, vm: tuple
                     ) -> _Transport | None:
+        """The transport of the variable with value bits ``mask`` whose moves may set
+        markers (:meth:`_with_markers`), or None when its conditions do not hold."""
         if (goal & mask).bit_count() > 1:
             return None
         moves = [op for op in ops if (op.add & mask) and len(op.pre_facts) == 1
@@ -192,30 +228,8 @@ class _Transport:
         for dest, m in sorted(markers.items()):
             if m:
                 out.append((0, -1, m, dest, 0))
-        succ: dict[int, set[int]] = {}
-        for op in moves:
-            succ.setdefault(op.pre & mask, set()).add(op.add & mask)
-        table: dict[int, dict[int, int]] = {}
-        for x in _bits_of(mask):
-            dist = {x: 0}
-            frontier = [x]
-            d = 0
-            while frontier:
-                d += 1
-                nxt = []
-                for y in frontier:
-                    for z in succ.get(y, ()):
-                        if z not in dist:
-                            dist[z] = d
-                            nxt.append(z)
-                frontier = nxt
-            table[x] = dist
-        cycle: dict[int, int] = {}
-        for x in table:
-            best = min((d + table[z].get(x, UNSOLVABLE) for z, d in table[x].items() if z != x),
-                       default=UNSOLVABLE)
-            if best < UNSOLVABLE:
-                cycle[x] = best
+        table, cycle = _move_tables(mask, frozenset((op.pre & mask, op.add & mask)
+                                                    for op in moves))
         return cls(mask, table, tuple(out), goal & ~mask, goal & mask,
                    {d: m for d, m in markers.items() if m}, cycle)
 
