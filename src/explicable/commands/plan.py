@@ -22,7 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="ff (default); ff-expd (needs --model); opt: Fast Downward A* with "
                         "an admissible heuristic; astar: in-process A* with h^max")
     p.add_argument("--model", help="labelling model file (for ff-expd)")
-    p.add_argument("--weights", help="ff-expd combination weights, e.g. 'theta=8,beta=0'")
+    p.add_argument("--weights", help="ff-expd combination weights: cost, private, theta, "
+                   "beta (default 'cost=1,private=1.5,theta=1,beta=0'), e.g. 'theta=0,beta=1'")
     p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
                    help="an atom of the goal the human knows (ff-expd; default: the "
                         "problem's goal); repeat for several")
