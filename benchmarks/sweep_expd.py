@@ -9,6 +9,11 @@ E3/E4: the best θ (and β) among 20 random optimal plans for ``G'``.
     .venv/bin/python benchmarks/sweep_expd.py --model MODEL \\
         "theta=1" "theta=1,private=1.5" "h_cost=ff,theta=1" "theta=0,beta=1"
 
+``--bound`` also prints an upper bound on θ for the same problems: an exact search (uniform
+cost over the agent's states, rover solver) for the plan with the fewest steps that do not
+shorten the optimal distance to the public goal (the simulated human's first rule; ties
+between tasks, its second source of ∅, are not counted), shortest among those.
+
 A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.search.ff_expd`, plus
 ``h_cost=split|ff`` and ``best=1|0`` (best- or first-improvement hill-climbing). Without
 ``--model`` a model is trained on 1,000 generated plans first (about a minute).
@@ -35,6 +40,35 @@ def _model(path: str | None):
     return model
 
 
+def _fewest_null_theta(scenario) -> float:
+    """θ of the plan with the fewest steps that do not shorten ``P`` (ties not counted):
+    uniform-cost search on (such steps, length) over the agent's rover states."""
+    import heapq
+
+    from explicable.domains.rover.solver import Solver
+    from explicable.domains.rover.state import initial_state
+
+    solver = Solver(scenario.grid)
+    s0 = initial_state(scenario)
+    best = {s0: (0, 0)}
+    heap = [(0, 0, 0, s0)]
+    count = 1
+    while heap:
+        z, n, _, s = heapq.heappop(heap)
+        if best[s] < (z, n):
+            continue
+        if solver.agent_cost(s) == 0:
+            return (n - z) / n if n else 1.0
+        p = solver.public_cost(s)
+        for _, s2 in solver.successors(s):
+            key = (z + (solver.public_cost(s2) >= p), n + 1)
+            if s2 not in best or key < best[s2]:
+                best[s2] = key
+                heapq.heappush(heap, (*key, count, s2))
+                count += 1
+    raise ValueError("unsolvable scenario")
+
+
 def _cpu(fn):
     t = time.process_time()
     out = fn()
@@ -47,6 +81,8 @@ def main() -> None:
     ap.add_argument("--model", help="a rover model file (default: train one)")
     ap.add_argument("--problems", type=int, default=40)
     ap.add_argument("--seed", type=int, default=11)
+    ap.add_argument("--bound", action="store_true",
+                    help="also the θ upper bound of the fewest-∅ plans")
     args = ap.parse_args()
 
     from explicable.domains.rover.human import label_plan
@@ -76,6 +112,9 @@ def main() -> None:
     ff_time = statistics.fmean(t for _, t in runs)
     th, be = measure([r.names for r, _ in runs])
     print(f"{'oracle':34s} θ {statistics.fmean(oracle_t):.3f} β {statistics.fmean(oracle_b):.3f}")
+    if args.bound:
+        bound = statistics.fmean(_fewest_null_theta(sc) for sc in scenarios)
+        print(f"{'fewest-∅ bound (rule 1 only)':34s} θ {bound:.3f}")
     print(f"{'FF':34s} θ {th:.3f} β {be:.3f} len "
           f"{statistics.fmean(len(r.plan) for r, _ in runs):5.1f} time {ff_time * 1e3:6.1f} ms")
     for setting in args.settings:
