@@ -19,6 +19,14 @@ distances are the same as those of the plain breadth-first search (the fallback 
 is no such variable, e.g. with axioms); a state between two non-transport actions (the
 rover on its way) gets ``min`` over the next action of ``moves + 1 + h*(after)``.
 
+The moves may also set *marker* facts: relevant facts that only moves add, that no
+operator needs or removes, each move into a value adding the same ones, like the rover's
+``visited`` facts when a hidden goal is part of the goal (FF-EXPD's private goals). The
+compressed search then treats arriving at a marker's value as a stop of its own. Stopping
+on a shortest path costs nothing more, so the distances stay exact. For such a goal, a
+``base`` table of the goal without its markers answers every state that already has
+them, and the search does not enter them.
+
 When the explored space exceeds ``max_states`` the extractor gives up for that task and
 emits no features (the relaxed progress features still apply); the count is of the states
 actually explored (compressed ones when there is a transport variable).
