@@ -22,7 +22,8 @@ goal plus one private goal fact ``g`` of ``G'`` (one more projection per private
 a little larger than the public one), so each term is the exact extra cost of ``g`` on top
 of ``G``. The public part routes the plan along paths the human sees as progress; the
 private part pulls it towards the hidden goals where they cost least. When a projection is
-too large, or there are more than :data:`MAX_PRIVATE` private facts, the private part is the
+too large or has no transport variable to compress it (:mod:`explicable.features.exact`),
+or there are more than :data:`MAX_PRIVATE` private facts, the private part is the
 relaxed plan's extra cost instead: the cost of FF's relaxed plan for ``G'`` minus that of
 its part that supports ``G`` (one exploration, never negative). The split applies when
 every action costs 1 (the unit of ``h*``) and ``h*_G`` is available; otherwise
@@ -220,9 +221,13 @@ class _PublicDistance:
             self.private = []
             for f in private:
                 g = goal | (1 << f)
-                self.private.append((1 << f, ExactDistances(
-                    task, g, RelaxedLayers(task, g, index), PRIVATE_MAX_STATES,
-                    base=goal_model.exact)))
+                table = ExactDistances(task, g, RelaxedLayers(task, g, index),
+                                       PRIVATE_MAX_STATES, base=goal_model.exact)
+                if table.transport is None:
+                    # only the compressed search is cheap enough to run per private fact
+                    self.private = None
+                    break
+                self.private.append((1 << f, table))
 
     @classmethod
     def create(cls, task: Task, goal: int, cache: dict[str, Any]) -> _PublicDistance | None:
