@@ -104,6 +104,11 @@ def test_cli_ff_expd(tmp_path, model):
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["planner"] == "ff-expd" and out["length"] == len(out["plan"]) > 0
+    assert out["h_cost"] == "split" and out["weights"]["theta"] == 1.0
+    relaxed = subprocess.run(args + ["--h-cost", "ff"], capture_output=True, text=True,
+                             timeout=120)
+    assert relaxed.returncode == 0, relaxed.stderr
+    assert json.loads(relaxed.stdout)["h_cost"] == "ff"
     bad = subprocess.run(args[:-1] + ["--weights", "theta=x"], capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 2 and bad.stderr.startswith("error: ")

@@ -24,6 +24,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--model", help="labelling model file (for ff-expd)")
     p.add_argument("--weights", help="ff-expd combination weights: cost, private, theta, "
                    "beta (default 'cost=1,private=1.5,theta=1,beta=0'), e.g. 'theta=0,beta=1'")
+    p.add_argument("--h-cost", choices=("split", "ff"), default="split",
+                   help="ff-expd's cost-to-go: split (default; exact distance to the public "
+                        "goal plus each private goal fact's exact extra, where the task is "
+                        "small) or ff (FF's relaxed plan cost)")
     p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
                    help="an atom of the goal the human knows (ff-expd; default: the "
                         "problem's goal); repeat for several")
@@ -45,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     if args.planner == "ff-expd" and not args.model:
         raise InputError("--planner ff-expd needs --model MODEL")
     task = ground_files(args.domain, args.problem)
+    extra: dict = {}
     if args.planner == "opt":
         from explicable.search import fast_downward
 
@@ -72,7 +77,9 @@ def run(args: argparse.Namespace) -> int:
             result = ff_expd.solve_files(task, args.domain, args.problem, args.model,
                                          weights=args.weights, public_goal=args.public_goal,
                                          time_limit=args.time_limit,
-                                         node_limit=args.node_limit)
+                                         node_limit=args.node_limit, h_cost=args.h_cost)
+        if args.planner == "ff-expd":
+            extra = {"h_cost": result.info["h_cost"], "weights": result.info["weights"]}
         plan = result.names if result.plan is not None else None
         cost, expanded, time_s, solvable = result.cost, result.expanded, result.time_s, \
             result.solvable
@@ -83,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
         write_plan(args.out, plan, cost, unit=not task.uses_costs)
     if args.json:
         print(json.dumps({"planner": args.planner, "plan": plan, "length": len(plan),
-                          "cost": cost, "expanded": expanded, "time_s": round(time_s, 6)}))
+                          "cost": cost, "expanded": expanded, "time_s": round(time_s, 6),
+                          **extra}))
     elif not args.out:
         sys.stdout.write(format_plan(plan, cost, unit=not task.uses_costs))
     return 0

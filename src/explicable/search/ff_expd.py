@@ -299,10 +299,10 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
 
 def solve_files(task: Task, domain: str, problem: str, model_path: str,
                 weights: str | None = None, public_goal: Sequence[str] | None = None,
-                time_limit: float | None = None, node_limit: int | None = None
-                ) -> SearchResult:
+                time_limit: float | None = None, node_limit: int | None = None,
+                h_cost: str = "split") -> SearchResult:
     """FF-EXPD for ``explicable plan --planner ff-expd``: load the model, plan."""
     from explicable.crf import LabelModel
 
     model = LabelModel.load(model_path)
-    return solve(task, model, public_goal, weights, time_limit, node_limit)
+    return solve(task, model, public_goal, weights, time_limit, node_limit, h_cost=h_cost)
