@@ -48,6 +48,8 @@ from explicable.model.task import Task
 #: the distance of a state from which the goal is unreachable
 UNSOLVABLE = 1 << 30
 
+_NO_MOVES: dict[int, int] = {}
+
 def _bits_of(mask: int) -> list[int]:
     """The single bits of ``mask``, lowest first."""
     out = []
@@ -303,7 +305,6 @@ class ExactDistances:
         self._triggers: tuple[tuple[int, tuple[tuple[int, int, int], ...]], ...] | None = None
         self._axioms = bool(task.axioms)
         self.transport = _Transport.find(task, goal, layers) if compress else None
-        self._edges: dict[int, list[_Edge]] = {}
         self.dist: dict[int, int] = {}
         self.failed = False
         #: ``base``: the distances of a sub-goal whose missing facts are markers (monotone
@@ -495,23 +496,38 @@ class ExactDistances:
 
     def _lookahead(self, key: int, tr: _Transport) -> int | None:
         """``h*`` of ``key`` from its compressed successors' known distances (a state on
-        the way between two non-transport actions), or None when one is unknown."""
+        the way between two non-transport actions), or None when one is unknown. The
+        successors are those of :meth:`_Transport.edges`, computed only for the operators
+        whose precondition holds."""
         known = self.dist
         here = key & tr.mask
-        edges = self._edges.get(here)
-        if edges is None:
-            edges = self._edges[here] = tr.edges(here, tr.ops, self.relevant & ~tr.mask)
+        keep_rest = self.relevant & ~tr.mask
+        reach = tr.moves.get(here, _NO_MOVES)
         best = UNSOLVABLE
         if key & tr.goal_rest == tr.goal_rest:
-            best = tr.moves.get(here, {}).get(tr.goal_value, UNSOLVABLE) \
-                if tr.goal_value else 0
-        for pre, keep, add, w in edges:
-            if key & pre == pre:
-                h = known.get((key & keep) | add)
-                if h is None:
-                    return None
-                if w + h < best:
-                    best = w + h
+            best = reach.get(tr.goal_value, UNSOLVABLE) if tr.goal_value else 0
+        markers = tr.markers
+        for pre, keep, add, value, cost in tr.ops:
+            if key & pre != pre:
+                continue
+            if not value or value == here:
+                if not cost:  # visiting the current value again
+                    w = tr.cycle.get(here)
+                    if w is None:
+                        continue
+                else:
+                    w = cost
+                n = (((key & keep) | add) & keep_rest) | here
+            elif value in reach:
+                w = reach[value] + cost
+                n = (((key & keep) | add | markers.get(value, 0)) & keep_rest) | value
+            else:
+                continue
+            h = known.get(n)
+            if h is None:
+                return None
+            if w + h < best:
+                best = w + h
         return best
 
     def __call__(self, state: int) -> int | None:

@@ -73,8 +73,52 @@ class _Index:
                 transport.append(len(pre_vars) == 1
                                  and pre_vars <= {fv[f] for f in op.add_facts})
         self.transport = tuple(transport)
+        #: the bit set of each operator's and axiom's added facts, and its precondition size
+        self.add_masks = [sum(1 << f for f in add) for add in adds]
+        self.n_pre = [len(pre) for pre in pres]
         #: (variable, its moves, its relevant facts) -> :class:`_Moves`
         self.moves: dict[tuple[int, tuple[int, ...], int], _Moves] = {}
+        #: fact -> (the facts relevant for it, the bit set of the achievers of those)
+        self._closures: dict[int, tuple[int, int]] = {}
+        #: (variable, its relevant facts) -> the achievers of those facts (sorted), whether
+        #: each has one precondition fact, on the variable, and costs 1, and the facts
+        #: they add off the variable (see :meth:`RelaxedLayers._find_transport`)
+        self.var_achievers: dict[tuple[int, int], tuple[tuple[int, ...], bool, int]] = {}
+
+    def relevance(self, goal: int) -> tuple[int, int]:
+        """The facts relevant for ``goal`` (backwards through the achievers'
+        preconditions) and the bit set of their achievers: the union over the goal's facts
+        of each fact's own (memoised) closure."""
+        relevant = goal
+        acts = 0
+        closures = self._closures
+        while goal:
+            low = goal & -goal
+            goal ^= low
+            f = low.bit_length() - 1
+            got = closures.get(f)
+            if got is None:
+                got = closures[f] = self._closure(f)
+            relevant |= got[0]
+            acts |= got[1]
+        return relevant, acts
+
+    def _closure(self, fact: int) -> tuple[int, int]:
+        all_adders, all_pres = self.adders, self.pres
+        relevant = 1 << fact
+        stack = [fact]
+        acts = 0
+        while stack:
+            f = stack.pop()
+            for a in all_adders[f]:
+                if acts >> a & 1:
+                    continue
+                acts |= 1 << a
+                for p in all_pres[a]:
+                    if not relevant >> p & 1:
+                        relevant |= 1 << p
+                        stack.append(p)
+        return relevant, acts
 
 
 class _Moves:
@@ -156,30 +200,28 @@ class RelaxedLayers:
         self.n_ops = idx.n_ops
         self.n_facts = n_facts = len(task.facts)
         all_adders, all_pres = idx.adders, idx.pres
-        relevant = goal
-        stack = list(iter_bits(goal))
-        acts: set[int] = set()
-        while stack:
-            f = stack.pop()
-            for a in all_adders[f]:
-                if a in acts:
-                    continue
-                acts.add(a)
-                for p in all_pres[a]:
-                    if not relevant >> p & 1:
-                        relevant |= 1 << p
-                        stack.append(p)
+        relevant, act_bits = idx.relevance(goal)
         self.relevant = relevant
-        self.actions = actions = tuple(sorted(acts))
+        acts: list[int] = []
+        while act_bits:  # ascending
+            low = act_bits & -act_bits
+            act_bits ^= low
+            acts.append(low.bit_length() - 1)
+        self.actions = actions = tuple(acts)
         self.pres = all_pres
         self.costs = idx.costs
+        #: no axioms: every achiever costs 1
+        self.unit = not task.axioms
         n = len(all_pres)
         adds: list[tuple[int, ...]] = [()] * n
         n_pre = [1 << 30] * n
-        all_adds = idx.adds
+        all_adds, add_masks, all_n_pre = idx.adds, idx.add_masks, idx.n_pre
         for a in actions:
-            adds[a] = tuple(f for f in all_adds[a] if relevant >> f & 1)
-            n_pre[a] = len(all_pres[a])
+            if add_masks[a] & ~relevant:
+                adds[a] = tuple(f for f in all_adds[a] if relevant >> f & 1)
+            else:
+                adds[a] = all_adds[a]
+            n_pre[a] = all_n_pre[a]
         self.adds, self.n_pre = adds, n_pre
         self.no_pre = tuple(a for a in actions if not all_pres[a])
         # every achiever of a relevant fact is relevant
@@ -205,38 +247,44 @@ class RelaxedLayers:
         with the same moves), so :meth:`explore` need not push the relaxed graph through
         every move."""
         fv = task.fact_var
-        var_facts: dict[int, list[int]] = {}
-        for f in iter_bits(self.relevant):
-            var_facts.setdefault(fv[f], []).append(f)
         n = len(self.pres)
         self.is_pure = [False] * n
         self.pure_vars: list[tuple[int, dict[int, list[tuple[int, int]]]]] = []
         #: (mask, distance table) of each pure transport variable, as `pure_vars`
         self.moves: list[tuple[int, _Moves]] = []
-        costs, pres, adds, adders = self.costs, self.pres, self.adds, self.adders
-        for v, facts in sorted(var_facts.items()):
-            if v in task.derived_vars:
+        relevant = self.relevant
+        costs, pres, all_adders = self.costs, self.pres, idx.adders
+        add_masks, var_achievers = idx.add_masks, idx.var_achievers
+        derived = task.derived_vars
+        for v, mask in enumerate(task.var_masks):
+            part = relevant & mask
+            if not part or v in derived:
                 continue
-            achievers = {a for f in facts for a in adders[f]}
-            if not achievers:
+            got = var_achievers.get((v, part))
+            if got is None:
+                achievers = {a for f in iter_bits(part) for a in all_adders[f]}
+                one_pre = all(costs[a] == 1 and len(pres[a]) == 1 and fv[pres[a][0]] == v
+                              for a in achievers)
+                off = 0
+                for a in achievers:
+                    off |= add_masks[a] & ~mask
+                got = var_achievers[(v, part)] = (tuple(sorted(achievers)), one_pre, off)
+            moves, one_pre, off = got
+            # every relevant effect of the achievers stays on the variable
+            if not moves or not one_pre or off & relevant:
                 continue
-            ok = all(costs[a] == 1 and len(pres[a]) == 1 and fv[pres[a][0]] == v
-                     and all(fv[g] == v for g in adds[a]) for a in achievers)
-            if not ok:
-                continue
-            mask = task.var_masks[v]
-            moves = tuple(sorted(achievers))
-            key = (v, moves, self.relevant & mask)
+            key = (v, moves, part)
             mv = idx.moves.get(key)
             if mv is None:
+                adds = self.adds
                 succ: dict[int, list[int]] = {}
                 for a in moves:
                     succ.setdefault(pres[a][0], []).extend(adds[a])
-                mv = idx.moves[key] = _Moves(list(iter_bits(mask)), succ, self.relevant,
+                mv = idx.moves[key] = _Moves(list(iter_bits(mask)), succ, relevant,
                                              moves, pres, self.n_facts, n)
             self.pure_vars.append((mask, mv.table))
             self.moves.append((mask, mv))
-            for a in achievers:
+            for a in moves:
                 self.is_pure[a] = True
         pure = self.is_pure
         self.pure_ops = tuple(a for a, p in enumerate(pure) if p)
@@ -246,6 +294,16 @@ class RelaxedLayers:
 
     def explore(self, state: int) -> Exploration:
         """The layered fixpoint from ``state`` and the relaxed plan to the goal."""
+        fact_layer, act_layer, chosen, needed = self.explore_raw(state)
+        if chosen is None:
+            return Exploration(fact_layer, act_layer, None, needed)
+        chosen.sort()
+        return Exploration(fact_layer, act_layer, tuple([a for _, a in chosen]), needed)
+
+    def explore_raw(self, state: int
+                    ) -> tuple[list[int], list[int], list[tuple[int, int]] | None, int]:
+        """:meth:`explore`'s fields without building the object, the relaxed plan as an
+        unsorted list of ``(layer, operator)`` (its length is ``h^FF``)."""
         goal = self.goal
         pre_of, adds, costs = self.pre_of, self.adds, self.costs
         remaining = self.n_pre[:]
@@ -288,6 +346,24 @@ class RelaxedLayers:
                     else:
                         fact_layer[g] = 0
                         current.append(g)
+        if self.unit:  # no axioms: nothing joins the current layer
+            while current or layer < last:
+                layer1 = layer + 1
+                for f in current:
+                    for a in pre_of[f]:
+                        r = remaining[a] - 1
+                        remaining[a] = r
+                        if not r:
+                            act_layer[a] = layer
+                            for g in adds[a]:
+                                if fact_layer[g] == UNREACHED:
+                                    fact_layer[g] = layer1
+                                    nxt.append(g)
+                layer = layer1
+                current = nxt
+                nxt = []
+                if layer in later:
+                    current.extend(later[layer])
         while current or layer < last:
             i = 0
             while i < len(current):
@@ -317,15 +393,16 @@ class RelaxedLayers:
             pres = self.pres
             for a in self.pure_ops:
                 act_layer[a] = fact_layer[pres[a][0]]
-        plan, needed = self._extract(state, goal, fact_layer, act_layer)
+        chosen, needed = self._extract(state, goal, fact_layer, act_layer)
         if len(act_layer) != self.n_ops:
             act_layer = act_layer[: self.n_ops]
-        return Exploration(fact_layer, act_layer, plan, needed)
+        return fact_layer, act_layer, chosen, needed
 
     def _extract(self, state: int, goal: int, fact_layer: list[int], act_layer: list[int]
-                 ) -> tuple[tuple[int, ...] | None, int]:
+                 ) -> tuple[list[tuple[int, int]] | None, int]:
         """FF's backward extraction: each open goal at layer ``k`` is supported by the
-        first achiever applicable at layer ``k - 1`` (``k`` for an axiom)."""
+        first achiever applicable at layer ``k - 1`` (``k`` for an axiom). The relaxed
+        plan's operators as ``(layer, operator)``, unsorted."""
         open_goals = goal & ~state
         needed = open_goals
         stack = list(iter_bits(open_goals))
@@ -335,26 +412,34 @@ class RelaxedLayers:
         adders, pres, costs = self.adders, self.pres, self.costs
         chosen: list[tuple[int, int]] = []
         picked: set[int] = set()
-        seen = set(stack)
+        closed = needed | state  # the facts seen so far (the needed ones) and the state's
         n_ops = self.n_ops
+        unit = self.unit
         while stack:
             f = stack.pop()
-            k = fact_layer[f]
-            for a in adders[f]:
-                if act_layer[a] + costs[a] == k:
-                    break
+            if unit:  # every achiever is an operator of cost 1
+                k = fact_layer[f] - 1
+                for a in adders[f]:
+                    if act_layer[a] == k:
+                        break
+                else:
+                    continue
             else:
-                continue
+                k = fact_layer[f]
+                for a in adders[f]:
+                    if act_layer[a] + costs[a] == k:
+                        break
+                else:
+                    continue
             if a in picked:
                 continue
             picked.add(a)
             if a < n_ops:
                 chosen.append((act_layer[a], a))
             for p in pres[a]:
-                if p not in seen and not state >> p & 1:
-                    seen.add(p)
-                    needed |= 1 << p
+                if not closed >> p & 1:
+                    b = 1 << p
+                    closed |= b
+                    needed |= b
                     stack.append(p)
-        chosen.sort()
-        plan = tuple(a for _, a in chosen)
-        return plan, needed
+        return chosen, needed

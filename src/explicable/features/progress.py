@@ -38,9 +38,10 @@ _MAX_CACHE = 200_000
 _MAX_GOALS = 64
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Summary:
-    """The progress facts of one state."""
+    """The progress facts of one state (cached and shared: not to be changed; not frozen,
+    which makes it cheaper to build)."""
 
     hff: int            # UNREACHED when the goal is relaxed-unreachable
     hmax: int
@@ -63,11 +64,11 @@ class _GoalModel:
         self.schemas = index.schemas
         self.transport = index.transport
         n_ops = len(task.operators)
-        ops = task.operators
         transport = self.transport
         self.targets = tuple(a for a in self.layers.actions
                              if a < n_ops and not transport[a])
-        self.target_adds = {a: sum(1 << f for f in ops[a].add_facts) for a in self.targets}
+        add_masks = index.add_masks
+        self.target_adds = {a: add_masks[a] for a in self.targets}
         #: (operator index, bits it adds, schema) of each target
         self._targets = tuple((a, self.target_adds[a], self.schemas[a]) for a in self.targets)
         self.group_of: dict[int, str] = {}
@@ -83,8 +84,7 @@ class _GoalModel:
         s = self.cache.get(key)
         if s is not None:
             return s
-        ex = self.layers.explore(state)
-        fl, ol = ex.fact_layer, ex.op_layer
+        fl, ol, plan, needed = self.layers.explore_raw(state)
         open_goals = self.goal & ~state
         gd: dict[str, int] = {}
         hmax = 0
@@ -96,7 +96,6 @@ class _GoalModel:
                 hmax = d
             if d < gd.get(g, UNREACHED + 1):
                 gd[g] = d
-        needed = ex.needed
         targets = []
         best = UNREACHED
         names: set[str] = set()
@@ -109,7 +108,7 @@ class _GoalModel:
                 best, names = d, {schema}
             elif d == best:
                 names.add(schema)
-        s = Summary(len(ex.plan) if ex.plan is not None else UNREACHED, hmax, open_goals, gd,
+        s = Summary(len(plan) if plan is not None else UNREACHED, hmax, open_goals, gd,
                     "+".join(sorted(names)) or "none", best, ol, tuple(targets))
         if len(self.cache) > _MAX_CACHE:
             self.cache.clear()
