@@ -75,6 +75,9 @@ class _Index:
         self.transport = tuple(transport)
         #: the bit set of each operator's and axiom's added facts, and its precondition size
         self.add_masks = [sum(1 << f for f in add) for add in adds]
+        self.pre_masks = [sum(1 << f for f in pre) for pre in pres]
+        #: (operator, the relevant part of its effect) -> those facts, in effect order
+        self.some_adds: dict[tuple[int, int], tuple[int, ...]] = {}
         self.n_pre = [len(pre) for pre in pres]
         #: (variable, its moves, its relevant facts) -> :class:`_Moves`
         self.moves: dict[tuple[int, tuple[int, ...], int], _Moves] = {}
@@ -216,9 +219,15 @@ class RelaxedLayers:
         adds: list[tuple[int, ...]] = [()] * n
         n_pre = [1 << 30] * n
         all_adds, add_masks, all_n_pre = idx.adds, idx.add_masks, idx.n_pre
+        some_adds = idx.some_adds
         for a in actions:
-            if add_masks[a] & ~relevant:
-                adds[a] = tuple(f for f in all_adds[a] if relevant >> f & 1)
+            m = add_masks[a]
+            if m & ~relevant:
+                key = (a, m & relevant)
+                got = some_adds.get(key)
+                if got is None:
+                    got = some_adds[key] = tuple(f for f in all_adds[a] if relevant >> f & 1)
+                adds[a] = got
             else:
                 adds[a] = all_adds[a]
             n_pre[a] = all_n_pre[a]
@@ -237,6 +246,38 @@ class RelaxedLayers:
                 for f in all_pres[a]:
                     pre_of[f].append(a)
         self.pre_of = [tuple(x) for x in pre_of]
+        # relevant facts that nothing adds (e.g. the rover's ``resource-at``): an operator
+        # needing one that a state lacks is never applicable in the relaxation from it
+        fixed = 0
+        for f in iter_bits(relevant):
+            if not adders[f]:
+                fixed |= 1 << f
+        self.fixed = fixed
+        self._fixed_pre = fixed_pre = [m & fixed for m in idx.pre_masks]
+        #: the facts whose ``pre_of`` has an operator needing a fixed fact
+        self._gated = tuple(f for f, x in enumerate(self.pre_of)
+                            if any(fixed_pre[a] for a in x))
+        #: (fixed facts ``k``, ``pre_of`` without the operators needing a fixed fact
+        #: outside ``k``): valid for every state whose fixed facts are within ``k``
+        self._pre_of_for: list[tuple[int, list[tuple[int, ...]]]] = []
+
+    def _pre_of(self, state: int) -> list[tuple[int, ...]]:
+        """``pre_of`` without operators that need a fixed fact ``state`` lacks (some of
+        those may remain: the list is shared by the states whose fixed facts are a subset
+        of those it was made for). The dropped operators never become applicable, so the
+        exploration is the same."""
+        have = state & self.fixed
+        for k, pre_of in self._pre_of_for:
+            if not have & ~k:
+                return pre_of
+        fixed_pre = self._fixed_pre
+        pre_of = self.pre_of[:]
+        for f in self._gated:
+            pre_of[f] = tuple([a for a in pre_of[f] if not fixed_pre[a] & ~have])
+        if len(self._pre_of_for) >= 8:
+            self._pre_of_for.clear()
+        self._pre_of_for.append((have, pre_of))
+        return pre_of
 
     def _find_transport(self, task: Task, idx: _Index) -> None:
         """Find the *pure transport* variables: every relevant fact of the variable is
@@ -305,7 +346,7 @@ class RelaxedLayers:
         """:meth:`explore`'s fields without building the object, the relaxed plan as an
         unsorted list of ``(layer, operator)`` (its length is ``h^FF``)."""
         goal = self.goal
-        pre_of, adds, costs = self.pre_of, self.adds, self.costs
+        pre_of, adds, costs = self._pre_of(state), self.adds, self.costs
         remaining = self.n_pre[:]
         if len(self.moves) == 1:
             # one transport variable: start from its precomputed layers

@@ -128,8 +128,24 @@ def _sign(d: int) -> str:
     return "dec" if d < 0 else ("inc" if d > 0 else "same")
 
 
+#: ``ffd=`` features by change of h^FF, and ``nd1=`` by distances below 4
+_FFD = {d: f"ffd={d}" for d in range(-3, 4)}
+_ND1 = tuple(f"nd1={d}" for d in range(4))
+
+
 def _closest_groups(gd: dict[str, int]) -> str:
-    if not gd:
+    n = len(gd)
+    if n == 1:
+        for g, d in gd.items():
+            return "unreachable" if d >= UNREACHED else g
+    if n == 2:
+        (g1, d1), (g2, d2) = gd.items()
+        if d1 >= UNREACHED and d2 >= UNREACHED:
+            return "unreachable"
+        if d1 != d2:
+            return g1 if d1 < d2 else g2
+        return g1 + "+" + g2 if g1 < g2 else g2 + "+" + g1
+    if not n:
         return "none"
     m = min(gd.values())
     if m >= UNREACHED:
@@ -203,15 +219,20 @@ class ProgressFeatures:
             if b.hff >= UNREACHED or a.hff >= UNREACHED:
                 ff = "inf"
             else:
-                ff = _sign(a.hff - b.hff)
-                f["ffd=" + str(max(-3, min(3, a.hff - b.hff)))] = 1.0
+                d = a.hff - b.hff
+                ff = "dec" if d < 0 else ("inc" if d > 0 else "same")
+                f[_FFD[d] if -3 <= d <= 3 else ("ffd=-3" if d < 0 else "ffd=3")] = 1.0
             f["ff=" + ff] = 1.0
             hs = None
-            if hstar[i] is not None and hstar[i - 1] is not None:
-                hb, ha = hstar[i - 1], hstar[i]
-                hs = "inf" if max(hb, ha) >= UNSOLVABLE else _sign(ha - hb)
+            hb, ha = hstar[i - 1], hstar[i]
+            if ha is not None and hb is not None:
+                if hb >= UNSOLVABLE or ha >= UNSOLVABLE:
+                    hs = "inf"
+                else:
+                    hs = "dec" if ha < hb else ("inc" if ha > hb else "same")
                 f["h*=" + hs] = 1.0
-            f["hmax=" + _sign(a.hmax - b.hmax)] = 1.0
+            d = a.hmax - b.hmax
+            f["hmax=dec" if d < 0 else ("hmax=inc" if d > 0 else "hmax=same")] = 1.0
             if b.open_goals != a.open_goals:
                 for g in iter_bits(b.open_goals & ~a.open_goals):
                     f["ach:" + group_of[g]] = 1.0
@@ -226,7 +247,8 @@ class ProgressFeatures:
             f["cg1=" + closest[i]] = 1.0
             f["near0=" + b.near] = 1.0
             f["near1=" + a.near] = 1.0
-            f["nd1=" + _bucket(a.near_d)] = 1.0
+            d = a.near_d
+            f[_ND1[d] if 0 <= d < 4 else "nd1=" + _bucket(d)] = 1.0
             # targets approached by this action (distance drops), the nearest of them
             own = schemas[op.index]
             best = UNREACHED

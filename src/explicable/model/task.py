@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 from explicable.errors import InputError
 
@@ -268,8 +269,10 @@ def iter_bits(mask: int) -> Iterator[int]:
         mask ^= low
 
 
+@lru_cache(maxsize=1 << 16)
 def normalize_action(text: str) -> str:
-    """``( Navigate  L1 l2 )`` -> ``(navigate l1 l2)``."""
+    """``( Navigate  L1 l2 )`` -> ``(navigate l1 l2)`` (memoised: plans name the same
+    actions again and again)."""
     body = text.strip().lower()
     if body.startswith("(") and body.endswith(")"):
         body = body[1:-1]
