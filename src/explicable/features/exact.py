@@ -42,7 +42,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 
-from explicable.features.layers import RelaxedLayers
+from explicable.features.layers import RelaxedLayers, graph_distances
 from explicable.model.task import Task
 
 #: the distance of a state from which the goal is unreachable
@@ -69,21 +69,7 @@ def _move_tables(mask: int, edges: frozenset[tuple[int, int]]
     succ: dict[int, list[int]] = {}
     for a, b in sorted(edges):
         succ.setdefault(a, []).append(b)
-    table: dict[int, dict[int, int]] = {}
-    for x in _bits_of(mask):
-        dist = {x: 0}
-        frontier = [x]
-        d = 0
-        while frontier:
-            d += 1
-            nxt = []
-            for y in frontier:
-                for z in succ.get(y, ()):
-                    if z not in dist:
-                        dist[z] = d
-                        nxt.append(z)
-            frontier = nxt
-        table[x] = dist
+    table = {x: graph_distances(succ, x) for x in _bits_of(mask)}
     cycle: dict[int, int] = {}
     for x, reach in table.items():
         best = min((d + table[z].get(x, UNSOLVABLE) for z, d in reach.items() if z != x),

@@ -14,7 +14,9 @@ which makes one exploration of a 4 x 4 rover task a few tens of microseconds.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from explicable.model.task import Task, iter_bits
 
@@ -124,6 +126,24 @@ class _Index:
         return relevant, acts
 
 
+def graph_distances(succ: Mapping[Any, Iterable[Any]], source: Any) -> dict[Any, int]:
+    """Breadth-first distances from ``source`` in the graph ``succ`` (node -> successors)
+    to every node it reaches (``source`` at 0)."""
+    dist = {source: 0}
+    frontier = [source]
+    d = 0
+    while frontier:
+        d += 1
+        nxt = []
+        for y in frontier:
+            for z in succ.get(y, ()):
+                if z not in dist:
+                    dist[z] = d
+                    nxt.append(z)
+        frontier = nxt
+    return dist
+
+
 class _Moves:
     """The distance table of one pure transport variable (its moves and relevant facts)
     and, per value, the starting point of :meth:`RelaxedLayers.explore`: the layers of the
@@ -134,18 +154,7 @@ class _Moves:
                  n_acts: int):
         self.table: dict[int, list[tuple[int, int]]] = {}
         for x in values:
-            dist = {x: 0}
-            frontier = [x]
-            d = 0
-            while frontier:
-                d += 1
-                nxt = []
-                for y in frontier:
-                    for z in succ.get(y, ()):
-                        if z not in dist:
-                            dist[z] = d
-                            nxt.append(z)
-                frontier = nxt
+            dist = graph_distances(succ, x)
             self.table[x] = sorted((d, f) for f, d in dist.items() if relevant >> f & 1)
         self._moves, self._pres = moves, pres
         self._n_facts, self._n_acts = n_facts, n_acts
