@@ -292,8 +292,6 @@ class PrefixState:
         same relaxed plan after different nodes), which is what FF-EXPD caches. Gives the
         same labelling as :meth:`finish_scores` except, at most, between exactly tied
         labellings."""
-        if suffix.n == 0:
-            return self.decoder._finish(self, int(self.delta.argmax()), [])
         last = int((self.delta + suffix.best).argmax())
         return self.decoder._finish(self, last, suffix.path(last))
 
@@ -410,8 +408,9 @@ class ViterbiDecoder:
 
     def suffix_messages(self, scores: np.ndarray) -> SuffixMessages:
         """The backward Viterbi messages of a suffix with label scores ``scores``
-        (``(m, L)``): for each label of the item before it, the best score of the suffix and
-        the suffix's labels that reach it (see :meth:`PrefixState.finish_messages`)."""
+        (``(m, L)``): for each label of the item before it, the best score of the suffix,
+        and each item's best label given the one before (see
+        :meth:`PrefixState.finish_messages`)."""
         rows = np.asarray(scores, dtype=float).reshape(-1, self.n_labels)
         trans = self.trans                    # trans[from, to]
         ar = self.arange

@@ -79,7 +79,7 @@ def _move_tables(mask: int, edges: frozenset[tuple[int, int]]
     return table, cycle
 
 
-def vm_of(bits: int, fv: tuple, vm: tuple) -> int:
+def _var_masks(bits: int, fv: tuple, vm: tuple) -> int:
     """The union of the variable masks of the facts in ``bits``."""
     out = 0
     for b in _bits_of(bits):
@@ -201,10 +201,7 @@ class _Transport:
                 return None
             marker_bits |= m
         others = [op for op in ops if id(op) not in move_ids]
-        marker_vars = 0
-        for f in range(marker_bits.bit_length()):
-            if marker_bits >> f & 1:
-                marker_vars |= vm[fv[f]]
+        marker_vars = _var_masks(marker_bits, fv, vm)
         for op in ops:
             if op.pre & marker_vars:
                 return None                 # a marker is needed by some operator
@@ -214,7 +211,7 @@ class _Transport:
             # a move changes no relevant fact but the variable and its markers
             if (op.clear | op.add) & rel & ~mask & ~marker_vars:
                 return None
-            if (op.clear & marker_vars) & ~vm_of(op.add & marker_bits, fv, vm):
+            if (op.clear & marker_vars) & ~_var_masks(op.add & marker_bits, fv, vm):
                 return None
         out: list[_Op] = []
         for op in others:

@@ -44,7 +44,8 @@ from typing import Any
 import numpy as np
 
 from explicable.errors import InputError
-from explicable.features.exact import UNSOLVABLE
+from explicable.features.exact import UNSOLVABLE, ExactDistances
+from explicable.features.layers import RelaxedLayers
 from explicable.model.task import Operator, Task, iter_bits
 from explicable.search import ff
 from explicable.search.common import Node, SearchResult
@@ -153,7 +154,7 @@ class ExpdEvaluator:
                 stack[last] = rows.get((key[last], True))
                 for j, row in enumerate(stack):
                     if row is None:
-                        stack[j] = self._op_row(ops[j], j == last)
+                        stack[j] = self._new_op_row(ops[j], j == last)
                 got = self.decoder.suffix_messages(np.array(stack))
             else:
                 got = self.decoder.suffix_messages(
@@ -163,13 +164,10 @@ class ExpdEvaluator:
             self._suffix_cache[key] = got
         return got
 
-    def _op_row(self, op: Operator, last: bool) -> Any:
-        rows = self._op_rows
-        key = (op.index, last)
-        row = rows.get(key)  # type: ignore[union-attr]
-        if row is None:
-            item = self.featurizer.suffix([op], end=last)
-            row = rows[key] = self.decoder.state_scores(item)[0]  # type: ignore[index]
+    def _new_op_row(self, op: Operator, last: bool) -> Any:
+        """The label scores of ``op``'s suffix item (``last``: the suffix's last), kept."""
+        row = self.decoder.state_scores(self.featurizer.suffix([op], end=last))[0]
+        self._op_rows[(op.index, last)] = row  # type: ignore[index]
         return row
 
     def measures(self, node: Node, relaxed: Sequence[Operator]) -> tuple[float, float]:
@@ -207,9 +205,6 @@ class _PublicDistance:
     per-goal model, plus the weighted extra cost of the private goal facts."""
 
     def __init__(self, task: Task, goal_model: Any, index: Any):
-        from explicable.features.exact import ExactDistances
-        from explicable.features.layers import RelaxedLayers
-
         self.gm = goal_model
         self.goal = goal = goal_model.goal
         if goal_model.exact is None:
