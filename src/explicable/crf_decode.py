@@ -338,7 +338,9 @@ class ViterbiDecoder:
         self.trans_t = np.ascontiguousarray(self.trans.T)   # [to, from]
         self._zero_row = len(self.state)
         self._state_ext = np.vstack([self.state, np.zeros((1, self.n_labels))])
-        _readonly(self.state, self.trans, self.trans_t, self.arange, self._state_ext)
+        self._zero_best = np.zeros(self.n_labels)
+        _readonly(self.state, self.trans, self.trans_t, self.arange, self._state_ext,
+                  self._zero_best)
 
     @cached_property
     def structure(self) -> LabelStructure:
@@ -424,6 +426,22 @@ class ViterbiDecoder:
         args.reverse()
         _readonly(best)
         return SuffixMessages(len(rows), best, args)
+
+    def prepend_messages(self, row: np.ndarray, after: SuffixMessages | None
+                         ) -> SuffixMessages:
+        """The backward messages of ``[item] + suffix`` from the item's label scores
+        ``row`` and the suffix's messages ``after`` (None: an empty suffix): one backward
+        Viterbi step, so suffixes that share their ends (plans descending the same distance
+        table) are built in ``O(L²)`` per item. Same result as :meth:`suffix_messages` on
+        the stacked rows."""
+        best = self._zero_best if after is None else after.best
+        s = self.trans + (np.asarray(row, dtype=float) + best)      # s[prev, y]
+        a = s.argmax(1)
+        nb = s[self.arange, a]
+        _readonly(nb)
+        if after is None:
+            return SuffixMessages(1, nb, [a.tolist()])
+        return SuffixMessages(after.n + 1, nb, [a.tolist(), *after.args])
 
     # -- full decoding ------------------------------------------------------------------
     def decode_indices(self, items: Sequence[Item]) -> list[int]:

@@ -50,18 +50,18 @@ from explicable.model.task import Operator, Task, iter_bits
 from explicable.search import ff
 from explicable.search.common import Node, SearchResult
 from explicable.search.relaxed import INF, Relaxation, helpful
+from explicable.search.rollout import Rollouts
 
-#: weights of the combination function, chosen with ``benchmarks/sweep_expd.py`` on
-#: 3 x 40 rover problems with up to 6 hidden goals (seeds 11-13, apart from the
-#: experiments'), best-improvement hill-climbing and the split ``h_cost``. θ only (E3):
-#: theta=0.9 gave the θ of theta=1-2 (0.87-0.90) in 20-30 % less time (a weight just under
-#: 1 keeps an inexplicable step from tying with a step of progress, which makes plateaus);
-#: private=1.5 was best among 1-2. β only (E4): beta=1 gave a higher β than 0.5-0.9
-#: (0.67-0.75 against 0.63-0.73) for about 1.5x the time. The default (the command line's
-#: and E6's) keeps theta=1: on the blocks world, whose lifting costs are not 1, theta=0.9
-#: left 1 of the 8 test plans with inexplicable actions (92 % explicable, against 100 %).
+#: weights of the combination function, chosen with ``benchmarks/sweep_expd.py`` and
+#: ``benchmarks/sweep_expd.py --keep-below 0.85`` (E3's problems) on rover problems with up
+#: to 6 hidden goals (seeds 11-13 and 21-22, apart from the experiments'), best-improvement
+#: hill-climbing, rollout suffixes. θ only (E3): theta 0.7-1.5 gave the same θ (within
+#: 0.003), 1 the highest; with the rollout suffix a weight of 1 no longer makes plateaus.
+#: β only (E4): beta 0.5-1 gave the same β, 1 the highest. ``private`` weighs the private
+#: goal facts of the split estimate where no rollout is made (1.5 was best among 1-2 with
+#: the relaxed suffix). The default (the command line's and E6's) is theta=1.
 DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
-THETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.9, "beta": 0.0}
+THETA_ONLY: dict[str, float] = dict(DEFAULT_WEIGHTS)
 BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta": 1.0}
 
 #: the most private goal facts that get their own exact projection (see the module docstring)
@@ -75,6 +75,8 @@ PER_ACTION = frozenset({"plan.action"})
 
 #: the cost-to-go estimates ``h_cost`` (see the module docstring)
 H_COSTS = ("split", "ff")
+#: the completions of ``π̄`` after the node (see the module docstring)
+SUFFIXES = ("rollout", "relaxed")
 
 
 def parse_weights(spec: str | Mapping[str, float] | None) -> dict[str, float]:
@@ -109,7 +111,8 @@ class ExpdEvaluator:
     """The FF-EXPD node evaluator (see the module docstring)."""
 
     def __init__(self, task: Task, model: Any, public_goal: int,
-                 weights: Mapping[str, float] | str | None = None, h_cost: str = "split"):
+                 weights: Mapping[str, float] | str | None = None, h_cost: str = "split",
+                 suffix: str = "rollout"):
         from explicable.features import featurizer_for
 
         if h_cost not in H_COSTS:
@@ -133,6 +136,12 @@ class ExpdEvaluator:
         self.public = _PublicDistance.create(task, public_goal, self.featurizer.cache) \
             if h_cost == "split" else None
         self.h_cost = "split" if self.public is not None else "ff"
+        if suffix not in SUFFIXES:
+            raise InputError(f"unknown suffix {suffix!r} (known: {', '.join(SUFFIXES)})")
+        self.rollouts = Rollouts(task, self.public, self.featurizer, self.decoder) \
+            if suffix == "rollout" and self.public is not None \
+            and self.public.private is not None else None
+        self.suffix = "rollout" if self.rollouts is not None else "relaxed"
 
     def root_payload(self, state: int) -> Any:
         return self.decoder.start(self.featurizer.first(state))
@@ -179,6 +188,17 @@ class ExpdEvaluator:
 
     def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
         w = self.weights
+        if self.rollouts is not None:
+            got = self.rollouts.get(node.state)
+            if got is not None:
+                length, messages = got
+                if w["theta"] or w["beta"]:
+                    measures = node.payload.finish(()) if messages is None \
+                        else node.payload.finish_messages(messages)
+                    h = self._combine(length, node.depth + length, measures)
+                else:
+                    h = w["cost"] * length
+                return h, self.rollouts.helpful(node.state)
         if self.public is not None:
             rp = self.relaxation.relaxed_plan_split(node.state, self.public.goal)
             if rp is None:
@@ -192,12 +212,18 @@ class ExpdEvaluator:
             if rp2 is None:
                 return INF, ()
             h_cost, plan = rp2
-        h = w["cost"] * h_cost
         if w["theta"] or w["beta"]:
-            theta_hat, beta_hat = self.measures(node, plan)
-            n = node.depth + len(plan)
-            h += w["theta"] * (1.0 - theta_hat) * n + w["beta"] * (1.0 - beta_hat) * (n + 1)
+            h = self._combine(h_cost, node.depth + len(plan), self.measures(node, plan))
+        else:
+            h = w["cost"] * h_cost
         return h, helpful(node.state, plan)
+
+    def _combine(self, h_cost: float, n: int, measures: tuple[float, float]) -> float:
+        """``f(θ̂, β̂, h_cost)`` for a ``π̄`` of ``n`` actions (module docstring)."""
+        w = self.weights
+        theta_hat, beta_hat = measures
+        return (w["cost"] * h_cost + w["theta"] * (1.0 - theta_hat) * n
+                + w["beta"] * (1.0 - beta_hat) * (n + 1))
 
 
 class _PublicDistance:
@@ -240,6 +266,26 @@ class _PublicDistance:
         d = self.gm.exact(state)
         return None if d is None or d >= UNSOLVABLE else d
 
+    def split(self, state: int) -> tuple[int, int] | None:
+        """``(h*_G, Σ_g (h*_{G+g} − h*_G))`` of ``state`` from the exact tables; None when
+        a table does not know the state (too large, or no per-fact tables) or some private
+        fact cannot be reached with ``G`` (a dead end)."""
+        hstar = self.hstar(state)
+        if hstar is None or self.private is None:
+            return None
+        extra = 0
+        for bit, table in self.private:
+            if state & bit and table.base is not None:
+                continue  # a marker that holds stays: no extra cost
+            d = table(state)
+            if d is None:   # too large: the relaxed extra from now on
+                self.private = None
+                return None
+            if d >= UNSOLVABLE:
+                return None
+            extra += d - hstar
+        return hstar, extra
+
     def cost(self, state: int, h_ff: float, h_ff_public: float, w_private: float) -> float:
         """``h_cost`` of ``state`` given FF's relaxed plan cost for ``G'`` and its public
         part's: ``inf`` when some private fact cannot be reached with ``G`` (a dead end),
@@ -248,31 +294,24 @@ class _PublicDistance:
         if hstar is None:
             return h_ff
         if self.private is not None:
-            extra = 0
-            for bit, table in self.private:
-                if state & bit and table.base is not None:
-                    continue  # a marker that holds stays: no extra cost
-                d = table(state)
-                if d is None:   # too large: the relaxed extra from now on
-                    self.private = None
-                    break
-                if d >= UNSOLVABLE:
-                    return INF
-                extra += d - hstar
-            else:
-                return hstar + w_private * extra
+            split = self.split(state)
+            if split is not None:
+                return hstar + w_private * split[1]
+            if self.private is not None:
+                return INF  # a private fact is unreachable
         return hstar + w_private * (h_ff - h_ff_public)
 
 
 def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None,
           weights: Mapping[str, float] | str | None = None, time_limit: float | None = None,
           node_limit: int | None = None, best_improvement: bool = True,
-          h_cost: str = "split") -> SearchResult:
+          h_cost: str = "split", suffix: str = "rollout") -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
     than the first (more explicable plans for a few more evaluations). ``h_cost``:
-    ``"split"`` or ``"ff"`` (module docstring)."""
+    ``"split"`` or ``"ff"``; ``suffix``: ``"rollout"`` or ``"relaxed"`` (module
+    docstring)."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
@@ -280,14 +319,14 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
     else:
         goal = task.goal_from_atoms(public_goal)
     start = time.perf_counter()
-    evaluator = ExpdEvaluator(task, model, goal, weights, h_cost)
+    evaluator = ExpdEvaluator(task, model, goal, weights, h_cost, suffix)
     setup = time.perf_counter() - start
     if time_limit is not None:
         time_limit = max(0.0, time_limit - setup)
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
                       name="ff-expd", first_improvement=not best_improvement)
     info = {**result.info, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
-            "setup_s": setup}
+            "suffix": evaluator.suffix, "setup_s": setup}
     # the evaluator's set-up (features, exact tables) is part of FF-EXPD's search time
     return replace(result, time_s=result.time_s + setup, info=info)
 
@@ -295,9 +334,10 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
 def solve_files(task: Task, domain: str, problem: str, model_path: str,
                 weights: str | None = None, public_goal: Sequence[str] | None = None,
                 time_limit: float | None = None, node_limit: int | None = None,
-                h_cost: str = "split") -> SearchResult:
+                h_cost: str = "split", suffix: str = "rollout") -> SearchResult:
     """FF-EXPD for ``explicable plan --planner ff-expd``: load the model, plan."""
     from explicable.crf import LabelModel
 
     model = LabelModel.load(model_path)
-    return solve(task, model, public_goal, weights, time_limit, node_limit, h_cost=h_cost)
+    return solve(task, model, public_goal, weights, time_limit, node_limit, h_cost=h_cost,
+                 suffix=suffix)

@@ -1,0 +1,136 @@
+"""Rollouts: a real completion of the plan from a search state, for FF-EXPD's ``π̄``.
+
+From a state, a rollout descends the exact distance tables of FF-EXPD's split cost
+estimate (:mod:`explicable.search.ff_expd`, with unit weights)
+
+    e(s) = h*_G(s) + Σ_g (h*_{G+g}(s) − h*_G(s))
+
+down to the agent's goal ``G'``: each step takes the successor of least ``(e, h*_G)`` that
+the rollout has not visited yet (ties: a state whose rollout is already known, then the
+operator order). With one private goal fact ``e = h*_{G+g}`` and the rollout is an optimal
+plan; with more it is a greedy tour of them.
+
+Unlike a relaxed plan, a rollout is a sequence of applicable actions with states, so all the
+model's features, the state-based ones too, describe it. Each step's label scores are
+folded into backward Viterbi messages (:meth:`ViterbiDecoder.prepend_messages`), and a
+state's rollout is its first step plus the rollout of the state after it: rollouts are
+cached per state and rollouts that meet share everything after the meeting point, so a
+node costs one feature item per state no rollout has visited before.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from explicable.model.task import Operator, Task
+
+_UNKNOWN = object()
+
+
+class Rollouts:
+    """Rollouts of one task (goal ``G'``) guided by ``public``'s exact tables, labelled
+    with ``featurizer``'s items and ``decoder``'s weights; cached per state."""
+
+    def __init__(self, task: Task, public: Any, featurizer: Any, decoder: Any):
+        self.task = task
+        self.public = public
+        self.featurizer = featurizer
+        self.decoder = decoder
+        #: state -> (length, backward messages or None when the state is a goal), or None
+        #: when no rollout could be made from it
+        self._done: dict[int, tuple[int, Any] | None] = {}
+        #: state -> (its rollout's first operator, the state after it)
+        self._next: dict[int, tuple[Operator, int]] = {}
+        #: state -> [(estimate, operator, next state)] of its successors with a known
+        #: estimate
+        self._succ: dict[int, list[tuple[tuple[int, int], Operator, int]]] = {}
+        self._estimates: dict[int, tuple[int, int] | None] = {}
+
+    def estimate(self, state: int) -> tuple[int, int] | None:
+        """``(e, h*_G)`` of ``state`` (module docstring); None when a table does not know
+        the state or a private goal fact cannot be reached (a dead end)."""
+        got = self._estimates.get(state, _UNKNOWN)
+        if got is _UNKNOWN:
+            split = self.public.split(state)
+            got = None if split is None else (split[0] + split[1], split[0])
+            self._estimates[state] = got
+        return got  # type: ignore[return-value]
+
+    def successors(self, state: int) -> list[tuple[tuple[int, int], Operator, int]]:
+        """The applicable operators with the state each leads to and its estimate."""
+        got = self._succ.get(state)
+        if got is None:
+            task = self.task
+            got = []
+            for op in task.applicable(state):
+                s2 = task.apply(state, op)
+                e = self.estimate(s2)
+                if e is not None:
+                    got.append((e, op, s2))
+            self._succ[state] = got
+        return got
+
+    def get(self, state: int) -> tuple[int, Any] | None:
+        """``(length, backward messages)`` of the rollout from ``state`` (messages None
+        for a goal state), or None when the descent fails (an unknown estimate, or no new
+        successor within the step bound)."""
+        got = self._done.get(state, _UNKNOWN)
+        if got is not _UNKNOWN:
+            return got  # type: ignore[return-value]
+        task, done = self.task, self._done
+        chain: list[tuple[int, Operator, int]] = []
+        seen = {state}
+        start = self.estimate(state)
+        limit = 4 * (start[0] + 4) if start is not None else 0
+        s = state
+        while s not in done and not task.is_goal(s):
+            best: tuple[Any, Operator, int] | None = None
+            if len(chain) < limit:
+                for e, op, s2 in self.successors(s):
+                    if s2 in seen:
+                        continue
+                    key = (e, s2 not in done or done[s2] is None, op.index)
+                    if best is None or key < best[0]:
+                        best = (key, op, s2)
+            if best is None:
+                for s0, _, _ in chain:
+                    done[s0] = None
+                done[state] = None
+                return None
+            chain.append((s, best[1], best[2]))
+            s = best[2]
+            seen.add(s)
+        if s not in done:
+            done[s] = (0, None)
+        end = done[s]
+        if end is None:
+            for s0, _, _ in chain:
+                done[s0] = None
+            done[state] = None
+            return None
+        n, messages = end
+        fz, dec = self.featurizer, self.decoder
+        for s0, op, s1 in reversed(chain):
+            row = dec.item_scores(fz.step(op, s0, s1, last=n == 0))
+            messages = dec.prepend_messages(row, messages)
+            n += 1
+            done[s0] = (n, messages)
+            self._next[s0] = (op, s1)
+        return done[state]
+
+    def plan(self, state: int) -> list[Operator] | None:
+        """The rollout's operators from ``state`` (for checks and display)."""
+        if self.get(state) is None:
+            return None
+        out = []
+        while state in self._next:
+            op, state = self._next[state]
+            out.append(op)
+        return out
+
+    def helpful(self, state: int) -> list[Operator]:
+        """The operators that lower the estimate: the exact counterpart of FF's helpful
+        actions. Possibly none (hill-climbing then looks past this node); on E3's problems
+        that chose better than adding the rollout's first step or every operator."""
+        here = self.estimate(state)
+        return [op for e, op, _ in self.successors(state) if here is None or e < here]
