@@ -7,16 +7,20 @@ search time and its ratio to FF's measured in the same run, beside the oracle re
 E3/E4: the best θ (and β) among 20 random optimal plans for ``G'``.
 
     .venv/bin/python benchmarks/sweep_expd.py --model MODEL \\
-        "theta=1" "theta=1,private=1.5" "h_cost=ff,theta=1" "theta=0,beta=1"
+        "theta=1" "theta=1,suffix=relaxed" "h_cost=ff,theta=1" "theta=0,beta=1"
 
 ``--bound`` also prints an upper bound on θ for the same problems: an exact search (uniform
 cost over the agent's states, rover solver) for the plan with the fewest steps that do not
 shorten the optimal distance to the public goal (the simulated human's first rule; ties
 between tasks, its second source of ∅, are not counted), shortest among those.
 
+``--keep-below T`` keeps only the problems whose FF plan has a predicted θ below ``T``, as
+E3/E4 do (``--keep-below 0.85``; more scenarios are drawn until ``--problems`` are kept).
+
 A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.search.ff_expd`, plus
-``h_cost=split|ff`` and ``best=1|0`` (best- or first-improvement hill-climbing). Without
-``--model`` a model is trained on 1,000 generated plans first (about a minute).
+``h_cost=split|ff``, ``suffix=rollout|relaxed`` and ``best=1|0`` (best- or
+first-improvement hill-climbing). Without ``--model`` a model is trained on 1,000
+generated plans first (about a minute).
 """
 
 from __future__ import annotations
@@ -81,6 +85,8 @@ def main() -> None:
     ap.add_argument("--model", help="a rover model file (default: train one)")
     ap.add_argument("--problems", type=int, default=40)
     ap.add_argument("--seed", type=int, default=11)
+    ap.add_argument("--keep-below", type=float, default=None, metavar="T",
+                    help="keep problems whose FF plan has a predicted θ below T (E3's 0.85)")
     ap.add_argument("--bound", action="store_true",
                     help="also the θ upper bound of the fewest-∅ plans")
     args = ap.parse_args()
@@ -89,13 +95,20 @@ def main() -> None:
     from explicable.domains.rover.scenario import generate_scenario, public_goal
     from explicable.domains.rover.solver import random_optimal_plans
     from explicable.domains.rover.template import scenario_task
+    from explicable.experiments.common import rover_record
     from explicable.measures import beta, theta
     from explicable.search import ff, ff_expd
 
     model = _model(args.model)
     rng = random.Random(args.seed)
-    scenarios = [generate_scenario(rng, max_hidden=6, min_hidden=1)
-                 for _ in range(args.problems)]
+    scenarios = []
+    while len(scenarios) < args.problems:
+        sc = generate_scenario(rng, max_hidden=6, min_hidden=1)
+        if args.keep_below is not None:
+            names = ff.solve(scenario_task(sc)).names
+            if model.predict_measures(rover_record(sc, names, "sweep"))[0] >= args.keep_below:
+                continue
+        scenarios.append(sc)
     tasks = [scenario_task(sc) for sc in scenarios]
 
     def measure(plans: list[list[str]]) -> tuple[float, float]:
@@ -121,9 +134,10 @@ def main() -> None:
         opts = dict(part.split("=", 1) for part in setting.split(",") if part)
         h_cost = opts.pop("h_cost", "split")
         best = opts.pop("best", "1") == "1"
+        suffix = opts.pop("suffix", "rollout")
         weights = ff_expd.parse_weights(opts)
         runs = [_cpu(partial(ff_expd.solve, task, model, public_goal(sc), weights,
-                             best_improvement=best, h_cost=h_cost))
+                             best_improvement=best, h_cost=h_cost, suffix=suffix))
                 for sc, task in zip(scenarios, tasks, strict=True)]
         th, be = measure([r.names for r, _ in runs])
         t = statistics.fmean(t for _, t in runs)

@@ -357,6 +357,22 @@ def test_suffix_messages_for_a_trained_model(trained):
         assert dec.prefix(x[:cut]).finish_messages(msg) == measures_of(trained.tag(x))
 
 
+def test_prepended_messages_equal_the_suffix_messages():
+    """Building a suffix's backward messages one item at a time from its end (rollouts
+    that share their ends) gives exactly the messages of the whole stacked suffix."""
+    rng = np.random.default_rng(12)
+    dec = random_decoder(rng, all_keys())
+    for n in (1, 2, 7, 25):
+        rows = rng.normal(size=(n, dec.n_labels))
+        msg = None
+        for row in rows[::-1]:
+            msg = dec.prepend_messages(row, msg)
+        want = dec.suffix_messages(rows)
+        assert msg.n == want.n == n
+        assert np.array_equal(msg.best, want.best) and msg.args == want.args
+        assert not msg.best.flags.writeable
+
+
 def test_prefix_states_are_immutable_and_shareable():
     rng = np.random.default_rng(4)
     keys = all_keys()

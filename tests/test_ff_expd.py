@@ -105,10 +105,17 @@ def test_cli_ff_expd(tmp_path, model):
     out = json.loads(proc.stdout)
     assert out["planner"] == "ff-expd" and out["length"] == len(out["plan"]) > 0
     assert out["h_cost"] == "split" and out["weights"]["theta"] == 1.0
+    assert out["suffix"] == "rollout"
     relaxed = subprocess.run(args + ["--h-cost", "ff"], capture_output=True, text=True,
                              timeout=120)
     assert relaxed.returncode == 0, relaxed.stderr
-    assert json.loads(relaxed.stdout)["h_cost"] == "ff"
+    got = json.loads(relaxed.stdout)
+    assert got["h_cost"] == "ff" and got["suffix"] == "relaxed"  # rollouts need the tables
+    paper = subprocess.run(args + ["--suffix", "relaxed"], capture_output=True, text=True,
+                           timeout=120)
+    assert paper.returncode == 0, paper.stderr
+    got = json.loads(paper.stdout)
+    assert got["h_cost"] == "split" and got["suffix"] == "relaxed"
     bad = subprocess.run(args[:-1] + ["--weights", "theta=x"], capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 2 and bad.stderr.startswith("error: ")

@@ -28,6 +28,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="ff-expd's cost-to-go: split (default; exact distance to the public "
                         "goal plus each private goal fact's exact extra, where the task is "
                         "small) or ff (FF's relaxed plan cost)")
+    p.add_argument("--suffix", choices=("rollout", "relaxed"), default="rollout",
+                   help="ff-expd's completion of the plan so far when labelling a node: "
+                        "rollout (default; a real plan down the exact distances of --h-cost "
+                        "split, where they exist) or relaxed (FF's relaxed plan, the "
+                        "paper's)")
     p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
                    help="an atom of the goal the human knows (ff-expd; default: the "
                         "problem's goal); repeat for several")
@@ -77,9 +82,11 @@ def run(args: argparse.Namespace) -> int:
             result = ff_expd.solve_files(task, args.domain, args.problem, args.model,
                                          weights=args.weights, public_goal=args.public_goal,
                                          time_limit=args.time_limit,
-                                         node_limit=args.node_limit, h_cost=args.h_cost)
+                                         node_limit=args.node_limit, h_cost=args.h_cost,
+                                         suffix=args.suffix)
         if args.planner == "ff-expd":
-            extra = {"h_cost": result.info["h_cost"], "weights": result.info["weights"]}
+            extra = {"h_cost": result.info["h_cost"], "suffix": result.info["suffix"],
+                     "weights": result.info["weights"]}
         plan = result.names if result.plan is not None else None
         cost, expanded, time_s, solvable = result.cost, result.expanded, result.time_s, \
             result.solvable

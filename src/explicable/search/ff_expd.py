@@ -2,8 +2,8 @@
 predictability of the plan (spec 6, paper Alg. 1).
 
 Each successor ``n`` is scored by labelling ``π̄`` = (the plan to ``n``, with plan
-features) + (FF's relaxed plan from ``n``, with the state-free features only) with the
-learned model, and combining ``θ̂``, ``β̂`` with the relaxed plan's cost:
+features) + (a completion of the plan from ``n``) with the learned model, and combining
+``θ̂``, ``β̂`` with a cost-to-go estimate:
 
     h(n) = w_cost · h_cost(n) + w_θ · (1 − θ̂) · N̄ + w_β · (1 − β̂) · (N̄ + 1)
 
@@ -11,8 +11,22 @@ where ``N̄`` is the number of actions of ``π̄``: the penalty terms are the pr
 of inexplicable actions and of unpredictable label pairs of ``π̄``, in the same unit as
 ``h_cost`` (actions). ``w_β = 0`` gives the paper's θ-only variant, ``w_θ = 0`` the β-only one.
 
-``h_cost`` is the cost-to-go estimate. ``"ff"`` is FF's ``h_FF`` for the agent's goal.
-``"split"`` (the default) separates what the human knows from what they do not:
+**The completion** (``suffix``). ``"relaxed"`` is the paper's: FF's relaxed plan from
+``n``, described by the state-free features only (its actions have no states). ``"rollout"``
+(the default) is a real plan from ``n`` to the agent's goal ``G'`` that descends the exact
+tables of the split estimate below (:mod:`explicable.search.rollout`), labelled with every
+feature, the state-based ones too; then ``h_cost`` is the rollout's length and the helpful
+actions are the operators that lower the exact estimate. A relaxed plan has no order the
+human would see and no progress to label, so its ``θ̂`` mostly ranks relaxed plans, not
+completions; on E3's problems (``benchmarks/sweep_expd.py --keep-below 0.85``) rollouts
+raised θ from 0.87 to 0.90-0.91, the oracle's level, in less search time. Rollouts need the
+split estimate's tables; where they are missing (non-unit costs, too large a task, more
+than :data:`MAX_PRIVATE` private facts) or a descent fails, the node gets the relaxed
+completion.
+
+**The cost-to-go** ``h_cost`` of the relaxed completion. ``"ff"`` is FF's ``h_FF`` for the
+agent's goal. ``"split"`` (the default) separates what the human knows from what they do
+not:
 
     h_cost(n) = h*_G(n) + w_private · Σ_g (h*_{G+g}(n) − h*_G(n))
 
@@ -20,18 +34,18 @@ of inexplicable actions and of unpredictable label pairs of ``π̄``, in the sam
 compute (:mod:`explicable.features.exact`); ``h*_{G+g}`` is the exact distance to the public
 goal plus one private goal fact ``g`` of ``G'`` (one more projection per private fact, each
 a little larger than the public one), so each term is the exact extra cost of ``g`` on top
-of ``G``. The public part routes the plan along paths the human sees as progress; the
-private part pulls it towards the hidden goals where they cost least. When a projection is
-too large or has no transport variable to compress it (:mod:`explicable.features.exact`),
-or there are more than :data:`MAX_PRIVATE` private facts, the private part is the
-relaxed plan's extra cost instead: the cost of FF's relaxed plan for ``G'`` minus that of
-its part that supports ``G`` (one exploration, never negative). The split applies when
-every action costs 1 (the unit of ``h*``) and ``h*_G`` is available; otherwise
-``h_cost = h_FF``.
+of ``G``. When a projection is too large or has no transport variable to compress it
+(:mod:`explicable.features.exact`), or there are more than :data:`MAX_PRIVATE` private
+facts, the private part is the relaxed plan's extra cost instead: the cost of FF's relaxed
+plan for ``G'`` minus that of its part that supports ``G`` (one exploration, never
+negative). The split applies when every action costs 1 (the unit of ``h*``) and ``h*_G``
+is available; otherwise ``h_cost = h_FF``.
 
-The labelling of the plan so far is cached in each node (a Viterbi prefix state), so
-scoring a successor costs one feature item and the suffix, not the whole prefix. FF-EXPD
-still achieves the agent's full goal ``G'``: the relaxed plan and the goal test use it.
+The labelling of the plan so far is cached in each node (a Viterbi prefix state) and each
+completion's labelling is kept as backward Viterbi messages (per state for rollouts, per
+relaxed plan otherwise), so scoring a successor costs one feature item and joining the two,
+not labelling the whole prefix. FF-EXPD still achieves the agent's full goal ``G'``: the
+completions and the goal test use it.
 """
 
 from __future__ import annotations

@@ -1,0 +1,137 @@
+"""Rollouts, FF-EXPD's default completion of ``π̄``: real plans to the agent's goal down
+the exact tables (optimal with one hidden goal, checked against the rover's exact solver),
+labelled incrementally with the same result as labelling the whole plan, and helpful
+actions that lower the exact estimate."""
+
+from __future__ import annotations
+
+import random
+
+import numpy as np
+import pytest
+
+from explicable.crf import LabelModel
+from explicable.domains.rover.dataset import generate
+from explicable.domains.rover.scenario import generate_scenario, public_goal
+from explicable.domains.rover.solver import Solver
+from explicable.domains.rover.state import apply_action, bits, board, initial_state
+from explicable.domains.rover.template import scenario_task
+from explicable.errors import InputError
+from explicable.features import featurizer_for, tail_augmenter
+from explicable.search import ff, ff_expd
+from explicable.search.common import Node
+
+
+@pytest.fixture(scope="module")
+def model():
+    m = LabelModel(cv=False, seed=0)
+    m.fit(generate(150, max_hidden=3, seed=22), augment=tail_augmenter(copies=1))
+    return m
+
+
+def scenarios(n, seed, hidden):
+    rng = random.Random(seed)
+    return [generate_scenario(rng, max_hidden=hidden[1], min_hidden=hidden[0])
+            for _ in range(n)]
+
+
+def evaluator(model, sc, **kw):
+    task = scenario_task(sc)
+    goal = task.goal_from_atoms(public_goal(sc))
+    return task, goal, ff_expd.ExpdEvaluator(task, model, goal, **kw)
+
+
+def plan_states(task, sc):
+    """(state, rover solver state) after each step of FF's plan, the initial ones first."""
+    b = board(sc.grid)
+    state, rs = task.init, initial_state(sc)
+    out = [(state, rs)]
+    for op in ff.solve(task).plan[:-1]:
+        state, rs = task.apply(state, op), apply_action(b, rs, op.name)
+        out.append((state, rs))
+    return out
+
+
+def agent_cost(solver, rs, mask):
+    return solver._cost(rs.cell, rs.loaded, rs.resources, rs.empty, rs.unobserved, mask)
+
+
+def test_rollouts_are_plans_to_the_agents_goal_optimal_with_one_hidden_goal(model):
+    for hidden in ((1, 1), (3, 6)):
+        for sc in scenarios(4, 30 + hidden[0], hidden):
+            task, _, ev = evaluator(model, sc)
+            assert ev.suffix == "rollout"
+            solver = Solver(sc.grid)
+            for state, rs in plan_states(task, sc):
+                length, _ = ev.rollouts.get(state)
+                ops = ev.rollouts.plan(state)
+                assert len(ops) == length
+                s = state
+                for op in ops:
+                    assert s & op.pre == op.pre, op.name
+                    s = task.apply(s, op)
+                assert task.is_goal(s)
+                best = agent_cost(solver, rs, rs.unvisited)
+                if hidden == (1, 1):
+                    assert length == best
+                else:
+                    assert length >= best
+
+
+def test_estimate_is_the_split_cost_and_helpful_actions_lower_it(model):
+    sc = scenarios(1, 40, (3, 5))[0]
+    task, _, ev = evaluator(model, sc)
+    ro, solver = ev.rollouts, Solver(sc.grid)
+    for state, rs in plan_states(task, sc):
+        p = solver.public_cost(rs)
+        extra = sum(agent_cost(solver, rs, 1 << c) - p for c in bits(rs.unvisited))
+        assert ro.estimate(state) == (p + extra, p)
+        here = ro.estimate(state)
+        for op in ro.helpful(state):
+            assert ro.estimate(task.apply(state, op)) < here
+        lowering = [op for op in task.applicable(state)
+                    if ro.estimate(task.apply(state, op)) < here]
+        assert ro.helpful(state) == lowering
+
+
+def test_rollout_labelling_equals_labelling_the_whole_plan(model):
+    """θ̂, β̂ of a node from its prefix state and the rollout's messages equal the model's
+    labelling of the complete plan (plan so far + rollout, every feature)."""
+    for sc in scenarios(3, 50, (2, 5)):
+        task, goal, ev = evaluator(model, sc)
+        fz = featurizer_for(task, goal, model.features)
+        node = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
+        checked = 0
+        for op in ff.solve(task).plan[:-1]:
+            state = task.apply(node.state, op)
+            node = Node(state, node, op, node.g + op.cost, node.depth + 1,
+                        ev.child_payload(node, op, state))
+            _, messages = ev.rollouts.get(state)
+            whole = node.plan() + ev.rollouts.plan(state)
+            want = model.decoder.measures(fz.plan_items(whole))
+            assert np.allclose(node.payload.finish_messages(messages), want)
+            h, _ = ev.evaluate(node)
+            n = len(whole)
+            assert h == pytest.approx(len(whole) - node.depth + (1 - want[0]) * n)
+            checked += 1
+        assert checked > 5
+
+
+def test_relaxed_suffix_and_fallbacks(model):
+    """``suffix="relaxed"`` is the paper's π̄; tasks without the exact tables (non-unit
+    costs, ``h_cost="ff"``) fall back to it; an unknown suffix is an input error."""
+    from explicable.domains.blocks.dataset import test_problems
+    from explicable.domains.blocks.plans import agent_task
+
+    sc = scenarios(1, 60, (2, 4))[0]
+    _, _, ev = evaluator(model, sc, suffix="relaxed")
+    assert ev.rollouts is None and ev.suffix == "relaxed"
+    _, _, ev = evaluator(model, sc, h_cost="ff")
+    assert ev.rollouts is None and ev.suffix == "relaxed"
+    blocks = agent_task(test_problems()[0].scenario)
+    assert ff_expd.ExpdEvaluator(blocks, model, blocks.goal).suffix == "relaxed"
+    with pytest.raises(InputError, match="unknown suffix"):
+        evaluator(model, sc, suffix="magic")
+    task = scenario_task(sc)
+    res = ff_expd.solve(task, model, public_goal(sc), suffix="relaxed")
+    assert res.info["suffix"] == "relaxed" and res.plan is not None
