@@ -197,9 +197,11 @@ def render(results: Mapping[str, Any], info: Mapping[str, Any]) -> str:
         if key in walls:
             lines += [f"Wall time: {_f(walls[key], 1)} s.", ""]
         if key in info.get("weights", {}):
-            lines += [f"FF-EXPD weights: `{info['weights'][key]}`; fallbacks to FF's/OPT's "
-                      f"plan (no FF-EXPD plan within the limits): "
-                      f"{info.get('fallbacks', {}).get(key, 0)}.", ""]
+            lines += [f"FF-EXPD weights: `{info['weights'][key]}`; the plan so far is "
+                      "completed by a rollout down the exact distance tables (by FF's "
+                      "relaxed plan where there are none, as with the blocks world's "
+                      "costs); fallbacks to FF's/OPT's plan (no FF-EXPD plan within the "
+                      f"limits): {info.get('fallbacks', {}).get(key, 0)}.", ""]
         lines += body()
         if key in plots:
             lines += ["", f"![{key}]({plots[key]})"]
