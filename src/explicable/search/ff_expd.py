@@ -66,14 +66,14 @@ from explicable.search.common import Node, SearchResult
 from explicable.search.relaxed import INF, Relaxation, helpful
 from explicable.search.rollout import Rollouts
 
-#: weights of the combination function, chosen with ``benchmarks/sweep_expd.py`` and
-#: ``benchmarks/sweep_expd.py --keep-below 0.85`` (E3's problems) on rover problems with up
-#: to 6 hidden goals (seeds 11-13 and 21-22, apart from the experiments'), best-improvement
-#: hill-climbing, rollout suffixes. θ only (E3): theta 0.7-1.5 gave the same θ (within
-#: 0.003), 1 the highest; with the rollout suffix a weight of 1 no longer makes plateaus.
-#: β only (E4): beta 0.5-1 gave the same β, 1 the highest. ``private`` weighs the private
-#: goal facts of the split estimate where no rollout is made (1.5 was best among 1-2 with
-#: the relaxed suffix). The default (the command line's and E6's) is theta=1.
+#: weights of the combination function, chosen with ``benchmarks/sweep_expd.py
+#: --keep-below 0.85 --problems 80`` (E3's kind of problem: up to 6 hidden goals, FF's plan
+#: predicted below 0.85) with seeds 21 and 22, apart from the experiments', best-improvement
+#: hill-climbing and rollout completions. θ only (E3): theta 0.8-1.5 gave θ within 0.003
+#: of each other, 1 the highest (with 1.2). β only (E4): beta 0.5-1 gave β 0.775-0.779,
+#: 1 the highest. ``private`` weighs the private goal facts of the split estimate where no
+#: rollout is made; 1.5 was best among 1-2 with the relaxed completion (seeds 11-13). The
+#: default (the command line's and E6's) is theta=1.
 DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
 THETA_ONLY: dict[str, float] = dict(DEFAULT_WEIGHTS)
 BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta": 1.0}
