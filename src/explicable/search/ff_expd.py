@@ -161,8 +161,11 @@ class ExpdEvaluator:
         return self.decoder.start(self.featurizer.first(state))
 
     def child_payload(self, parent: Node, op: Operator, state: int) -> Any:
-        item = self.featurizer.step(op, parent.state, state)
-        return parent.payload.extend_scores(self.decoder.item_scores(item))
+        row = None if self.rollouts is None else \
+            self.rollouts.rows.get((parent.state, op.index))
+        if row is None:   # not a step of a rollout: label it here
+            row = self.decoder.item_scores(self.featurizer.step(op, parent.state, state))
+        return parent.payload.extend_scores(row)
 
     def _suffix(self, ops: Sequence[Operator]) -> Any:
         key = tuple(op.index for op in ops)

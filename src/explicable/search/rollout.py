@@ -45,6 +45,9 @@ class Rollouts:
         #: estimate
         self._succ: dict[int, list[tuple[tuple[int, int], Operator, int]]] = {}
         self._estimates: dict[int, tuple[int, int] | None] = {}
+        #: (state, operator index) -> label scores of that step's item when it is not a
+        #: plan's last action: what the search's own prefix items need too
+        self.rows: dict[tuple[int, int], Any] = {}
 
     def estimate(self, state: int) -> tuple[int, int] | None:
         """``(e, h*_G)`` of ``state`` (module docstring); None when a table does not know
@@ -110,8 +113,11 @@ class Rollouts:
             return None
         n, messages = end
         fz, dec = self.featurizer, self.decoder
+        rows = self.rows
         for s0, op, s1 in reversed(chain):
             row = dec.item_scores(fz.step(op, s0, s1, last=n == 0))
+            if n:
+                rows[(s0, op.index)] = row
             messages = dec.prepend_messages(row, messages)
             n += 1
             done[s0] = (n, messages)
