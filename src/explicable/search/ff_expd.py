@@ -18,8 +18,9 @@ tables of the split estimate below (:mod:`explicable.search.rollout`), labelled 
 feature, the state-based ones too; then ``h_cost`` is the rollout's length and the helpful
 actions are the operators that lower the exact estimate. A relaxed plan has no order the
 human would see and no progress to label, so its ``θ̂`` mostly ranks relaxed plans, not
-completions; on E3's problems (``benchmarks/sweep_expd.py --keep-below 0.85``) rollouts
-raised θ from 0.87 to 0.90-0.91, the oracle's level, in less search time. Rollouts need the
+completions; on E3's kind of problem (``benchmarks/sweep_expd.py --keep-below 0.85``)
+rollouts raised θ from 0.87 to 0.896-0.908 (the oracle's: 0.900-0.908) in less search
+time. Rollouts need the
 split estimate's tables; where they are missing (non-unit costs, too large a task, more
 than :data:`MAX_PRIVATE` private facts) or a descent fails, the node gets the relaxed
 completion.
@@ -310,12 +311,11 @@ class _PublicDistance:
         hstar = self.hstar(state)
         if hstar is None:
             return h_ff
+        split = self.split(state)
+        if split is not None:
+            return hstar + w_private * split[1]
         if self.private is not None:
-            split = self.split(state)
-            if split is not None:
-                return hstar + w_private * split[1]
-            if self.private is not None:
-                return INF  # a private fact is unreachable
+            return INF  # a private fact is unreachable
         return hstar + w_private * (h_ff - h_ff_public)
 
 
