@@ -300,12 +300,17 @@ def test_incremental_equals_full_decoding_with_random_weights():
             assert state.labels(items[cut:]) == full
 
 
+def token_sequences(rng, count):
+    """``count`` random item sequences of 1-30 items, each with a ``tok0-9`` attribute."""
+    for _ in range(count):
+        yield [random_item(rng) | {f"tok{rng.randint(0, 9)}": 1.0}
+               for _ in range(rng.randint(1, 30))]
+
+
 def test_incremental_equals_tagger_and_measures_for_a_trained_model(trained):
     dec = trained.decoder
     rng = random.Random(9)
-    for _ in range(400):
-        x = [random_item(rng) | {f"tok{rng.randint(0, 9)}": 1.0}
-             for _ in range(rng.randint(1, 30))]
+    for x in token_sequences(rng, 400):
         want = measures_of(trained.tag(x))
         cut = rng.randint(1, len(x))
         assert dec.prefix(x[:cut]).finish(x[cut:]) == want
@@ -349,9 +354,7 @@ def test_suffix_messages_give_the_forward_result():
 def test_suffix_messages_for_a_trained_model(trained):
     dec = trained.decoder
     rng = random.Random(11)
-    for _ in range(300):
-        x = [random_item(rng) | {f"tok{rng.randint(0, 9)}": 1.0}
-             for _ in range(rng.randint(1, 30))]
+    for x in token_sequences(rng, 300):
         cut = rng.randint(1, len(x))
         msg = dec.suffix_messages(dec.state_scores(x[cut:]))
         assert dec.prefix(x[:cut]).finish_messages(msg) == measures_of(trained.tag(x))

@@ -86,6 +86,7 @@ class Rollouts:
         start = self.estimate(state)
         limit = 4 * (start[0] + 4) if start is not None else 0
         s = state
+        end = None   # the known rollout the chain ends on; None: the descent failed
         while s not in done and not task.is_goal(s):
             best: tuple[Any, Operator, int] | None = None
             if len(chain) < limit:
@@ -96,16 +97,12 @@ class Rollouts:
                     if best is None or key < best[0]:
                         best = (key, op, s2)
             if best is None:
-                for s0, _, _ in chain:
-                    done[s0] = None
-                done[state] = None
-                return None
+                break
             chain.append((s, best[1], best[2]))
             s = best[2]
             seen.add(s)
-        if s not in done:
-            done[s] = (0, None)
-        end = done[s]
+        else:
+            end = done.setdefault(s, (0, None))
         if end is None:
             for s0, _, _ in chain:
                 done[s0] = None
