@@ -104,13 +104,18 @@ def test_cli_ff_expd(tmp_path, model):
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["planner"] == "ff-expd" and out["length"] == len(out["plan"]) > 0
-    assert out["h_cost"] == "split" and out["weights"]["theta"] == 1.0
-    assert out["suffix"] == "rollout"
+    assert out["h_cost"] == "split" and out["weights"] == ff_expd.DEFAULT_WEIGHTS
+    assert out["suffix"] == "rollout" and out["lookahead"] is True
+    quick = subprocess.run(args + ["--no-lookahead"], capture_output=True, text=True,
+                           timeout=120)
+    assert quick.returncode == 0, quick.stderr
+    assert json.loads(quick.stdout)["lookahead"] is False
     relaxed = subprocess.run(args + ["--h-cost", "ff"], capture_output=True, text=True,
                              timeout=120)
     assert relaxed.returncode == 0, relaxed.stderr
     got = json.loads(relaxed.stdout)
     assert got["h_cost"] == "ff" and got["suffix"] == "relaxed"  # rollouts need the tables
+    assert got["lookahead"] is False
     paper = subprocess.run(args + ["--suffix", "relaxed"], capture_output=True, text=True,
                            timeout=120)
     assert paper.returncode == 0, paper.stderr

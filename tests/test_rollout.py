@@ -98,7 +98,7 @@ def test_rollout_labelling_equals_labelling_the_whole_plan(model):
     """θ̂, β̂ of a node from its prefix state and the rollout's messages equal the model's
     labelling of the complete plan (plan so far + rollout, every feature)."""
     for sc in scenarios(3, 50, (2, 5)):
-        task, goal, ev = evaluator(model, sc)
+        task, goal, ev = evaluator(model, sc, lookahead=False, weights="theta=1")
         fz = featurizer_for(task, goal, model.features)
         node = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
         checked = 0
@@ -115,6 +115,42 @@ def test_rollout_labelling_equals_labelling_the_whole_plan(model):
             assert h == pytest.approx(len(whole) - node.depth + (1 - want[0]) * n)
             checked += 1
         assert checked > 5
+
+
+def test_lookahead_is_the_best_of_the_node_and_its_helpful_children(model):
+    """With the lookahead, a node's ``h`` is the least of its own and, over its helpful
+    actions, each child's ``h`` without lookahead (a child at the goal: the plan ending
+    there); it lowers some nodes' ``h``, and the complete fallback search turns it off."""
+    lowered = 0
+    for sc in scenarios(4, 70, (3, 6)):
+        task, goal, ev = evaluator(model, sc)
+        _, _, plain = evaluator(model, sc, lookahead=False)
+        fz = featurizer_for(task, goal, model.features)
+        w = ev.weights["theta"]
+        node = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
+        for op in ff.solve(task).plan[:-1]:
+            h, helpful_ops = ev.evaluate(node)
+            h_plain, plain_ops = plain.evaluate(node)
+            assert [o.index for o in helpful_ops] == [o.index for o in plain_ops]
+            children = [h_plain]
+            for o in helpful_ops:
+                state = task.apply(node.state, o)
+                if task.is_goal(state):
+                    whole = node.plan() + [o]
+                    theta_hat = model.decoder.measures(fz.plan_items(whole))[0]
+                    children.append(w * (1 - theta_hat) * len(whole))
+                else:
+                    child = Node(state, node, o, node.g + 1, node.depth + 1,
+                                 plain.child_payload(node, o, state))
+                    children.append(plain.evaluate(child)[0])
+            assert h == pytest.approx(min(children))
+            lowered += h < h_plain - 1e-9
+            state = task.apply(node.state, op)
+            node = Node(state, node, op, node.g + 1, node.depth + 1,
+                        ev.child_payload(node, op, state))
+        ev.on_fallback()
+        assert ev.evaluate(node)[0] == pytest.approx(plain.evaluate(node)[0])
+    assert lowered > 0
 
 
 def test_relaxed_suffix_and_fallbacks(model):

@@ -33,6 +33,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "rollout (default; a real plan down the exact distances of --h-cost "
                         "split, where they exist) or relaxed (FF's relaxed plan, the "
                         "paper's)")
+    p.add_argument("--no-lookahead", action="store_true",
+                   help="ff-expd: score a node by its own rollout only, not also by its best "
+                        "helpful child's (faster, less explicable plans)")
     p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
                    help="an atom of the goal the human knows (ff-expd; default: the "
                         "problem's goal); repeat for several")
@@ -83,9 +86,11 @@ def run(args: argparse.Namespace) -> int:
                                          weights=args.weights, public_goal=args.public_goal,
                                          time_limit=args.time_limit,
                                          node_limit=args.node_limit, h_cost=args.h_cost,
-                                         suffix=args.suffix)
+                                         suffix=args.suffix,
+                                         lookahead=not args.no_lookahead)
         if args.planner == "ff-expd":
             extra = {"h_cost": result.info["h_cost"], "suffix": result.info["suffix"],
+                     "lookahead": result.info["lookahead"],
                      "weights": result.info["weights"]}
         plan = result.names if result.plan is not None else None
         cost, expanded, time_s, solvable = result.cost, result.expanded, result.time_s, \

@@ -110,10 +110,12 @@ def _trials(rows: list[dict], beta_target: bool) -> list[str]:
         out.append("* FF-EXPD β above FF with p < 0.001 in every trial: " + _check(every(
             lambda r: r["p_beta"] is not None and r["p_beta"] < 0.001
             and r["expd_beta"] > r["ff_beta"])))
+    # the variant's own measure against the oracle's best of it: θ for E3, β for E4
+    m, sym = ("beta", "β") if beta_target else ("theta", "θ")
     n = sum(r["n"] for r in ok)
-    ex_mean = sum(r["expd_theta"] * r["n"] for r in ok) / n if n else None
-    or_mean = sum(r["oracle_theta"] * r["n"] for r in ok) / n if n else None
-    out.append(f"* FF-EXPD θ at or above the oracle on average ({_f(ex_mean)} vs "
+    ex_mean = sum(r[f"expd_{m}"] * r["n"] for r in ok) / n if n else None
+    or_mean = sum(r[f"oracle_{m}"] * r["n"] for r in ok) / n if n else None
+    out.append(f"* FF-EXPD {sym} at or above the oracle's on average ({_f(ex_mean)} vs "
                f"{_f(or_mean)} over the {n} kept problems): "
                + _check(None if not n else ex_mean >= or_mean - 1e-9))
     out.append("* FF-EXPD search time at most 5× FF's in every trial: " + _check(every(
@@ -200,7 +202,8 @@ def render(results: Mapping[str, Any], info: Mapping[str, Any]) -> str:
             lines += [f"FF-EXPD weights: `{info['weights'][key]}`; the plan so far is "
                       "completed by a rollout down the exact distance tables (by FF's "
                       "relaxed plan where there are none, as with the blocks world's "
-                      "costs); fallbacks to FF's/OPT's plan (no FF-EXPD plan within the "
+                      "costs), and hill-climbing scores a node by its best helpful child's "
+                      "rollout too (the lookahead); fallbacks to FF's/OPT's plan (no FF-EXPD plan within the "
                       f"limits): {info.get('fallbacks', {}).get(key, 0)}.", ""]
         lines += body()
         if key in plots:

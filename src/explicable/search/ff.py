@@ -29,6 +29,8 @@ class Evaluator(Protocol):
         """``(h, helpful actions)``; ``h = inf`` marks a dead end."""
         ...
 
+    # optional: ``on_fallback()``, called before the complete search replaces hill-climbing
+
 
 class FFEvaluator:
     """The FF heuristic: the cost of a relaxed plan, and its applicable actions as helpful.
@@ -77,6 +79,9 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
                 plan = goal.plan()
                 return _result(plan, task.plan_cost(plan), limits, name, info)
             info["fallback"] = True
+            on_fallback = getattr(ev, "on_fallback", None)
+            if on_fallback is not None:   # e.g. FF-EXPD leaves its lookahead to EHC
+                on_fallback()
         goal = greedy_best_first(task, ev, root, h0, limits)
     except LimitReached:
         return SearchResult(None, None, limits.expanded, limits.evaluated, limits.elapsed(),
