@@ -18,7 +18,7 @@ between tasks, its second source of ∅, are not counted), shortest among those.
 E3/E4 do (``--keep-below 0.85``; more scenarios are drawn until ``--problems`` are kept).
 
 A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.search.ff_expd`, plus
-``h_cost=split|ff``, ``suffix=rollout|relaxed`` and ``best=1|0`` (best- or
+``h_cost=split|ff``, ``suffix=rollout|relaxed``, ``lookahead=1|0`` and ``best=1|0`` (best- or
 first-improvement hill-climbing). Without ``--model`` a model is trained on 1,000
 generated plans first (about a minute).
 """
@@ -135,9 +135,11 @@ def main() -> None:
         h_cost = opts.pop("h_cost", "split")
         best = opts.pop("best", "1") == "1"
         suffix = opts.pop("suffix", "rollout")
+        lookahead = opts.pop("lookahead", "1") == "1"
         weights = ff_expd.parse_weights(opts)
         runs = [_cpu(partial(ff_expd.solve, task, model, public_goal(sc), weights,
-                             best_improvement=best, h_cost=h_cost, suffix=suffix))
+                             best_improvement=best, h_cost=h_cost, suffix=suffix,
+                             lookahead=lookahead))
                 for sc, task in zip(scenarios, tasks, strict=True)]
         th, be = measure([r.names for r, _ in runs])
         t = statistics.fmean(t for _, t in runs)

@@ -60,7 +60,7 @@ def test_report_renders_targets_and_empty_trials():
     res = copy.deepcopy(EXAMPLE)
     res["E3"].append({k: None for k in E3_KEYS} | {"trial": 2, "n": 0})
     res["E3"][0].update(expd_time_s=0.06)
-    res["E4"][0].update(p_theta=0.0001, p_beta=0.0002, expd_time_s=0.04)
+    res["E4"][0].update(p_theta=0.0001, p_beta=0.0002, expd_time_s=0.04, expd_beta=0.79)
     text = render(res, {"ran": ("E1", "E2", "E3", "E4", "E5", "E6"), "plots": {"E2": "e2.png"}})
     for needle in ("## E1", "## E2", "## E3", "## E4", "## E5", "## E6", "![E2](e2.png)",
                    "| 2 | 0 | – |", "77.8 %", "97.0 %", "21.9 / 23.5"):
@@ -68,9 +68,13 @@ def test_report_renders_targets_and_empty_trials():
     e4 = text.split("## E4")[1].split("## E5")[0]
     assert "β above FF with p < 0.001 in every trial: met" in e4
     assert "at most 5× FF's in every trial: met" in e4  # 0.04 <= 5 * 0.01
+    # E4 (β only) is held to the oracle's β, E3 to its θ
+    assert "FF-EXPD β at or above the oracle's on average (0.790 vs 0.800" in e4
+    assert "**not met**" in e4.split("oracle's on average")[1].splitlines()[0]
     e3 = text.split("## E3")[1].split("## E4")[0]
     assert "θ above FF with p < 0.001 in every trial: **not met**" in e3  # p = 0.001
     assert "at most 5× FF's in every trial: **not met**" in e3  # 0.06 > 5 * 0.01
-    assert "(0.950 vs 0.850 over the 40 kept problems): met" in e3
+    assert "θ at or above the oracle's on average (0.950 vs 0.850 over the 40 kept " \
+        "problems): met" in e3
     e5 = text.split("## E5")[1].split("## E6")[0]
     assert "9.1 % longer" in e5 and "at most 10 % longer: met" in e5  # 24 / 22 - 1

@@ -87,9 +87,11 @@ from explicable.search.rollout import Rollouts
 #: gave β 0.786, 0.787, 0.790, 0.790, 2 the faster. ``private`` weighs the private goal
 #: facts of the split estimate where no rollout is made; 1.5 was best among 1-2 with the
 #: relaxed completion (``benchmarks/sweep_expd.py``, seeds 11-13). The default (the
-#: command line's and E6's) is the θ-only one.
-DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 4.0, "beta": 0.0}
-THETA_ONLY: dict[str, float] = dict(DEFAULT_WEIGHTS)
+#: command line's and E6's) keeps theta=1: with the relaxed completion (E6, tasks without
+#: the exact tables) theta=4 gave θ 0.860 against 0.872 at 3× the time on the sweep's
+#: E3-like problems (``--seed 21``).
+DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
+THETA_ONLY: dict[str, float] = {**DEFAULT_WEIGHTS, "theta": 4.0}
 BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta": 2.0}
 
 #: the most private goal facts that get their own exact projection (see the module docstring)
