@@ -119,8 +119,9 @@ def test_rollout_labelling_equals_labelling_the_whole_plan(model):
 
 def test_lookahead_is_the_best_of_the_node_and_its_helpful_children(model):
     """With the lookahead, a node's ``h`` is the least of its own and, over its helpful
-    actions, each child's ``h`` without lookahead (a child at the goal: the plan ending
-    there); it lowers some nodes' ``h``, and the complete fallback search turns it off."""
+    actions, the step's cost plus the child's ``h`` without lookahead (a child at the goal:
+    the plan ending there); it lowers some nodes' ``h``, and the complete fallback search
+    turns it off."""
     lowered = 0
     for sc in scenarios(4, 70, (3, 6)):
         task, goal, ev = evaluator(model, sc)
@@ -138,11 +139,11 @@ def test_lookahead_is_the_best_of_the_node_and_its_helpful_children(model):
                 if task.is_goal(state):
                     whole = node.plan() + [o]
                     theta_hat = model.decoder.measures(fz.plan_items(whole))[0]
-                    children.append(w * (1 - theta_hat) * len(whole))
+                    children.append(1 + w * (1 - theta_hat) * len(whole))
                 else:
                     child = Node(state, node, o, node.g + 1, node.depth + 1,
                                  plain.child_payload(node, o, state))
-                    children.append(plain.evaluate(child)[0])
+                    children.append(1 + plain.evaluate(child)[0])
             assert h == pytest.approx(min(children))
             lowered += h < h_plain - 1e-9
             state = task.apply(node.state, op)

@@ -37,6 +37,11 @@ from explicable.experiments.stats import mean, paired_t
 
 #: experiment -> the FF-EXPD weights it uses (explicable.search.ff_expd's θ-only, β-only)
 VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
+#: experiment -> whether FF-EXPD looks one step ahead (:mod:`explicable.search.ff_expd`).
+#: E3 does not: on the full run's problems the lookahead raised its θ by 0.002 (0.897 to
+#: 0.899) for about 15 % more search time, which took one trial of six past 5× FF's. E4's
+#: β rises by 0.010 (0.780 to 0.790) and stays within the budget.
+LOOKAHEAD: dict[str, bool] = {"E3": False, "E4": True}
 
 
 def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
@@ -69,7 +74,7 @@ def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
     goal = public_goal(scn)
     for name in variants:
         res = expd_plan(task, model, goal, weights[name], sizes.expd_time_limit,
-                        sizes.expd_node_limit)
+                        sizes.expd_node_limit, lookahead=LOOKAHEAD[name])
         p = plan_names(res)
         pre = name.lower()
         row[f"{pre}_fallback"] = p is None
@@ -115,4 +120,5 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, variants: tuple[str, ...],
     fallbacks = {v: sum(1 for r in per_problem if r.get(f"{v.lower()}_fallback"))
                  for v in variants}
     return {"rows": results, "problems": per_problem, "fallbacks": fallbacks,
-            "weights": {v: weights[v] for v in variants}}
+            "weights": {v: weights[v] for v in variants},
+            "lookahead": {v: LOOKAHEAD[v] for v in variants}}

@@ -199,12 +199,16 @@ def render(results: Mapping[str, Any], info: Mapping[str, Any]) -> str:
         if key in walls:
             lines += [f"Wall time: {_f(walls[key], 1)} s.", ""]
         if key in info.get("weights", {}):
+            look = info.get("lookahead", {}).get(key)
+            ahead = {True: "hill-climbing also scores a node by its best helpful child's "
+                           "rollout (the lookahead)",
+                     False: "no lookahead (to stay within 5× FF's search time)",
+                     None: "the lookahead where there are rollouts"}[look]
             lines += [f"FF-EXPD weights: `{info['weights'][key]}`; the plan so far is "
                       "completed by a rollout down the exact distance tables (by FF's "
                       "relaxed plan where there are none, as with the blocks world's "
-                      "costs), and hill-climbing scores a node by its best helpful child's "
-                      "rollout too (the lookahead); fallbacks to FF's/OPT's plan (no FF-EXPD plan within the "
-                      f"limits): {info.get('fallbacks', {}).get(key, 0)}.", ""]
+                      f"costs); {ahead}; fallbacks to FF's/OPT's plan (no FF-EXPD plan "
+                      f"within the limits): {info.get('fallbacks', {}).get(key, 0)}.", ""]
         lines += body()
         if key in plots:
             lines += ["", f"![{key}]({plots[key]})"]

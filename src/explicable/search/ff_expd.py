@@ -27,15 +27,16 @@ completion.
 
 **The lookahead** (``lookahead``, on by default with rollouts). A rollout is one greedy
 completion; with several hidden goals it can serve them in an order the human explains
-worse than another. With the lookahead a node's ``h`` is the least of its own and of
-``h`` over its helpful children (each: the plan to the node, the child's action, the
-child's rollout), so a node is judged by its best next step, as a rollout algorithm
-improves on its base policy. Most of those children are the next hill-climbing step's
+worse than another. With the lookahead a node's ``h`` is the least of its own and, over its
+helpful children, of the step's cost plus the child's ``h`` (whose ``π̄`` is the plan to
+the node, the step, the child's rollout), so a node is judged by its best next step, as a
+rollout algorithm improves on its base policy. Most of those children are the next hill-climbing step's
 candidates, whose rollouts are then known. It applies to hill-climbing only: the complete
 fallback search evaluates every successor and scores them without it
-(:meth:`ExpdEvaluator.on_fallback`). On E3's problems of the full run it raised θ from
-0.895 to 0.899 (oracle 0.900) and E4's β from 0.777 to 0.790 (oracle 0.789) for about 10 %
-more search time.
+(:meth:`ExpdEvaluator.on_fallback`). On the full run's E3 problems it raises the θ-only
+variant's θ from 0.897 to 0.899 (the oracle's: 0.900) and the β-only variant's β from 0.780
+to 0.790 (the oracle's: 0.789), for about 15 % more search time; the experiments use it
+for β only (:data:`explicable.experiments.e3_e4.LOOKAHEAD`).
 
 **The cost-to-go** ``h_cost`` of the relaxed completion. ``"ff"`` is FF's ``h_FF`` for the
 agent's goal. ``"split"`` (the default) separates what the human knows from what they do
@@ -80,10 +81,11 @@ from explicable.search.relaxed import INF, Relaxation, helpful
 from explicable.search.rollout import Rollouts
 
 #: weights of the combination function, chosen on E3's kind of problem (up to 6 hidden
-#: goals, FF's plan predicted below 0.85) with best-improvement hill-climbing, rollout
-#: completions and the lookahead. θ only (E3): theta 1, 1.5, 2, 3, 4, 6 gave θ 0.897,
-#: 0.898, 0.898, 0.898, 0.899, 0.899 on the full run's 532 E3 problems (a one-off script,
-#: run's model); above 1 the cost term mostly breaks ties. β only (E4): beta 1, 1.5, 2, 3
+#: goals, FF's plan predicted below 0.85) with best-improvement hill-climbing and rollout
+#: completions, on the full run's 532 E3 problems (a one-off script, the run's model). θ
+#: only (E3): with the lookahead theta 1, 1.5, 2, 3, 4, 6 gave θ 0.897, 0.898, 0.898,
+#: 0.898, 0.899, 0.899; without it (as E3 runs) theta 1 and 4 gave 0.895 and 0.897; above
+#: 1 the cost term mostly breaks ties. β only (E4, with the lookahead): beta 1, 1.5, 2, 3
 #: gave β 0.786, 0.787, 0.790, 0.790, 2 the faster. ``private`` weighs the private goal
 #: facts of the split estimate where no rollout is made; 1.5 was best among 1-2 with the
 #: relaxed completion (``benchmarks/sweep_expd.py``, seeds 11-13). The default (the
@@ -260,12 +262,17 @@ class ExpdEvaluator:
         return self._combine(length, depth + length, measures)
 
     def _look(self, node: Node, ops: Sequence[Operator]) -> float:
-        """The best ``h`` of ``π̄`` = (plan to ``node``) + one of ``ops`` + the rollout
-        after it (the one-step lookahead; ``inf`` when no rollout is known)."""
+        """The one-step lookahead: the least, over ``ops``, of the step's weighted cost plus
+        the ``h`` of the child it leads to, whose ``π̄`` is (plan to ``node``) + the step +
+        the child's rollout; ``inf`` when no rollout is known. The node's own rollout's first
+        step is skipped: it gives the node's own ``h``."""
         rollouts, task = self.rollouts, self.task
         assert rollouts is not None
+        own = rollouts.first(node.state)
         best = INF
         for op in ops:
+            if own is not None and op.index == own.index:
+                continue
             state = task.apply(node.state, op)
             got = rollouts.get(state)
             if got is None:
@@ -277,8 +284,8 @@ class ExpdEvaluator:
                                                                     last=last))
                 if not last:
                     rollouts.rows[(node.state, op.index)] = row
-            best = min(best, self._rollout_h(node.payload.extend_scores(row), node.depth + 1,
-                                             got))
+            best = min(best, self.weights["cost"] * op.cost
+                       + self._rollout_h(node.payload.extend_scores(row), node.depth + 1, got))
         return best
 
     def on_fallback(self) -> None:

@@ -131,6 +131,11 @@ class Rollouts:
             out.append(op)
         return out
 
+    def first(self, state: int) -> Operator | None:
+        """The first operator of the rollout from ``state`` (None: a goal, or unknown)."""
+        got = self._next.get(state)
+        return None if got is None else got[0]
+
     def helpful(self, state: int) -> list[Operator]:
         """The operators that lower the estimate: the exact counterpart of FF's helpful
         actions. Possibly none (hill-climbing then looks past this node); on E3's problems
