@@ -3,8 +3,8 @@
 Each trial draws ``e3_problems`` scenarios with 1..``e3_max_hidden`` hidden goals and
 solves each with FF; a problem is *kept* when the model's predicted ``θ`` of FF's plan is
 below ``e3_keep_below``. Kept problems are solved again by FF-EXPD with ``θ`` only (E3)
-and with ``β`` only (E4); both variants see the same problems, so FF's plan, its labels and
-the oracle are computed once. All reported measures are ground truth (the simulated human
+and with ``β`` only (E4, with the lookahead: :data:`LOOKAHEAD`); both variants see the
+same problems, so FF's plan, its labels and the oracle are computed once. All reported measures are ground truth (the simulated human
 of spec 3.2); FF vs FF-EXPD are compared by paired two-sided t-tests over the kept
 problems. E5 is the plan lengths (``*_steps``) of E4.
 
