@@ -4,9 +4,9 @@ Each trial draws ``e3_problems`` scenarios with 1..``e3_max_hidden`` hidden goal
 solves each with FF; a problem is *kept* when the model's predicted ``θ`` of FF's plan is
 below ``e3_keep_below``. Kept problems are solved again by FF-EXPD with ``θ`` only (E3)
 and with ``β`` only (E4, with the lookahead: :data:`LOOKAHEAD`); both variants see the
-same problems, so FF's plan, its labels and the oracle are computed once. All reported measures are ground truth (the simulated human
-of spec 3.2); FF vs FF-EXPD are compared by paired two-sided t-tests over the kept
-problems. E5 is the plan lengths (``*_steps``) of E4.
+same problems, so FF's plan, its labels and the oracle are computed once. All reported
+measures are ground truth (the simulated human of spec 3.2); FF vs FF-EXPD are compared by
+paired two-sided t-tests over the kept problems. E5 is the plan lengths (``*_steps``) of E4.
 
 The oracle reference is the best ground-truth ``θ`` (and, separately, ``β``) among
 ``oracle_plans`` uniformly random optimal plans for ``G'``. When FF-EXPD finds no plan

@@ -181,9 +181,9 @@ class ExpdEvaluator:
         return self.decoder.start(self.featurizer.first(state))
 
     def child_payload(self, parent: Node, op: Operator, state: int) -> Any:
-        row = None if self.rollouts is None else \
-            self.rollouts.rows.get((parent.state, op.index))
-        if row is None:   # not a step of a rollout: label it here
+        if self.rollouts is not None:   # shared with the rollouts' steps
+            row = self.rollouts.row(parent.state, op, state)
+        else:
             row = self.decoder.item_scores(self.featurizer.step(op, parent.state, state))
         return parent.payload.extend_scores(row)
 
@@ -277,13 +277,7 @@ class ExpdEvaluator:
             got = rollouts.get(state)
             if got is None:
                 continue
-            row = rollouts.rows.get((node.state, op.index))
-            if row is None:
-                last = got[0] == 0
-                row = self.decoder.item_scores(self.featurizer.step(op, node.state, state,
-                                                                    last=last))
-                if not last:
-                    rollouts.rows[(node.state, op.index)] = row
+            row = rollouts.row(node.state, op, state, last=got[0] == 0)
             best = min(best, self.weights["cost"] * op.cost
                        + self._rollout_h(node.payload.extend_scores(row), node.depth + 1, got))
         return best
@@ -396,13 +390,14 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
         goal = task.goal_from_atoms(public_goal)
     start = time.perf_counter()
     evaluator = ExpdEvaluator(task, model, goal, weights, h_cost, suffix, lookahead)
+    looks = evaluator.lookahead  # before the fallback search turns it off
     setup = time.perf_counter() - start
     if time_limit is not None:
         time_limit = max(0.0, time_limit - setup)
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
                       name="ff-expd", first_improvement=not best_improvement)
     info = {**result.info, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
-            "suffix": evaluator.suffix, "lookahead": evaluator.rollouts is not None and lookahead,
+            "suffix": evaluator.suffix, "lookahead": looks,
             "setup_s": setup}
     # the evaluator's set-up (features, exact tables) is part of FF-EXPD's search time
     return replace(result, time_s=result.time_s + setup, info=info)

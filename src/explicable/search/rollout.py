@@ -109,17 +109,26 @@ class Rollouts:
             done[state] = None
             return None
         n, messages = end
-        fz, dec = self.featurizer, self.decoder
-        rows = self.rows
+        dec = self.decoder
         for s0, op, s1 in reversed(chain):
-            row = dec.item_scores(fz.step(op, s0, s1, last=n == 0))
-            if n:
-                rows[(s0, op.index)] = row
+            row = self.row(s0, op, s1, last=n == 0)
             messages = dec.prepend_messages(row, messages)
             n += 1
             done[s0] = (n, messages)
             self._next[s0] = (op, s1)
         return done[state]
+
+    def row(self, state: int, op: Operator, after: int, last: bool = False) -> Any:
+        """The label scores of the step ``op`` from ``state`` to ``after`` (``last``: the
+        plan's last action); kept in :attr:`rows` unless ``last``, and taken from there."""
+        if last:
+            return self.decoder.item_scores(self.featurizer.step(op, state, after, last=True))
+        key = (state, op.index)
+        got = self.rows.get(key)
+        if got is None:
+            got = self.rows[key] = self.decoder.item_scores(
+                self.featurizer.step(op, state, after))
+        return got
 
     def plan(self, state: int) -> list[Operator] | None:
         """The rollout's operators from ``state`` (for checks and display)."""
