@@ -172,6 +172,55 @@ def test_compressed_exact_distances_with_marker_facts_equal_the_plain_search():
     assert checked == 16 * 32
 
 
+def test_a_hidden_goal_table_from_the_public_graph_equals_its_own_search():
+    """The table of the public goal plus one hidden goal, built from the public table's
+    graph (one Dijkstra, no search of its own), gives the plain search's distance to every
+    state on walks from the initial state and to the rover on the unvisited hidden cell;
+    a public table built from two roots is not reused."""
+    from explicable.model.task import iter_bits
+
+    rng = random.Random(8)
+    checked = 0
+    for _ in range(12):
+        sc = generate_scenario(rng, rng.randint(1, 5))
+        task = scenario_task(sc)
+        public = task.goal_from_atoms(public_goal(sc))
+        pub = ExactDistances(task, public, RelaxedLayers(task, public))
+        assert pub(task.init) is not None
+        for f in iter_bits(task.goal & ~public):
+            goal = public | (1 << f)
+            layers = RelaxedLayers(task, goal)
+            plain = ExactDistances(task, goal, layers, compress=False)
+            shared = ExactDistances(task, goal, layers, base=pub)
+            assert shared._shared_value
+
+            def no_search(*args):
+                raise AssertionError("searched")
+
+            shared._build_compressed = no_search  # the first build is the shared one
+            assert shared(task.init) == plain(task.init)
+            del shared._build_compressed
+            states = _walk(task, rng, 30)
+            at = task.fact(task.facts[f].replace("visited", "at"))  # its cell
+            s0 = states[0] & ~task.var_masks[task.fact_var[at]] | (1 << at)
+            for s in states + [s0]:
+                assert shared(s) == plain(s)
+                checked += 1
+    assert checked > 12 * 31
+    # the public table extended from another root: its graph is gone, the search is used
+    other = scenario_task(generate_scenario(rng, 2)).init
+    pub(other)
+    assert pub._graph is None
+    goal = public | (1 << next(iter_bits(task.goal & ~public)))
+    late = ExactDistances(task, goal, RelaxedLayers(task, goal), base=pub)
+    assert late(task.init) == plain_distance(task, goal, task.init)
+
+
+def plain_distance(task, goal, state):
+    """``h*`` of one state by the plain search."""
+    return ExactDistances(task, goal, RelaxedLayers(task, goal), compress=False)(state)
+
+
 def test_rover_record_task_equals_the_scenario_task():
     import dataclasses
     import json
