@@ -44,7 +44,7 @@ of ``benchmarks/bench_label.py``): building the table for a new problem takes â‰
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 from explicable.features.layers import RelaxedLayers, graph_distances
@@ -127,6 +127,42 @@ class _Transport:
     #: value bit -> the fewest moves to leave it and come back (for the visit of the
     #: current value's markers)
     cycle: dict[int, int]
+    #: ``ops`` for :meth:`candidates`: those without a precondition, and the others by one
+    #: precondition bit each (the one the fewest operators share), with those bits' mask
+    always: tuple[_Op, ...] = ()
+    triggered: dict[int, tuple[_Op, ...]] = field(default_factory=dict)
+    trigger_mask: int = 0
+
+    def __post_init__(self) -> None:
+        counts: dict[int, int] = {}
+        for op in self.ops:
+            for b in _bits_of(op[0]):
+                counts[b] = counts.get(b, 0) + 1
+        always = []
+        groups: dict[int, list[_Op]] = {}
+        for op in self.ops:
+            if op[0]:
+                b = min(_bits_of(op[0]), key=lambda b: (counts[b], b))
+                groups.setdefault(b, []).append(op)
+            else:
+                always.append(op)
+        object.__setattr__(self, "always", tuple(always))
+        object.__setattr__(self, "triggered", {b: tuple(g) for b, g in groups.items()})
+        object.__setattr__(self, "trigger_mask", sum(groups))
+
+    def candidates(self, key: int) -> tuple[_Op, ...] | list[_Op]:
+        """The operators that may apply in ``key``: one of their precondition bits holds
+        (their whole precondition is still to be checked)."""
+        t = key & self.trigger_mask
+        if not t:
+            return self.always
+        out = list(self.always)
+        triggered = self.triggered
+        while t:
+            low = t & -t
+            out.extend(triggered[low])
+            t ^= low
+        return out
 
     @classmethod
     def find(cls, task: Task, goal: int, layers: RelaxedLayers) -> _Transport | None:
@@ -581,7 +617,7 @@ class ExactDistances:
         if key & tr.goal_rest == tr.goal_rest:
             best = reach.get(tr.goal_value, UNSOLVABLE) if tr.goal_value else 0
         markers = tr.markers
-        for pre, keep, add, value, cost in tr.ops:
+        for pre, keep, add, value, cost in tr.candidates(key):
             if key & pre != pre:
                 continue
             if not value or value == here:
