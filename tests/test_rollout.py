@@ -172,3 +172,41 @@ def test_relaxed_suffix_and_fallbacks(model):
     task = scenario_task(sc)
     res = ff_expd.solve(task, model, public_goal(sc), suffix="relaxed")
     assert res.info["suffix"] == "relaxed" and res.plan is not None
+
+
+def test_step_scores_equal_the_scores_of_the_whole_step_item(model):
+    """The per-extractor fast path (kept scores of ``plan.action`` by name, ``plan.state``
+    per atom, ``progress`` per step key) gives the label scores of the step's item, also
+    when the states are new, and an extractor without a fast path adds its features'."""
+    from explicable.features import Featurizer
+    from explicable.features.base import register_extractor
+
+    class Echo:  # a plug-in without ``step_scores``: a feature the model knows from progress
+        name = "test.echo"
+        needs_state = False
+
+        def extract(self, context):
+            return [{"h*=dec": 1.0} for _ in range(len(context.ops) + 1)]
+
+    register_extractor("test.echo", Echo)
+    dec = model.decoder
+    rng = random.Random(4)
+    checked = 0
+    for sc in scenarios(6, 61, (1, 6)):
+        task = scenario_task(sc)
+        goal = task.goal_from_atoms(public_goal(sc))
+        for config in (model.features, "plan.action,test.echo"):
+            fz = Featurizer(task, goal, config)
+            state = task.init
+            for _ in range(25):
+                op = rng.choice(list(task.applicable(state)))
+                after = task.apply(state, op)
+                want = dec.item_scores(fz.step(op, state, after))
+                assert np.allclose(fz.step_scores(op, state, after, dec), want, atol=1e-9)
+                state = after
+                checked += 1
+    assert checked == 6 * 2 * 25
+    assert any(k[0] == "progress" for k in dec.memo if isinstance(k, tuple))
+    from explicable.features import base
+
+    base._REGISTRY.pop("test.echo")

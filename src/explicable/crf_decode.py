@@ -341,6 +341,9 @@ class ViterbiDecoder:
         self._zero_best = np.zeros(self.n_labels)
         _readonly(self.state, self.trans, self.trans_t, self.arange, self._state_ext,
                   self._zero_best)
+        #: label scores that feature extractors keep between calls, by their own keys
+        #: (:meth:`explicable.features.Featurizer.step_scores`); cleared when it grows large
+        self.memo: dict[Any, np.ndarray] = {}
 
     @cached_property
     def structure(self) -> LabelStructure:
@@ -400,6 +403,12 @@ class ViterbiDecoder:
         val[slot] = flat_vals
         block = self._state_ext[idx.reshape(width, n)] * val.reshape(width, n, 1)
         return block.sum(axis=0)
+
+    def attribute_rows(self, names: Iterable[str]) -> np.ndarray:
+        """``(n, L)``: the label scores of each attribute with value 1 (zeros for
+        attributes the model does not know)."""
+        get, zero = self.attributes.get, self._zero_row
+        return self._state_ext[[get(k, zero) for k in names]]
 
     def item_scores(self, item: dict[str, float]) -> np.ndarray:
         """The label scores of one item with numeric values (a fast path for search; the

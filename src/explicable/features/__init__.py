@@ -117,6 +117,8 @@ def _parse(spec: str) -> FeatureConfig:
 
 # -- grounding --------------------------------------------------------------------------
 
+#: the most label-score rows extractors keep in a decoder's memo (then it is cleared)
+_MAX_MEMO = 200_000
 _TASK_CACHES: dict[int, tuple[tuple[Operator, ...], dict[str, Any]]] = {}
 
 #: task-cache entries that depend only on the operators (kept by ``clear_caches(True)``)
@@ -316,6 +318,32 @@ class Featurizer:
         for item in out[t:]:
             item[NOSTATE] = 1.0
         return out
+
+    def step_scores(self, op: Operator, before: int, after: int, decoder: Any) -> Any:
+        """The label scores (``decoder``'s :meth:`~ViterbiDecoder.item_scores`) of
+        :meth:`step`'s item (not a plan's last action), summed per extractor: an extractor
+        with a ``step_scores(context, decoder)`` method gives its own part (e.g. from scores
+        it keeps in ``decoder.memo``, as ``progress`` does), the others their features'.
+        Equal to the scores of the whole item up to the order of the sum, as long as no two
+        extractors emit the same feature (the built-in ones do not)."""
+        ctx = FeatureContext(self.task, self.goal, [op], [before, after], self.cache)
+        total = None
+        for ex in self.extractors:
+            fast = getattr(ex, "step_scores", None)
+            if fast is not None:
+                part = fast(ctx, decoder)
+            else:
+                got = ex.extract(ctx)
+                check_items(ex, got, 2)
+                item = dict(got[1])
+                item.pop("END", None)
+                part = decoder.item_scores(item)
+            total = part if total is None else total + part
+        if total is None:
+            return decoder.item_scores({})
+        if len(decoder.memo) > _MAX_MEMO:
+            decoder.memo.clear()
+        return total
 
     def plan_items(self, ops: Sequence[Operator], record: Any = None) -> list[Features]:
         """The items of a plan from the initial state (all actions with states)."""

@@ -9,6 +9,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from explicable.features.base import FeatureContext, Features
 
 
@@ -35,6 +37,15 @@ class ActionFeatures:
                 self._memo[op_name] = f
         return f
 
+    def step_scores(self, context: FeatureContext, decoder: Any) -> Any:
+        """The label scores of one action's features (not a plan's last), by name."""
+        name = context.ops[0].name
+        key = (self.name, name)
+        got = decoder.memo.get(key)
+        if got is None:
+            got = decoder.memo[key] = decoder.item_scores(self.describe(name))
+        return got
+
     def extract(self, context: FeatureContext) -> list[Features]:
         # by operator index, kept with the task (shared by its problems)
         memo = context.cache.get("plan.action:ops")
@@ -57,7 +68,9 @@ class StateFeatures:
     name = "plan.state"
     needs_state = True
 
-    def extract(self, context: FeatureContext) -> list[Features]:
+    @staticmethod
+    def _atoms(context: FeatureContext) -> tuple[int, dict[int, str]]:
+        """The mask of the task's fluent atoms and each one's feature (kept with the task)."""
         atoms = context.cache.get("plan.state:atoms")
         if atoms is None:
             names: dict[int, str] = {}
@@ -66,7 +79,29 @@ class StateFeatures:
                 names[bit] = "s=" + name
                 mask |= bit
             atoms = context.cache["plan.state:atoms"] = (mask, names)
-        mask, names = atoms
+        return atoms
+
+    def step_scores(self, context: FeatureContext, decoder: Any) -> Any:
+        """The label scores of the atoms true after one action: the sum of each atom's
+        scores (a table per task and decoder, kept with the task)."""
+        key = ("plan.state:rows", id(decoder))
+        got = context.cache.get(key)
+        if got is None or got[0] is not decoder:
+            mask, names = self._atoms(context)
+            bits = list(names)
+            got = context.cache[key] = (decoder, {b: i for i, b in enumerate(bits)},
+                                        decoder.attribute_rows(names[b] for b in bits), mask)
+        _, index, rows, mask = got
+        true = context.states[-1] & mask
+        at = []
+        while true:  # ascending, as the atoms are listed
+            low = true & -true
+            at.append(index[low])
+            true ^= low
+        return rows[at].sum(axis=0)
+
+    def extract(self, context: FeatureContext) -> list[Features]:
+        mask, names = self._atoms(context)
         items: list[Features] = []
         for state in context.states:
             true = state & mask

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import dataclass
+from typing import Any
 
 from explicable.features.base import FeatureContext, Features
 from explicable.features.exact import UNSOLVABLE, ExactDistances
@@ -195,103 +196,148 @@ class ProgressFeatures:
         if not exact:
             self.name = "progress.relaxed"
 
+    def _hstar(self, gm: _GoalModel, context: FeatureContext) -> ExactDistances | None:
+        """The goal model's exact distances (built on first use), None without ``exact``."""
+        if not self.exact:
+            return None
+        if gm.exact is None:
+            gm.exact = ExactDistances(context.task, context.goal, gm.layers, self.max_states)
+        return gm.exact
+
     def extract(self, context: FeatureContext) -> list[Features]:
         gm = goal_model(context)
         states = context.states
         sums = [gm.summary(s) for s in states]
-        hstar: list[int | None] = [None] * len(states)
-        if self.exact:
-            if gm.exact is None:
-                gm.exact = ExactDistances(context.task, context.goal, gm.layers,
-                                          self.max_states)
-            hstar = [gm.exact(s) for s in states]
+        exact = self._hstar(gm, context)
+        hstar = [None] * len(states) if exact is None else [exact(s) for s in states]
         first = sums[0]
         closest = [_closest_groups(x.group_dist) for x in sums]
         items: list[Features] = [{"near1=" + first.near: 1.0, "nd1=" + _bucket(first.near_d): 1.0,
                                   "cg1=" + closest[0]: 1.0}]
-        transport = gm.transport
-        schemas = gm.schemas
-        group_of = gm.group_of
         for i in range(1, len(states)):
-            op = context.ops[i - 1]
-            b, a = sums[i - 1], sums[i]
-            f: Features = {}
-            if b.hff >= UNREACHED or a.hff >= UNREACHED:
-                ff = "inf"
-            else:
-                d = a.hff - b.hff
-                ff = "dec" if d < 0 else ("inc" if d > 0 else "same")
-                f[_FFD[d] if -3 <= d <= 3 else ("ffd=-3" if d < 0 else "ffd=3")] = 1.0
-            f["ff=" + ff] = 1.0
-            hs = None
-            hb, ha = hstar[i - 1], hstar[i]
-            if ha is not None and hb is not None:
-                if hb >= UNSOLVABLE or ha >= UNSOLVABLE:
-                    hs = "inf"
-                else:
-                    hs = "dec" if ha < hb else ("inc" if ha > hb else "same")
-                f["h*=" + hs] = 1.0
-            d = a.hmax - b.hmax
-            f["hmax=dec" if d < 0 else ("hmax=inc" if d > 0 else "hmax=same")] = 1.0
-            if b.open_goals != a.open_goals:
-                for g in iter_bits(b.open_goals & ~a.open_goals):
-                    f["ach:" + group_of[g]] = 1.0
-                for g in iter_bits(a.open_goals & ~b.open_goals):
-                    f["del:" + group_of[g]] = 1.0
-            for g, d in b.group_dist.items():
-                if g not in a.group_dist:
-                    f[f"g:{g}=done"] = 1.0
-                else:
-                    f[f"g:{g}={_sign(a.group_dist[g] - d)}"] = 1.0
-            f["cg0=" + closest[i - 1]] = 1.0
-            f["cg1=" + closest[i]] = 1.0
-            f["near0=" + b.near] = 1.0
-            f["near1=" + a.near] = 1.0
-            d = a.near_d
-            f[_ND1[d] if 0 <= d < 4 else "nd1=" + _bucket(d)] = 1.0
-            # targets approached by this action (distance drops), the nearest of them
-            own = schemas[op.index]
-            best = UNREACHED
-            aimed: list[int] = []
-            n_closer = n_farther = 0
-            moving = transport[op.index]
-            for t, d in b.targets:
-                if not moving and schemas[t] == own:
-                    continue
-                d2 = a.op_layer[t]
-                if d2 < d:
-                    n_closer += 1
-                    if d < best:
-                        best, aimed = d, [t]
-                    elif d == best:
-                        aimed.append(t)
-                elif d2 > d:
-                    n_farther += 1
-            if len(aimed) == 1:
-                appr = schemas[aimed[0]]
-            else:
-                appr = "+".join(sorted({schemas[t] for t in aimed})) or "none"
-            f["appr=" + appr] = 1.0
-            nearest = "yes" if aimed and best == b.near_d else "no"
-            f["apprN=" + nearest] = 1.0
-            if n_closer == 0 and n_farther:
-                f["retreat"] = 1.0
-            if moving:
-                outs = set()
-                for t in aimed:
-                    outs.add(gm.summary(gm.after_target(states[i - 1], t)).near)
-                aim = outs.pop() if len(outs) == 1 else ("mixed" if outs else "none")
-            else:
-                aim = a.near
-            f["aim=" + aim] = 1.0
-            f[f"x:ff={ff}|appr={appr}|n={nearest}"] = 1.0
-            if hs is not None:
-                f[f"x:h*={hs}|appr={appr}|n={nearest}"] = 1.0
-                f[f"x:h*={hs}|a={own}"] = 1.0
-                f[f"x:h*={hs}|appr={appr}|aim={aim}"] = 1.0
-            f[f"x:a={own}|appr={appr}|n={nearest}"] = 1.0
-            f[f"x:a={own}|ff={ff}"] = 1.0
-            f[f"x:appr={appr}|aim={aim}"] = 1.0
-            f[f"x:a={own}|near1={a.near}"] = 1.0
-            items.append(f)
+            key = _step_key(gm, context.ops[i - 1], states[i - 1], sums[i - 1], sums[i],
+                            hstar[i - 1], hstar[i], closest[i - 1], closest[i])
+            items.append(_step_features(key))
         return items
+
+    def step_scores(self, context: FeatureContext, decoder: Any) -> Any:
+        """The label scores of this extractor's features of a one-action context (the
+        fast path of :meth:`explicable.features.Featurizer.step_scores`): the features are
+        a function of a small key (:func:`_step_key`), whose scores are kept in
+        ``decoder.memo``; most steps of a search share their key with an earlier one."""
+        gm = goal_model(context)
+        before, after = context.states
+        b, a = gm.summary(before), gm.summary(after)
+        exact = self._hstar(gm, context)
+        hb, ha = (None, None) if exact is None else (exact(before), exact(after))
+        key = (self.name, _step_key(gm, context.ops[0], before, b, a, hb, ha,
+                                    _closest_groups(b.group_dist),
+                                    _closest_groups(a.group_dist)))
+        memo = decoder.memo
+        got = memo.get(key)
+        if got is None:
+            got = memo[key] = decoder.item_scores(_step_features(key[1]))
+        return got
+
+
+#: what determines the features of one action (:func:`_step_features`)
+_StepKey = tuple
+
+
+def _step_key(gm: _GoalModel, op: Any, before: int, b: Summary, a: Summary,
+              hb: int | None, ha: int | None, cb: str, ca: str) -> _StepKey:
+    """The values the features of action ``op`` from ``before`` (summary ``b``, exact
+    distance ``hb``, closest groups ``cb``) to the state after it (``a``, ``ha``, ``ca``)
+    are made of; :func:`_step_features` spells them out."""
+    ffd = None if b.hff >= UNREACHED or a.hff >= UNREACHED else a.hff - b.hff
+    hs = None
+    if ha is not None and hb is not None:
+        if hb >= UNSOLVABLE or ha >= UNSOLVABLE:
+            hs = "inf"
+        else:
+            hs = "dec" if ha < hb else ("inc" if ha > hb else "same")
+    d = a.hmax - b.hmax
+    hmax = "dec" if d < 0 else ("inc" if d > 0 else "same")
+    group_of = gm.group_of
+    ach: tuple[str, ...] = ()
+    dels: tuple[str, ...] = ()
+    if b.open_goals != a.open_goals:
+        ach = tuple(group_of[g] for g in iter_bits(b.open_goals & ~a.open_goals))
+        dels = tuple(group_of[g] for g in iter_bits(a.open_goals & ~b.open_goals))
+    groups = tuple((g, "done" if g not in a.group_dist else _sign(a.group_dist[g] - d))
+                   for g, d in b.group_dist.items())
+    # targets approached by this action (distance drops), the nearest of them
+    schemas = gm.schemas
+    own = schemas[op.index]
+    best = UNREACHED
+    aimed: list[int] = []
+    n_closer = n_farther = 0
+    moving = gm.transport[op.index]
+    for t, d in b.targets:
+        if not moving and schemas[t] == own:
+            continue
+        d2 = a.op_layer[t]
+        if d2 < d:
+            n_closer += 1
+            if d < best:
+                best, aimed = d, [t]
+            elif d == best:
+                aimed.append(t)
+        elif d2 > d:
+            n_farther += 1
+    if len(aimed) == 1:
+        appr = schemas[aimed[0]]
+    else:
+        appr = "+".join(sorted({schemas[t] for t in aimed})) or "none"
+    nearest = "yes" if aimed and best == b.near_d else "no"
+    if moving:
+        outs = set()
+        for t in aimed:
+            outs.add(gm.summary(gm.after_target(before, t)).near)
+        aim = outs.pop() if len(outs) == 1 else ("mixed" if outs else "none")
+    else:
+        aim = a.near
+    return (ffd, hs, hmax, ach, dels, groups, cb, ca, b.near, a.near, a.near_d, appr,
+            nearest, n_closer == 0 and n_farther > 0, aim, own)
+
+
+def _step_features(key: _StepKey) -> Features:
+    """The features of one action from its :func:`_step_key` (module docstring)."""
+    (ffd, hs, hmax, ach, dels, groups, cb, ca, near0, near1, near_d, appr, nearest,
+     retreat, aim, own) = key
+    f: Features = {}
+    if ffd is None:
+        ff = "inf"
+    else:
+        ff = "dec" if ffd < 0 else ("inc" if ffd > 0 else "same")
+        f[_FFD[ffd] if -3 <= ffd <= 3 else ("ffd=-3" if ffd < 0 else "ffd=3")] = 1.0
+    f["ff=" + ff] = 1.0
+    if hs is not None:
+        f["h*=" + hs] = 1.0
+    f["hmax=" + hmax] = 1.0
+    for g in ach:
+        f["ach:" + g] = 1.0
+    for g in dels:
+        f["del:" + g] = 1.0
+    for g, sign in groups:
+        f[f"g:{g}={sign}"] = 1.0
+    f["cg0=" + cb] = 1.0
+    f["cg1=" + ca] = 1.0
+    f["near0=" + near0] = 1.0
+    f["near1=" + near1] = 1.0
+    f[_ND1[near_d] if 0 <= near_d < 4 else "nd1=" + _bucket(near_d)] = 1.0
+    f["appr=" + appr] = 1.0
+    f["apprN=" + nearest] = 1.0
+    if retreat:
+        f["retreat"] = 1.0
+    f["aim=" + aim] = 1.0
+    f[f"x:ff={ff}|appr={appr}|n={nearest}"] = 1.0
+    if hs is not None:
+        f[f"x:h*={hs}|appr={appr}|n={nearest}"] = 1.0
+        f[f"x:h*={hs}|a={own}"] = 1.0
+        f[f"x:h*={hs}|appr={appr}|aim={aim}"] = 1.0
+    f[f"x:a={own}|appr={appr}|n={nearest}"] = 1.0
+    f[f"x:a={own}|ff={ff}"] = 1.0
+    f[f"x:appr={appr}|aim={aim}"] = 1.0
+    f[f"x:a={own}|near1={near1}"] = 1.0
+    return f

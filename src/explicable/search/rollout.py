@@ -126,8 +126,7 @@ class Rollouts:
         key = (state, op.index)
         got = self.rows.get(key)
         if got is None:
-            got = self.rows[key] = self.decoder.item_scores(
-                self.featurizer.step(op, state, after))
+            got = self.rows[key] = self.featurizer.step_scores(op, state, after, self.decoder)
         return got
 
     def plan(self, state: int) -> list[Operator] | None:
