@@ -174,7 +174,8 @@ def test_compressed_exact_distances_with_marker_facts_equal_the_plain_search():
 
 def test_a_hidden_goal_table_from_the_public_graph_equals_its_own_search():
     """The table of the public goal plus one hidden goal, built from the public table's
-    graph (one Dijkstra, no search of its own), gives the plain search's distance to every
+    graph (one Dijkstra, no search of its own), and the same table derived from the public
+    one (:meth:`ExactDistances.with_marker`) give the plain search's distance to every
     state on walks from the initial state and to the rover on the unvisited hidden cell;
     a public table built from two roots is not reused."""
     from explicable.model.task import iter_bits
@@ -193,6 +194,10 @@ def test_a_hidden_goal_table_from_the_public_graph_equals_its_own_search():
             plain = ExactDistances(task, goal, layers, compress=False)
             shared = ExactDistances(task, goal, layers, base=pub)
             assert shared._shared_value
+            # derived from the public table without a relevance analysis of its own
+            derived = ExactDistances.with_marker(pub, f)
+            assert derived is not None and derived.relevant == shared.relevant
+            assert derived._shared_value == shared._shared_value
 
             def no_search(*args):
                 raise AssertionError("searched")
@@ -204,9 +209,12 @@ def test_a_hidden_goal_table_from_the_public_graph_equals_its_own_search():
             at = task.fact(task.facts[f].replace("visited", "at"))  # its cell
             s0 = states[0] & ~task.var_masks[task.fact_var[at]] | (1 << at)
             for s in states + [s0]:
-                assert shared(s) == plain(s)
+                assert shared(s) == plain(s) == derived(s)
                 checked += 1
     assert checked > 12 * 31
+    # not for a fact that is not such a marker (a public goal fact, an atom of the cell)
+    assert ExactDistances.with_marker(pub, next(iter_bits(public))) is None
+    assert ExactDistances.with_marker(pub, task.fact("(at l0)")) is None
     # the public table extended from another root: its graph is gone, the search is used
     other = scenario_task(generate_scenario(rng, 2)).init
     pub(other)

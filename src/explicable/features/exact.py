@@ -134,6 +134,8 @@ class _Transport:
     trigger_mask: int = 0
 
     def __post_init__(self) -> None:
+        if self.always or self.trigger_mask:
+            return  # given (:meth:`ExactDistances.with_marker`)
         counts: dict[int, int] = {}
         for op in self.ops:
             for b in _bits_of(op[0]):
@@ -344,17 +346,22 @@ class ExactDistances:
     ``transport`` is the compressed search's data, None when it does not apply.
     """
 
-    def __init__(self, task: Task, goal: int, layers: RelaxedLayers,
+    def __init__(self, task: Task, goal: int, layers: RelaxedLayers | None,
                  max_states: int = 200_000, compress: bool = True,
-                 base: ExactDistances | None = None):
+                 base: ExactDistances | None = None,
+                 derived: tuple[int, _Transport, int] | None = None):
         self.task = task
         self.goal = goal
-        self.relevant = layers.relevant
         self.max_states = max_states
         self._layers = layers
         self._triggers: tuple[tuple[int, tuple[tuple[int, int, int], ...]], ...] | None = None
         self._axioms = bool(task.axioms)
-        self.transport = _Transport.find(task, goal, layers) if compress else None
+        if derived is not None:  # (relevant facts, transport, value) from :meth:`with_marker`
+            self.relevant, self.transport = derived[0], derived[1]
+        else:
+            assert layers is not None
+            self.relevant = layers.relevant
+            self.transport = _Transport.find(task, goal, layers) if compress else None
         self.dist: dict[int, int] = {}
         self.failed = False
         #: the compressed graph of the first build (states, predecessors with weights),
@@ -375,7 +382,50 @@ class ExactDistances:
                 markers |= m
             if extra and extra & ~markers == 0 and base.goal & ~goal == 0:
                 self.base, self._extra = base, extra
-                self._shared_value = self._shares_graph(base)
+                self._shared_value = derived[2] if derived is not None \
+                    else self._shares_graph(base)
+
+    @classmethod
+    def with_marker(cls, base: ExactDistances, fact: int, max_states: int = 200_000
+                    ) -> ExactDistances | None:
+        """The table of ``base``'s goal plus ``fact``, derived from ``base`` without a
+        relevance analysis or transport search of its own, when ``fact`` is a marker that
+        only moves into one value ``w`` of ``base``'s transport variable add (e.g. a hidden
+        goal's ``visited`` fact): no operator needs its variable or sets it otherwise, the
+        moves that add it cost 1, need only the variable and set no other relevant fact.
+        Then the relevant facts are ``base``'s plus ``fact``, the compressed search is
+        ``base``'s plus the visit of ``w``, and the distances come from ``base``'s graph
+        (:meth:`_build_shared`). None when a condition fails (construct it the usual way)."""
+        btr, task = base.transport, base.task
+        if btr is None or btr.markers or task.axioms:
+            return None
+        bit = 1 << fact
+        var = task.var_masks[task.fact_var[fact]]
+        if (base.relevant | base.goal) & var:
+            return None
+        mask, others, dest = btr.mask, var & ~bit, 0
+        for op in task.operators:
+            if op.pre & var or op.add & others:
+                return None
+            if op.add & bit:
+                d = op.add & mask
+                if op.cost != 1 or len(op.pre_facts) != 1 or not op.pre & mask \
+                        or op.add & base.relevant & ~mask or not d or dest and d != dest:
+                    return None
+                dest = d
+        if not dest:
+            return None
+        reach = btr.moves.get(dest, _NO_MOVES)
+        cycle = min((d + btr.moves.get(z, _NO_MOVES).get(dest, UNSOLVABLE)
+                     for z, d in reach.items() if z != dest), default=UNSOLVABLE)
+        visit = (0, -1, bit, dest, 0)
+        tr = _Transport(mask, btr.moves, btr.ops + (visit,), btr.goal_rest | bit,
+                        btr.goal_value, {dest: bit}, {dest: cycle} if cycle < UNSOLVABLE else {},
+                        btr.always + (visit,), btr.triggered, btr.trigger_mask)
+        out = cls(task, base.goal | bit, None, max_states, base=base,
+                  derived=(base.relevant | bit, tr, dest))
+        assert out.base is base
+        return out
 
     def _shares_graph(self, base: ExactDistances) -> int:
         """The value bit whose moves add this table's one marker, when this table's

@@ -312,8 +312,9 @@ class _PublicDistance:
             self.private = []
             for f in private:
                 g = goal | (1 << f)
-                table = ExactDistances(task, g, RelaxedLayers(task, g, index),
-                                       PRIVATE_MAX_STATES, base=goal_model.exact)
+                table = ExactDistances.with_marker(goal_model.exact, f, PRIVATE_MAX_STATES) \
+                    or ExactDistances(task, g, RelaxedLayers(task, g, index),
+                                      PRIVATE_MAX_STATES, base=goal_model.exact)
                 if table.transport is None:
                     # only the compressed search is cheap enough to run per private fact
                     self.private = None
