@@ -343,6 +343,10 @@ def test_suffix_messages_give_the_forward_result():
             other = x[:1] + list(reversed(x[1:cut]))   # another prefix, the same suffix
             assert dec.prefix(other).finish_messages(msg) == \
                 dec.prefix(other).finish(x[cut:])
+            # θ alone from the messages' counts: the same θ, without the path
+            for prefix in (x[:cut], other):
+                state = dec.prefix(prefix)
+                assert state.finish_theta(msg) == state.finish_messages(msg)[0]
 
     prng = random.Random(10)
     rng = np.random.default_rng(10)
@@ -358,6 +362,7 @@ def test_suffix_messages_for_a_trained_model(trained):
         cut = rng.randint(1, len(x))
         msg = dec.suffix_messages(dec.state_scores(x[cut:]))
         assert dec.prefix(x[:cut]).finish_messages(msg) == measures_of(trained.tag(x))
+        assert dec.prefix(x[:cut]).finish_theta(msg) == measures_of(trained.tag(x))[0]
 
 
 def test_prepended_messages_equal_the_suffix_messages():
@@ -373,7 +378,8 @@ def test_prepended_messages_equal_the_suffix_messages():
         want = dec.suffix_messages(rows)
         assert msg.n == want.n == n
         assert np.array_equal(msg.best, want.best) and msg.args == want.args
-        assert not msg.best.flags.writeable
+        assert np.array_equal(msg.theta, want.theta)
+        assert not msg.best.flags.writeable and not msg.theta.flags.writeable
 
 
 def test_prefix_states_are_immutable_and_shareable():

@@ -189,11 +189,14 @@ def _readonly(*arrays: np.ndarray) -> None:
 class SuffixMessages:
     """Backward Viterbi messages of a suffix of ``n`` items: ``best[y]`` is the best score
     of the suffix after an item labelled ``y``; ``args[t][y]`` the best label of item ``t``
-    after label ``y`` at item ``t - 1`` (the previous item for ``t = 0``)."""
+    after label ``y`` at item ``t - 1`` (the previous item for ``t = 0``); ``theta[y]`` the
+    number of items with a non-empty current set on that best path after ``y`` (what
+    :meth:`PrefixState.finish_theta` needs)."""
 
     n: int
     best: np.ndarray
     args: list[list[int]]
+    theta: np.ndarray
 
     def path(self, before: int) -> list[int]:
         """The suffix's labels after label ``before`` (``O(n)``)."""
@@ -294,6 +297,14 @@ class PrefixState:
         labellings."""
         last = int((self.delta + suffix.best).argmax())
         return self.decoder._finish(self, last, suffix.path(last))
+
+    def finish_theta(self, suffix: SuffixMessages) -> float:
+        """``θ̂`` alone of ``prefix + suffix`` (the labelling of :meth:`finish_messages`),
+        in ``O(L)``: the suffix's messages count its explicable items."""
+        last = int((self.delta + suffix.best).argmax())
+        n_actions = self.n + suffix.n - 1
+        return (int(self.theta_count[last]) + int(suffix.theta[last])) / n_actions \
+            if n_actions else 1.0
 
     def finish(self, suffix: Sequence[Item] = ()) -> tuple[float, float]:
         """``(θ̂, β̂)`` of the Viterbi labelling of ``prefix + suffix``, in
@@ -426,15 +437,18 @@ class ViterbiDecoder:
         trans = self.trans                    # trans[from, to]
         ar = self.arange
         best = np.zeros(self.n_labels)
+        theta = np.zeros(self.n_labels, dtype=np.int64)
+        nonempty = self.structure.cur_nonempty
         args = []
         for row in rows[::-1]:
             s = trans + (row + best)          # s[prev, y]
             a = s.argmax(1)
             args.append(a.tolist())
             best = s[ar, a]
+            theta = nonempty[a] + theta[a]
         args.reverse()
-        _readonly(best)
-        return SuffixMessages(len(rows), best, args)
+        _readonly(best, theta)
+        return SuffixMessages(len(rows), best, args, theta)
 
     def prepend_messages(self, row: np.ndarray, after: SuffixMessages | None
                          ) -> SuffixMessages:
@@ -447,10 +461,13 @@ class ViterbiDecoder:
         s = self.trans + (np.asarray(row, dtype=float) + best)      # s[prev, y]
         a = s.argmax(1)
         nb = s[self.arange, a]
-        _readonly(nb)
+        theta = self.structure.cur_nonempty[a].astype(np.int64)
+        if after is not None:
+            theta += after.theta[a]
+        _readonly(nb, theta)
         if after is None:
-            return SuffixMessages(1, nb, [a.tolist()])
-        return SuffixMessages(after.n + 1, nb, [a.tolist(), *after.args])
+            return SuffixMessages(1, nb, [a.tolist()], theta)
+        return SuffixMessages(after.n + 1, nb, [a.tolist(), *after.args], theta)
 
     # -- full decoding ------------------------------------------------------------------
     def decode_indices(self, items: Sequence[Item]) -> list[int]:

@@ -258,7 +258,12 @@ class ExpdEvaluator:
         """``h`` of a node at ``depth`` with labelling ``payload`` whose completion is the
         rollout ``got`` = (length, backward messages or None at a goal)."""
         length, messages = got
-        measures = payload.finish(()) if messages is None else payload.finish_messages(messages)
+        if messages is None:
+            measures = payload.finish(())
+        elif self.weights["beta"]:
+            measures = payload.finish_messages(messages)
+        else:  # θ only: the messages count the explicable actions, no path to walk
+            measures = (payload.finish_theta(messages), 0.0)
         return self._combine(length, depth + length, measures)
 
     def _look(self, node: Node, ops: Sequence[Operator]) -> float:
