@@ -3,7 +3,7 @@
 Each trial draws ``e3_problems`` scenarios with 1..``e3_max_hidden`` hidden goals and
 solves each with FF; a problem is *kept* when the model's predicted ``θ`` of FF's plan is
 below ``e3_keep_below``. Kept problems are solved again by FF-EXPD with ``θ`` only (E3)
-and with ``β`` only (E4, with the lookahead: :data:`LOOKAHEAD`); both variants see the
+and with ``β`` only (E4), both with the lookahead (:data:`LOOKAHEAD`); both see the
 same problems, so FF's plan, its labels and the oracle are computed once. All reported
 measures are ground truth (the simulated human of spec 3.2); FF vs FF-EXPD are compared by
 paired two-sided t-tests over the kept problems. E5 is the plan lengths (``*_steps``) of E4.
@@ -38,10 +38,11 @@ from explicable.experiments.stats import mean, paired_t
 #: experiment -> the FF-EXPD weights it uses (explicable.search.ff_expd's θ-only, β-only)
 VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 #: experiment -> whether FF-EXPD looks one step ahead (:mod:`explicable.search.ff_expd`).
-#: E3 does not: on the full run's problems the lookahead raised its θ by 0.002 (0.897 to
-#: 0.899) for about 15 % more search time, which took one trial of six past 5× FF's. E4's
-#: β rises by 0.010 (0.780 to 0.790) and stays within the budget.
-LOOKAHEAD: dict[str, bool] = {"E3": False, "E4": True}
+#: On the full run's problems the lookahead raises E3's θ by 0.002 (0.897 to 0.899) and
+#: E4's β by 0.010 (0.780 to 0.790) for about 10 % more search time. Both use it since the
+#: exact tables and the label scores got cheaper (until then E3 ran without it, to stay
+#: within 5× FF's search time).
+LOOKAHEAD: dict[str, bool] = {"E3": True, "E4": True}
 
 
 def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],

@@ -35,8 +35,8 @@ candidates, whose rollouts are then known. It applies to hill-climbing only: the
 fallback search evaluates every successor and scores them without it
 (:meth:`ExpdEvaluator.on_fallback`). On the full run's E3 problems it raises the θ-only
 variant's θ from 0.897 to 0.899 (the oracle's: 0.900) and the β-only variant's β from 0.780
-to 0.790 (the oracle's: 0.789), for about 15 % more search time; the experiments use it
-for β only (:data:`explicable.experiments.e3_e4.LOOKAHEAD`).
+to 0.790 (the oracle's: 0.789), for about 10 % more search time; both experiments use it
+(:data:`explicable.experiments.e3_e4.LOOKAHEAD`).
 
 **The cost-to-go** ``h_cost`` of the relaxed completion. ``"ff"`` is FF's ``h_FF`` for the
 agent's goal. ``"split"`` (the default) separates what the human knows from what they do
@@ -46,9 +46,10 @@ not:
 
 ``h*_G`` is the exact distance to the public goal that the progress features already
 compute (:mod:`explicable.features.exact`); ``h*_{G+g}`` is the exact distance to the public
-goal plus one private goal fact ``g`` of ``G'`` (one more projection per private fact, each
-a little larger than the public one), so each term is the exact extra cost of ``g`` on top
-of ``G``. When a projection is too large or has no transport variable to compress it
+goal plus one private goal fact ``g`` of ``G'`` (one more table per private fact; when ``g``
+is a marker of the public table's moves, like the rover's ``visited`` facts, the table is
+derived from the public one and its graph, :meth:`ExactDistances.with_marker`, with no
+search of its own), so each term is the exact extra cost of ``g`` on top of ``G``. When a projection is too large or has no transport variable to compress it
 (:mod:`explicable.features.exact`), or there are more than :data:`MAX_PRIVATE` private
 facts, the private part is the relaxed plan's extra cost instead: the cost of FF's relaxed
 plan for ``G'`` minus that of its part that supports ``G`` (one exploration, never
