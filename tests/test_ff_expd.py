@@ -106,6 +106,15 @@ def test_cli_ff_expd(tmp_path, model):
     assert out["planner"] == "ff-expd" and out["length"] == len(out["plan"]) > 0
     assert out["h_cost"] == "split" and out["weights"] == ff_expd.DEFAULT_WEIGHTS
     assert out["suffix"] == "rollout" and out["lookahead"] is True
+    assert out["policies"] == 1 and out["fallback_lookahead"] is False
+    e3 = subprocess.run(args + ["--policies", "2", "--fallback-lookahead"],
+                        capture_output=True, text=True, timeout=120)
+    assert e3.returncode == 0, e3.stderr
+    got = json.loads(e3.stdout)
+    assert got["policies"] == 2 and got["fallback_lookahead"] is True
+    bad = subprocess.run(args + ["--policies", "3"], capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2 and "--policies" in bad.stderr
     quick = subprocess.run(args + ["--no-lookahead"], capture_output=True, text=True,
                            timeout=120)
     assert quick.returncode == 0, quick.stderr

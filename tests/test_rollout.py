@@ -154,6 +154,47 @@ def test_lookahead_is_the_best_of_the_node_and_its_helpful_children(model):
     assert lowered > 0
 
 
+def test_two_policies_score_a_node_by_the_better_completion(model):
+    """With ``policies=2`` a node's own ``h`` is the least over two rollouts that break the
+    last ties in opposite operator orders: both are plans to the agent's goal, they differ
+    on some nodes, they share the estimates and label scores; the lookahead's children use
+    the first policy. ``fallback_lookahead`` keeps the lookahead past ``on_fallback()``."""
+    differ = failed = 0
+    for sc in scenarios(4, 71, (3, 6)):
+        task, goal, ev = evaluator(model, sc, lookahead=False, policies=2)
+        _, _, one = evaluator(model, sc, lookahead=False)
+        (rev,) = ev.others
+        assert rev.reverse and rev.rows is ev.rollouts.rows
+        assert rev._estimates is ev.rollouts._estimates
+        node = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
+        for op in ff.solve(task).plan[:-1]:
+            h, _ = ev.evaluate(node)
+            h_one, _ = one.evaluate(node)
+            got, first = rev.get(node.state), ev.rollouts.get(node.state)
+            if got is None or first is None:  # a descent failed (no new successor)
+                failed += 1
+            else:
+                assert h == pytest.approx(
+                    min(h_one, ev._rollout_h(node.payload, node.depth, got)))
+                plan = rev.plan(node.state)
+                state = node.state
+                for o in plan:
+                    assert state & o.pre == o.pre
+                    state = task.apply(state, o)
+                assert task.is_goal(state)
+                differ += [o.index for o in plan] != [o.index for o in
+                                                      ev.rollouts.plan(node.state)]
+            state = task.apply(node.state, op)
+            node = Node(state, node, op, node.g + 1, node.depth + 1,
+                        ev.child_payload(node, op, state))
+    assert differ > 0 and failed < differ
+    task, goal, ev = evaluator(model, sc, policies=2, fallback_lookahead=True)
+    ev.on_fallback()
+    assert ev.lookahead and ev.policies == 2
+    with pytest.raises(InputError, match="policies"):
+        evaluator(model, sc, policies=3)
+
+
 def test_relaxed_suffix_and_fallbacks(model):
     """``suffix="relaxed"`` is the paper's π̄; tasks without the exact tables (non-unit
     costs, ``h_cost="ff"``) fall back to it; an unknown suffix is an input error."""

@@ -361,6 +361,11 @@ class ViterbiDecoder:
         """θ/β view of the labels (needs label keys in ``LabelPair.key`` form)."""
         return LabelStructure.from_keys(self.labels)
 
+    @cached_property
+    def _nonempty(self) -> np.ndarray:
+        """Per label, 1 when its current set is non-empty (as integers)."""
+        return self.structure.cur_nonempty.astype(np.int64)
+
     @classmethod
     def from_model_bytes(cls, data: bytes) -> ViterbiDecoder:
         """A decoder for a CRFsuite model file's bytes."""
@@ -461,10 +466,10 @@ class ViterbiDecoder:
         s = self.trans + (np.asarray(row, dtype=float) + best)      # s[prev, y]
         a = s.argmax(1)
         nb = s[self.arange, a]
-        theta = self.structure.cur_nonempty[a].astype(np.int64)
+        theta = self._nonempty[a]
         if after is not None:
             theta += after.theta[a]
-        _readonly(nb, theta)
+        nb.flags.writeable = theta.flags.writeable = False
         if after is None:
             return SuffixMessages(1, nb, [a.tolist()], theta)
         return SuffixMessages(after.n + 1, nb, [a.tolist(), *after.args], theta)

@@ -36,6 +36,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-lookahead", action="store_true",
                    help="ff-expd: score a node by its own rollout only, not also by its best "
                         "helpful child's (faster, less explicable plans)")
+    p.add_argument("--policies", type=int, choices=(1, 2), default=1,
+                   help="ff-expd: rollout policies per node, 1 (default) or 2 (also the "
+                        "reverse tie-break; a node's completion is the better one: more "
+                        "explicable plans with several hidden goals, slower)")
+    p.add_argument("--fallback-lookahead", action="store_true",
+                   help="ff-expd: keep the lookahead in the complete fallback search too "
+                        "(E3's setting, with --policies 2)")
     p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
                    help="an atom of the goal the human knows (ff-expd; default: the "
                         "problem's goal); repeat for several")
@@ -87,10 +94,14 @@ def run(args: argparse.Namespace) -> int:
                                          time_limit=args.time_limit,
                                          node_limit=args.node_limit, h_cost=args.h_cost,
                                          suffix=args.suffix,
-                                         lookahead=not args.no_lookahead)
+                                         lookahead=not args.no_lookahead,
+                                         policies=args.policies,
+                                         fallback_lookahead=args.fallback_lookahead)
         if args.planner == "ff-expd":
             extra = {"h_cost": result.info["h_cost"], "suffix": result.info["suffix"],
                      "lookahead": result.info["lookahead"],
+                     "policies": result.info["policies"],
+                     "fallback_lookahead": result.info["fallback_lookahead"],
                      "weights": result.info["weights"]}
         plan = result.names if result.plan is not None else None
         cost, expanded, time_s, solvable = result.cost, result.expanded, result.time_s, \

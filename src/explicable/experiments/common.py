@@ -125,12 +125,14 @@ def expd_weights(name: str) -> dict[str, float]:
 
 def expd_plan(task: Any, model: Any, public_goal: Sequence[str], weights: dict[str, float],
               time_limit: float | None, node_limit: int | None = None,
-              lookahead: bool = True) -> Any:
+              lookahead: bool = True, policies: int = 1, fallback_lookahead: bool = False
+              ) -> Any:
     """FF-EXPD's :class:`~explicable.search.common.SearchResult` for ``task``."""
     from explicable.search import ff_expd
 
     return ff_expd.solve(task, model, list(public_goal), weights=dict(weights),
-                         time_limit=time_limit, node_limit=node_limit, lookahead=lookahead)
+                         time_limit=time_limit, node_limit=node_limit, lookahead=lookahead,
+                         policies=policies, fallback_lookahead=fallback_lookahead)
 
 
 def plan_names(result: Any) -> list[str] | None:

@@ -3,7 +3,7 @@
 Each trial draws ``e3_problems`` scenarios with 1..``e3_max_hidden`` hidden goals and
 solves each with FF; a problem is *kept* when the model's predicted ``θ`` of FF's plan is
 below ``e3_keep_below``. Kept problems are solved again by FF-EXPD with ``θ`` only (E3)
-and with ``β`` only (E4), both with the lookahead (:data:`LOOKAHEAD`); both see the
+and with ``β`` only (E4), as :data:`SEARCH` sets their search; both see the
 same problems, so FF's plan, its labels and the oracle are computed once. All reported
 measures are ground truth (the simulated human of spec 3.2); FF vs FF-EXPD are compared by
 paired two-sided t-tests over the kept problems. E5 is the plan lengths (``*_steps``) of E4.
@@ -37,12 +37,17 @@ from explicable.experiments.stats import mean, paired_t
 
 #: experiment -> the FF-EXPD weights it uses (explicable.search.ff_expd's θ-only, β-only)
 VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
-#: experiment -> whether FF-EXPD looks one step ahead (:mod:`explicable.search.ff_expd`).
-#: On the full run's problems the lookahead raises E3's θ by 0.002 (0.897 to 0.899) and
-#: E4's β by 0.010 (0.780 to 0.790) for about 10 % more search time. Both use it since the
-#: exact tables and the label scores got cheaper (until then E3 ran without it, to stay
-#: within 5× FF's search time).
-LOOKAHEAD: dict[str, bool] = {"E3": True, "E4": True}
+#: experiment -> how FF-EXPD searches (the options of :func:`explicable.search.ff_expd.solve`).
+#: Both look one step ahead in hill-climbing; on the full run's problems that raises E3's θ
+#: from 0.897 to 0.899 and E4's β from 0.780 to 0.790 for about 10 % more search time. E3
+#: also scores each node by a second rollout policy (the reverse tie-break) and keeps the
+#: lookahead in the complete fallback search: θ 0.899 -> 0.9007 (the oracle's: 0.9003) for
+#: about 45 % more search time, affordable since the exact tables and the label scores got
+#: cheaper. E4's β is above its oracle without them.
+SEARCH: dict[str, dict[str, Any]] = {
+    "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": True},
+    "E4": {"lookahead": True, "policies": 1, "fallback_lookahead": False},
+}
 
 
 def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
@@ -75,7 +80,7 @@ def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
     goal = public_goal(scn)
     for name in variants:
         res = expd_plan(task, model, goal, weights[name], sizes.expd_time_limit,
-                        sizes.expd_node_limit, lookahead=LOOKAHEAD[name])
+                        sizes.expd_node_limit, **SEARCH[name])
         p = plan_names(res)
         pre = name.lower()
         row[f"{pre}_fallback"] = p is None
@@ -122,4 +127,5 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, variants: tuple[str, ...],
                  for v in variants}
     return {"rows": results, "problems": per_problem, "fallbacks": fallbacks,
             "weights": {v: weights[v] for v in variants},
-            "lookahead": {v: LOOKAHEAD[v] for v in variants}}
+            "lookahead": {v: SEARCH[v]["lookahead"] for v in variants},
+            "search": {v: SEARCH[v] for v in variants}}

@@ -204,6 +204,13 @@ def render(results: Mapping[str, Any], info: Mapping[str, Any]) -> str:
                            "rollout (the lookahead)",
                      False: "no lookahead (to stay within 5× FF's search time)",
                      None: "the lookahead where there are rollouts"}[look]
+            search = info.get("search", {}).get(key, {})
+            if look and search.get("fallback_lookahead"):
+                ahead += ", in the complete fallback search too"
+            if search.get("policies", 1) > 1:
+                ahead += (f"; each node's own completion is the best of {search['policies']} "
+                          "rollout policies (operator order and its reverse as the last "
+                          "tie-break)")
             lines += [f"FF-EXPD weights: `{info['weights'][key]}`; the plan so far is "
                       "completed by a rollout down the exact distance tables (by FF's "
                       "relaxed plan where there are none, as with the blocks world's "

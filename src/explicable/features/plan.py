@@ -83,22 +83,31 @@ class StateFeatures:
 
     def step_scores(self, context: FeatureContext, decoder: Any) -> Any:
         """The label scores of the atoms true after one action: the sum of each atom's
-        scores (a table per task and decoder, kept with the task)."""
+        scores (a table per task and decoder, kept with the task, as are the sums of the
+        states seen)."""
         key = ("plan.state:rows", id(decoder))
         got = context.cache.get(key)
         if got is None or got[0] is not decoder:
             mask, names = self._atoms(context)
             bits = list(names)
             got = context.cache[key] = (decoder, {b: i for i, b in enumerate(bits)},
-                                        decoder.attribute_rows(names[b] for b in bits), mask)
-        _, index, rows, mask = got
+                                        decoder.attribute_rows(names[b] for b in bits), mask,
+                                        {})
+        _, index, rows, mask, seen = got
         true = context.states[-1] & mask
-        at = []
-        while true:  # ascending, as the atoms are listed
-            low = true & -true
-            at.append(index[low])
-            true ^= low
-        return rows[at].sum(axis=0)
+        out = seen.get(true)  # states recur: reached from several others
+        if out is None:
+            at = []
+            bits = true
+            while bits:  # ascending, as the atoms are listed
+                low = bits & -bits
+                at.append(index[low])
+                bits ^= low
+            out = rows[at].sum(axis=0)
+            if len(seen) > 100_000:
+                seen.clear()
+            seen[true] = out
+        return out
 
     def extract(self, context: FeatureContext) -> list[Features]:
         mask, names = self._atoms(context)

@@ -79,6 +79,9 @@ class _GoalModel:
         self.groups = sorted(set(self.group_of.values()))
         self.cache: dict[int, Summary] = {}
         self.exact: ExactDistances | None = None
+        #: (decoder, (extractor, projection, operator) -> label scores) of
+        #: :meth:`ProgressFeatures.step_scores`
+        self.step_rows: tuple[Any, dict[tuple[str, int, int], Any]] | None = None
 
     def summary(self, state: int) -> Summary:
         key = state & self.relevant
@@ -226,17 +229,32 @@ class ProgressFeatures:
         a function of a small key (:func:`_step_key`), whose scores are kept in
         ``decoder.memo``; most steps of a search share their key with an earlier one."""
         gm = goal_model(context)
-        before, after = context.states
+        before = context.states[0]
+        op = context.ops[0]
+        # everything here depends on the facts relevant to the goal only (the summaries, the
+        # exact distances, the states after a target are all keyed by them), so the scores
+        # of an action from a projection are kept per goal model
+        rows = gm.step_rows
+        if rows is None or rows[0] is not decoder:
+            rows = gm.step_rows = (decoder, {})
+        near = (self.name, before & gm.relevant, op.index)
+        got = rows[1].get(near)
+        if got is not None:
+            return got
+        after = context.states[1]
         b, a = gm.summary(before), gm.summary(after)
         exact = self._hstar(gm, context)
         hb, ha = (None, None) if exact is None else (exact(before), exact(after))
-        key = (self.name, _step_key(gm, context.ops[0], before, b, a, hb, ha,
+        key = (self.name, _step_key(gm, op, before, b, a, hb, ha,
                                     _closest_groups(b.group_dist),
                                     _closest_groups(a.group_dist)))
         memo = decoder.memo
         got = memo.get(key)
         if got is None:
             got = memo[key] = decoder.item_scores(_step_features(key[1]))
+        if len(rows[1]) > _MAX_CACHE:
+            rows[1].clear()
+        rows[1][near] = got
         return got
 
 

@@ -145,7 +145,8 @@ class ExpdEvaluator:
 
     def __init__(self, task: Task, model: Any, public_goal: int,
                  weights: Mapping[str, float] | str | None = None, h_cost: str = "split",
-                 suffix: str = "rollout", lookahead: bool = True):
+                 suffix: str = "rollout", lookahead: bool = True, policies: int = 1,
+                 fallback_lookahead: bool = False):
         from explicable.features import featurizer_for
 
         if h_cost not in H_COSTS:
@@ -175,8 +176,18 @@ class ExpdEvaluator:
             if suffix == "rollout" and self.public is not None \
             and self.public.private is not None else None
         self.suffix = "rollout" if self.rollouts is not None else "relaxed"
-        #: one-step lookahead over the helpful actions (rollout completions only)
+        if policies not in (1, 2):
+            raise InputError(f"policies must be 1 or 2, not {policies!r}")
+        #: the further rollout policies (the reverse tie-break): a node's own h is the
+        #: least over all policies' completions (the lookahead's children use the first)
+        self.others: list[Rollouts] = [] if self.rollouts is None or policies == 1 else [
+            Rollouts(task, self.public, self.featurizer, self.decoder, reverse=True,
+                     share=self.rollouts)]
+        self.policies = 1 + len(self.others)
+        #: one-step lookahead over the helpful actions (rollout completions only), in
+        #: hill-climbing and, with ``fallback_lookahead``, in the complete fallback search
         self.lookahead = bool(lookahead) and self.rollouts is not None
+        self.fallback_lookahead = bool(fallback_lookahead) and self.lookahead
 
     def root_payload(self, state: int) -> Any:
         return self.decoder.start(self.featurizer.first(state))
@@ -233,6 +244,10 @@ class ExpdEvaluator:
                 if not (w["theta"] or w["beta"]):
                     return w["cost"] * got[0], helpful_ops
                 h = self._rollout_h(node.payload, node.depth, got)
+                for other in self.others:
+                    more = other.get(node.state)
+                    if more is not None:
+                        h = min(h, self._rollout_h(node.payload, node.depth, more))
                 if self.lookahead:
                     h = min(h, self._look(node, helpful_ops))
                 return h, helpful_ops
@@ -292,7 +307,8 @@ class ExpdEvaluator:
         """Called by :func:`explicable.search.ff.solve` before its complete search: the
         lookahead is for hill-climbing's choices only (the complete search evaluates every
         successor, about three times as many nodes)."""
-        self.lookahead = False
+        if not self.fallback_lookahead:
+            self.lookahead = False
 
     def _combine(self, h_cost: float, n: int, measures: tuple[float, float]) -> float:
         """``f(θ̂, β̂, h_cost)`` for a ``π̄`` of ``n`` actions (module docstring)."""
@@ -348,13 +364,16 @@ class _PublicDistance:
         a table does not know the state (too large, or no per-fact tables) or some private
         fact cannot be reached with ``G`` (a dead end)."""
         hstar = self.hstar(state)
-        if hstar is None or self.private is None:
+        private = self.private
+        if hstar is None or private is None:
             return None
         extra = 0
-        for bit, table in self.private:
+        for bit, table in private:
             if state & bit and table.base is not None:
                 continue  # a marker that holds stays: no extra cost
-            d = table(state)
+            d = table.dist.get(state & table.relevant)  # (the table's own first look)
+            if d is None:
+                d = table(state)
             if d is None:   # too large: the relaxed extra from now on
                 self.private = None
                 return None
@@ -381,8 +400,8 @@ class _PublicDistance:
 def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None,
           weights: Mapping[str, float] | str | None = None, time_limit: float | None = None,
           node_limit: int | None = None, best_improvement: bool = True,
-          h_cost: str = "split", suffix: str = "rollout", lookahead: bool = True
-          ) -> SearchResult:
+          h_cost: str = "split", suffix: str = "rollout", lookahead: bool = True,
+          policies: int = 1, fallback_lookahead: bool = False) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -396,7 +415,8 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
     else:
         goal = task.goal_from_atoms(public_goal)
     start = time.perf_counter()
-    evaluator = ExpdEvaluator(task, model, goal, weights, h_cost, suffix, lookahead)
+    evaluator = ExpdEvaluator(task, model, goal, weights, h_cost, suffix, lookahead, policies,
+                              fallback_lookahead)
     looks = evaluator.lookahead  # before the fallback search turns it off
     setup = time.perf_counter() - start
     if time_limit is not None:
@@ -405,6 +425,7 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
                       name="ff-expd", first_improvement=not best_improvement)
     info = {**result.info, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
             "suffix": evaluator.suffix, "lookahead": looks,
+            "fallback_lookahead": evaluator.fallback_lookahead, "policies": evaluator.policies,
             "setup_s": setup}
     # the evaluator's set-up (features, exact tables) is part of FF-EXPD's search time
     return replace(result, time_s=result.time_s + setup, info=info)
@@ -413,11 +434,12 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
 def solve_files(task: Task, domain: str, problem: str, model_path: str,
                 weights: str | None = None, public_goal: Sequence[str] | None = None,
                 time_limit: float | None = None, node_limit: int | None = None,
-                h_cost: str = "split", suffix: str = "rollout", lookahead: bool = True
-                ) -> SearchResult:
+                h_cost: str = "split", suffix: str = "rollout", lookahead: bool = True,
+                policies: int = 1, fallback_lookahead: bool = False) -> SearchResult:
     """FF-EXPD for ``explicable plan --planner ff-expd``: load the model, plan."""
     from explicable.crf import LabelModel
 
     model = LabelModel.load(model_path)
     return solve(task, model, public_goal, weights, time_limit, node_limit, h_cost=h_cost,
-                 suffix=suffix, lookahead=lookahead)
+                 suffix=suffix, lookahead=lookahead, policies=policies,
+                 fallback_lookahead=fallback_lookahead)

@@ -29,13 +29,20 @@ _UNKNOWN = object()
 
 class Rollouts:
     """Rollouts of one task (goal ``G'``) guided by ``public``'s exact tables, labelled
-    with ``featurizer``'s items and ``decoder``'s weights; cached per state."""
+    with ``featurizer``'s items and ``decoder``'s weights; cached per state.
 
-    def __init__(self, task: Task, public: Any, featurizer: Any, decoder: Any):
+    ``reverse`` breaks the last ties by the reverse operator order: another rollout policy,
+    whose completions differ where the estimate does not decide. ``share``: another
+    policy's rollouts of the same task, whose estimates, successors and label scores this
+    one uses too (its own rollouts stay its own)."""
+
+    def __init__(self, task: Task, public: Any, featurizer: Any, decoder: Any,
+                 reverse: bool = False, share: Rollouts | None = None):
         self.task = task
         self.public = public
         self.featurizer = featurizer
         self.decoder = decoder
+        self.reverse = reverse
         #: state -> (length, backward messages or None when the state is a goal), or None
         #: when no rollout could be made from it
         self._done: dict[int, tuple[int, Any] | None] = {}
@@ -48,6 +55,8 @@ class Rollouts:
         #: (state, operator index) -> label scores of that step's item when it is not a
         #: plan's last action: what the search's own prefix items need too
         self.rows: dict[tuple[int, int], Any] = {}
+        if share is not None:
+            self._succ, self._estimates, self.rows = share._succ, share._estimates, share.rows
 
     def estimate(self, state: int) -> tuple[int, int] | None:
         """``(e, h*_G)`` of ``state`` (module docstring); None when a table does not know
@@ -87,13 +96,14 @@ class Rollouts:
         limit = 4 * (start[0] + 4) if start is not None else 0
         s = state
         end = None   # the known rollout the chain ends on; None: the descent failed
+        sign = -1 if self.reverse else 1
         while s not in done and not task.is_goal(s):
             best: tuple[Any, Operator, int] | None = None
             if len(chain) < limit:
                 for e, op, s2 in self.successors(s):
                     if s2 in seen:
                         continue
-                    key = (e, s2 not in done or done[s2] is None, op.index)
+                    key = (e, s2 not in done or done[s2] is None, sign * op.index)
                     if best is None or key < best[0]:
                         best = (key, op, s2)
             if best is None:
