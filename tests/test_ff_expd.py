@@ -7,6 +7,7 @@ import json
 import random
 import subprocess
 import sys
+from contextlib import nullcontext
 from pathlib import Path
 
 import numpy as np
@@ -59,23 +60,28 @@ def test_cached_prefix_scores_equal_labelling_the_whole_sequence(model):
     sc = scenarios(1, 2)[0]
     task = scenario_task(sc)
     goal = task.goal_from_atoms(public_goal(sc))
-    ev = ff_expd.ExpdEvaluator(task, m, goal)
     fz = featurizer_for(task, goal, m.features)
     plan = ff.solve(task).plan
-    node = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
-    for op in plan[:-1]:
-        state = task.apply(node.state, op)
-        node = Node(state, node, op, node.g + op.cost, node.depth + 1,
-                    ev.child_payload(node, op, state))
-        relaxed = ev.relaxation.relaxed_plan(node.state)[1]
-        done = node.plan()
-        states = fz.states(done)
-        items = fz.items(done, states)
-        for item in items[1:]:
-            item.pop("END", None)
-        items += fz.suffix(relaxed)
-        full = m.decoder.measures(items)
-        assert np.allclose(ev.measures(node, relaxed), full)
+    # with β in the weights the prefix states keep β's summary; θ only: θ̂ alone
+    for weights, measured in (("theta=1,beta=1", 2), ("theta=1", 1)):
+        ev = ff_expd.ExpdEvaluator(task, m, goal, weights)
+        node = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
+        assert (node.payload.counts is None) == (measured == 1)
+        for op in plan[:-1]:
+            state = task.apply(node.state, op)
+            node = Node(state, node, op, node.g + op.cost, node.depth + 1,
+                        ev.child_payload(node, op, state))
+            relaxed = ev.relaxation.relaxed_plan(node.state)[1]
+            done = node.plan()
+            states = fz.states(done)
+            items = fz.items(done, states)
+            for item in items[1:]:
+                item.pop("END", None)
+            items += fz.suffix(relaxed)
+            full = m.decoder.measures(items)
+            assert np.allclose(ev.measures(node, relaxed)[:measured], full[:measured])
+        with pytest.raises(ValueError, match="θ-only") if measured == 1 else nullcontext():
+            node.payload.finish(())
 
 
 @pytest.mark.slow

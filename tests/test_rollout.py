@@ -109,7 +109,12 @@ def test_rollout_labelling_equals_labelling_the_whole_plan(model):
             _, messages = ev.rollouts.get(state)
             whole = node.plan() + ev.rollouts.plan(state)
             want = model.decoder.measures(fz.plan_items(whole))
-            assert np.allclose(node.payload.finish_messages(messages), want)
+            # θ only: the prefix state keeps no β summary, the messages count θ
+            assert node.payload.finish_theta(messages) == pytest.approx(want[0])
+            prefix = fz.plan_items(node.plan())  # β too, from a prefix state that has it
+            for item in prefix[1:]:
+                item.pop("END", None)
+            assert np.allclose(model.decoder.prefix(prefix).finish_messages(messages), want)
             h, _ = ev.evaluate(node)
             n = len(whole)
             assert h == pytest.approx(len(whole) - node.depth + (1 - want[0]) * n)

@@ -185,18 +185,22 @@ def _readonly(*arrays: np.ndarray) -> None:
         a.flags.writeable = False
 
 
-@dataclass(frozen=True, eq=False)
 class SuffixMessages:
     """Backward Viterbi messages of a suffix of ``n`` items: ``best[y]`` is the best score
     of the suffix after an item labelled ``y``; ``args[t][y]`` the best label of item ``t``
     after label ``y`` at item ``t - 1`` (the previous item for ``t = 0``); ``theta[y]`` the
     number of items with a non-empty current set on that best path after ``y`` (what
-    :meth:`PrefixState.finish_theta` needs)."""
+    :meth:`PrefixState.finish_theta` needs). Not to be changed (the arrays are read-only):
+    suffixes that share their ends share their messages. A plain class with slots, as
+    search builds one per rollout step."""
 
-    n: int
-    best: np.ndarray
-    args: list[list[int]]
-    theta: np.ndarray
+    __slots__ = ("n", "best", "args", "theta")
+
+    def __init__(self, n: int, best: np.ndarray, args: list[list[int]], theta: np.ndarray):
+        self.n = n
+        self.best = best
+        self.args = args
+        self.theta = theta
 
     def path(self, before: int) -> list[int]:
         """The suffix's labels after label ``before`` (``O(n)``)."""
@@ -224,10 +228,12 @@ class PrefixState:
     back: np.ndarray | None
     parent: PrefixState | None
     theta_count: np.ndarray
-    fixed: np.ndarray
-    cond: np.ndarray
-    tail: np.ndarray
-    counts: np.ndarray = field(repr=False)
+    #: the β summary; None in a θ-only state (:meth:`ViterbiDecoder.start` with
+    #: ``beta=False``), which gives θ̂ alone (:meth:`finish_theta`) for a quarter of the work
+    fixed: np.ndarray | None
+    cond: np.ndarray | None
+    tail: np.ndarray | None
+    counts: np.ndarray | None = field(repr=False)
 
     def extend(self, item: Item) -> PrefixState:
         """The state after one more item (``O(L²)``, independent of the prefix length)."""
@@ -244,6 +250,10 @@ class PrefixState:
         ar = d.arange
         delta = s[ar, p] + scores
         theta_count = self.theta_count[p] + lab.cur_nonempty
+        if self.counts is None:  # θ only
+            _readonly(delta, p, theta_count)
+            return PrefixState(d, self.n + 1, delta, p, self, theta_count, None, None, None,
+                               None)
         fixed = self.fixed[p]
         cond = self.cond[p]
         tail = self.tail[p]
@@ -298,9 +308,13 @@ class PrefixState:
         last = int((self.delta + suffix.best).argmax())
         return self.decoder._finish(self, last, suffix.path(last))
 
-    def finish_theta(self, suffix: SuffixMessages) -> float:
-        """``θ̂`` alone of ``prefix + suffix`` (the labelling of :meth:`finish_messages`),
-        in ``O(L)``: the suffix's messages count its explicable items."""
+    def finish_theta(self, suffix: SuffixMessages | None = None) -> float:
+        """``θ̂`` alone of ``prefix + suffix`` (the labelling of :meth:`finish_messages`;
+        None: of the prefix alone), in ``O(L)``: the suffix's messages count its explicable
+        items."""
+        if suffix is None:
+            last = int(self.delta.argmax())
+            return int(self.theta_count[last]) / (self.n - 1) if self.n > 1 else 1.0
         last = int((self.delta + suffix.best).argmax())
         n_actions = self.n + suffix.n - 1
         return (int(self.theta_count[last]) + int(suffix.theta[last])) / n_actions \
@@ -510,12 +524,18 @@ class ViterbiDecoder:
         return self.start(items[0]).finish(items[1:])
 
     # -- incremental decoding -------------------------------------------------------------
-    def start(self, item: Item) -> PrefixState:
-        """The state after the first item (``a_0``)."""
+    def start(self, item: Item, beta: bool = True) -> PrefixState:
+        """The state after the first item (``a_0``); ``beta=False``: a θ-only state (its
+        extensions skip the β summary; only :meth:`PrefixState.finish_theta` and
+        :meth:`PrefixState.labels` then apply)."""
         lab = self.structure
         L = self.n_labels
         delta = self.state_scores([item])[0]
         zeros = np.zeros(L, dtype=np.int64)
+        if not beta:
+            theta_count = zeros
+            _readonly(delta, theta_count)
+            return PrefixState(self, 1, delta, None, None, theta_count, None, None, None, None)
         counts = np.zeros((L, lab.n_sets), dtype=np.int64)
         counts[self.arange, lab.nxt] += lab.single
         tail = (lab.single & ~lab.nxt_nonempty).astype(np.int64)
@@ -538,6 +558,8 @@ class ViterbiDecoder:
         return state.finish(suffix)
 
     def _finish(self, state: PrefixState, last: int, path: list[int]) -> tuple[float, float]:
+        if state.counts is None:
+            raise ValueError("a θ-only prefix state has no β (start it with beta=True)")
         lab = self.structure
         cur, nxt = lab.cur, lab.nxt
         single = lab.single

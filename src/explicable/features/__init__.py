@@ -277,6 +277,7 @@ class Featurizer:
                 raise InputError(f"unknown feature extractor {name!r}") from None
         self.state_free = [e for e in self.extractors if not e.needs_state]
         self.stateful = [e for e in self.extractors if e.needs_state]
+        self._step_fast = [(e, getattr(e, "step_scores", None)) for e in self.extractors]
 
     def states(self, ops: Sequence[Operator], init: int | None = None,
                where: str = "plan") -> list[int]:
@@ -328,8 +329,7 @@ class Featurizer:
         extractors emit the same feature (the built-in ones do not)."""
         ctx = FeatureContext(self.task, self.goal, [op], [before, after], self.cache)
         total = None
-        for ex in self.extractors:
-            fast = getattr(ex, "step_scores", None)
+        for ex, fast in self._step_fast:
             if fast is not None:
                 part = fast(ctx, decoder)
             else:

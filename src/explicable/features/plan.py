@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from explicable.features.base import FeatureContext, Features
 
 
@@ -89,21 +91,20 @@ class StateFeatures:
         got = context.cache.get(key)
         if got is None or got[0] is not decoder:
             mask, names = self._atoms(context)
+            n_bytes = (max(mask.bit_length(), 1) + 7) // 8
+            # one row per bit of a state (zeros for the bits that are not atoms)
+            rows = np.zeros((8 * n_bytes, decoder.n_labels))
             bits = list(names)
-            got = context.cache[key] = (decoder, {b: i for i, b in enumerate(bits)},
-                                        decoder.attribute_rows(names[b] for b in bits), mask,
-                                        {})
-        _, index, rows, mask, seen = got
+            rows[[b.bit_length() - 1 for b in bits]] = decoder.attribute_rows(
+                names[b] for b in bits)
+            got = context.cache[key] = (decoder, rows, mask, n_bytes, {})
+        _, rows, mask, n_bytes, seen = got
         true = context.states[-1] & mask
         out = seen.get(true)  # states recur: reached from several others
         if out is None:
-            at = []
-            bits = true
-            while bits:  # ascending, as the atoms are listed
-                low = bits & -bits
-                at.append(index[low])
-                bits ^= low
-            out = rows[at].sum(axis=0)
+            flags = np.unpackbits(np.frombuffer(true.to_bytes(n_bytes, "little"), np.uint8),
+                                  bitorder="little")
+            out = flags @ rows
             if len(seen) > 100_000:
                 seen.clear()
             seen[true] = out

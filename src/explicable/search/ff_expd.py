@@ -190,7 +190,8 @@ class ExpdEvaluator:
         self.fallback_lookahead = bool(fallback_lookahead) and self.lookahead
 
     def root_payload(self, state: int) -> Any:
-        return self.decoder.start(self.featurizer.first(state))
+        # θ only: the labelling's prefix states skip β's bookkeeping
+        return self.decoder.start(self.featurizer.first(state), beta=bool(self.weights["beta"]))
 
     def child_payload(self, parent: Node, op: Operator, state: int) -> Any:
         if self.rollouts is not None:   # shared with the rollouts' steps
@@ -231,6 +232,8 @@ class ExpdEvaluator:
     def measures(self, node: Node, relaxed: Sequence[Operator]) -> tuple[float, float]:
         """``(θ̂, β̂)`` of the node's plan so far followed by ``relaxed``."""
         scores = self._suffix(relaxed)
+        if not self.weights["beta"]:
+            return node.payload.finish_theta(scores), 0.0
         if scores is None:
             return node.payload.finish(())
         return node.payload.finish_messages(scores)
@@ -274,12 +277,12 @@ class ExpdEvaluator:
         """``h`` of a node at ``depth`` with labelling ``payload`` whose completion is the
         rollout ``got`` = (length, backward messages or None at a goal)."""
         length, messages = got
-        if messages is None:
-            measures = payload.finish(())
-        elif self.weights["beta"]:
-            measures = payload.finish_messages(messages)
-        else:  # θ only: the messages count the explicable actions, no path to walk
+        if not self.weights["beta"]:  # θ only: the messages count the explicable actions
             measures = (payload.finish_theta(messages), 0.0)
+        elif messages is None:
+            measures = payload.finish(())
+        else:
+            measures = payload.finish_messages(messages)
         return self._combine(length, depth + length, measures)
 
     def _look(self, node: Node, ops: Sequence[Operator]) -> float:
