@@ -18,8 +18,9 @@ between tasks, its second source of ∅, are not counted), shortest among those.
 E3/E4 do (``--keep-below 0.85``; more scenarios are drawn until ``--problems`` are kept).
 
 A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.search.ff_expd`, plus
-``h_cost=split|ff``, ``suffix=rollout|relaxed``, ``lookahead=1|0`` and ``best=1|0`` (best- or
-first-improvement hill-climbing). Without ``--model`` a model is trained on 1,000
+``h_cost=split|ff``, ``suffix=rollout|relaxed``, ``lookahead=1|0``, ``policies=1|2``,
+``fallback_lookahead=0|1`` (E3 uses ``policies=2,fallback_lookahead=1``) and ``best=1|0``
+(best- or first-improvement hill-climbing). Without ``--model`` a model is trained on 1,000
 generated plans first (about a minute).
 """
 
@@ -136,10 +137,13 @@ def main() -> None:
         best = opts.pop("best", "1") == "1"
         suffix = opts.pop("suffix", "rollout")
         lookahead = opts.pop("lookahead", "1") == "1"
+        policies = int(opts.pop("policies", "1"))
+        fallback_lookahead = opts.pop("fallback_lookahead", "0") == "1"
         weights = ff_expd.parse_weights(opts)
         runs = [_cpu(partial(ff_expd.solve, task, model, public_goal(sc), weights,
                              best_improvement=best, h_cost=h_cost, suffix=suffix,
-                             lookahead=lookahead))
+                             lookahead=lookahead, policies=policies,
+                             fallback_lookahead=fallback_lookahead))
                 for sc, task in zip(scenarios, tasks, strict=True)]
         th, be = measure([r.names for r, _ in runs])
         t = statistics.fmean(t for _, t in runs)
