@@ -69,12 +69,12 @@ def test_report_renders_targets_and_empty_trials():
     assert "β above FF with p < 0.001 in every trial: met" in e4
     assert "at most 5× FF's in every trial: met" in e4  # 0.04 <= 5 * 0.01
     # E4 (β only) is held to the oracle's β, E3 to its θ
-    assert "FF-EXPD β at or above the oracle's on average (0.790 vs 0.800" in e4
+    assert "FF-EXPD β at or above the oracle's on average (0.7900 vs 0.8000" in e4
     assert "**not met**" in e4.split("oracle's on average")[1].splitlines()[0]
     e3 = text.split("## E3")[1].split("## E4")[0]
     assert "θ above FF with p < 0.001 in every trial: **not met**" in e3  # p = 0.001
     assert "at most 5× FF's in every trial: **not met**" in e3  # 0.06 > 5 * 0.01
-    assert "θ at or above the oracle's on average (0.950 vs 0.850 over the 40 kept " \
+    assert "θ at or above the oracle's on average (0.9500 vs 0.8500 over the 40 kept " \
         "problems): met" in e3
     e5 = text.split("## E5")[1].split("## E6")[0]
     assert "9.1 % longer" in e5 and "at most 10 % longer: met" in e5  # 24 / 22 - 1

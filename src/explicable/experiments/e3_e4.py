@@ -40,12 +40,14 @@ VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 #: experiment -> how FF-EXPD searches (the options of :func:`explicable.search.ff_expd.solve`).
 #: Both look one step ahead in hill-climbing; on the full run's problems that raises E3's θ
 #: from 0.897 to 0.899 and E4's β from 0.780 to 0.790 for about 10 % more search time. E3
-#: also scores each node by a second rollout policy (the reverse tie-break) and keeps the
-#: lookahead in the complete fallback search: θ 0.899 -> 0.9007 (the oracle's: 0.9003) for
-#: about 45 % more search time, affordable since the exact tables and the label scores got
-#: cheaper. E4's β is above its oracle without them.
+#: also scores each node by a second rollout policy (the reverse tie-break): θ 0.8989 ->
+#: 0.9004 (the oracle's: 0.9003) for about 12 % more search time (full runs: 2.7-3.4× FF's
+#: -> 3.0-4.0×), affordable since the exact tables and the label scores got cheaper.
+#: Keeping the lookahead in the fallback search too gives 0.9007 for another 30 %, which
+#: leaves too thin a margin under 5× FF's time (4.7× in the worst trial of a full run).
+#: E4's β is above its oracle without either.
 SEARCH: dict[str, dict[str, Any]] = {
-    "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": True},
+    "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False},
     "E4": {"lookahead": True, "policies": 1, "fallback_lookahead": False},
 }
 

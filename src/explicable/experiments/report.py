@@ -115,8 +115,8 @@ def _trials(rows: list[dict], beta_target: bool) -> list[str]:
     n = sum(r["n"] for r in ok)
     ex_mean = sum(r[f"expd_{m}"] * r["n"] for r in ok) / n if n else None
     or_mean = sum(r[f"oracle_{m}"] * r["n"] for r in ok) / n if n else None
-    out.append(f"* FF-EXPD {sym} at or above the oracle's on average ({_f(ex_mean)} vs "
-               f"{_f(or_mean)} over the {n} kept problems): "
+    out.append(f"* FF-EXPD {sym} at or above the oracle's on average ({_f(ex_mean, 4)} vs "
+               f"{_f(or_mean, 4)} over the {n} kept problems): "
                + _check(None if not n else ex_mean >= or_mean - 1e-9))
     out.append("* FF-EXPD search time at most 5× FF's in every trial: " + _check(every(
         lambda r: r["expd_time_s"] <= 5 * r["ff_time_s"])))

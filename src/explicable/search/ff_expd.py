@@ -33,10 +33,16 @@ the node, the step, the child's rollout), so a node is judged by its best next s
 rollout algorithm improves on its base policy. Most of those children are the next hill-climbing step's
 candidates, whose rollouts are then known. It applies to hill-climbing only: the complete
 fallback search evaluates every successor and scores them without it
-(:meth:`ExpdEvaluator.on_fallback`). On the full run's E3 problems it raises the θ-only
-variant's θ from 0.897 to 0.899 (the oracle's: 0.900) and the β-only variant's β from 0.780
-to 0.790 (the oracle's: 0.789), for about 10 % more search time; both experiments use it
-(:data:`explicable.experiments.e3_e4.LOOKAHEAD`).
+(:meth:`ExpdEvaluator.on_fallback`) unless ``fallback_lookahead``. On the full run's E3
+problems it raises the θ-only variant's θ from 0.897 to 0.899 (the oracle's: 0.900) and the
+β-only variant's β from 0.780 to 0.790 (the oracle's: 0.789), for about 10 % more search
+time; both experiments use it (:data:`explicable.experiments.e3_e4.SEARCH`).
+
+**Rollout policies** (``policies``). With ``policies=2`` a second rollout policy breaks the
+last ties of its descent in the reverse operator order (:class:`Rollouts` ``reverse``,
+sharing the first's estimates and label scores), and a node's own ``h`` is the better of
+the two completions (the lookahead's children use the first). On E3's problems it raises
+θ from 0.899 to 0.9004 (the oracle's: 0.9003) for about 12 % more search time; E3 uses it.
 
 **The cost-to-go** ``h_cost`` of the relaxed completion. ``"ff"`` is FF's ``h_FF`` for the
 agent's goal. ``"split"`` (the default) separates what the human knows from what they do
