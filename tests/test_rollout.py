@@ -220,12 +220,11 @@ def test_relaxed_suffix_and_fallbacks(model):
     assert res.info["suffix"] == "relaxed" and res.plan is not None
 
 
-def test_step_scores_equal_the_scores_of_the_whole_step_item(model):
+def test_step_scores_equal_the_scores_of_the_whole_step_item(model, monkeypatch):
     """The per-extractor fast path (kept scores of ``plan.action`` by name, ``plan.state``
     per atom, ``progress`` per step key) gives the label scores of the step's item, also
     when the states are new, and an extractor without a fast path adds its features'."""
-    from explicable.features import Featurizer
-    from explicable.features.base import register_extractor
+    from explicable.features import Featurizer, base
 
     class Echo:  # a plug-in without ``step_scores``: a feature the model knows from progress
         name = "test.echo"
@@ -234,7 +233,7 @@ def test_step_scores_equal_the_scores_of_the_whole_step_item(model):
         def extract(self, context):
             return [{"h*=dec": 1.0} for _ in range(len(context.ops) + 1)]
 
-    register_extractor("test.echo", Echo)
+    monkeypatch.setitem(base._REGISTRY, "test.echo", Echo)  # registered for this test
     dec = model.decoder
     rng = random.Random(4)
     checked = 0
@@ -253,6 +252,3 @@ def test_step_scores_equal_the_scores_of_the_whole_step_item(model):
                 checked += 1
     assert checked == 6 * 2 * 25
     assert any(k[0] == "progress" for k in dec.memo if isinstance(k, tuple))
-    from explicable.features import base
-
-    base._REGISTRY.pop("test.echo")

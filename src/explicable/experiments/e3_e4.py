@@ -129,5 +129,4 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, variants: tuple[str, ...],
                  for v in variants}
     return {"rows": results, "problems": per_problem, "fallbacks": fallbacks,
             "weights": {v: weights[v] for v in variants},
-            "lookahead": {v: SEARCH[v]["lookahead"] for v in variants},
             "search": {v: SEARCH[v] for v in variants}}

@@ -199,12 +199,12 @@ def render(results: Mapping[str, Any], info: Mapping[str, Any]) -> str:
         if key in walls:
             lines += [f"Wall time: {_f(walls[key], 1)} s.", ""]
         if key in info.get("weights", {}):
-            look = info.get("lookahead", {}).get(key)
+            search = info.get("search", {}).get(key, {})
+            look = search.get("lookahead")
             ahead = {True: "hill-climbing also scores a node by its best helpful child's "
                            "rollout (the lookahead)",
                      False: "no lookahead (to stay within 5× FF's search time)",
                      None: "the lookahead where there are rollouts"}[look]
-            search = info.get("search", {}).get(key, {})
             if look and search.get("fallback_lookahead"):
                 ahead += ", in the complete fallback search too"
             if search.get("policies", 1) > 1:

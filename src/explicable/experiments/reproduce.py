@@ -144,8 +144,7 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
     tables: dict[str, list[dict[str, Any]]] = {}
     preset = next((k for k, v in PRESETS.items() if v == sz), "custom")
     info: dict[str, Any] = {"preset": preset, "sizes": sz.to_json(), "wall_s": {},
-                            "plots": {}, "weights": {}, "lookahead": {}, "search": {},
-                            "fallbacks": {},
+                            "plots": {}, "weights": {}, "search": {}, "fallbacks": {},
                             "ran": tuple(sorted(ran))}
     start = time.perf_counter()
 
@@ -194,7 +193,6 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
                     results[v] = o["rows"][v]
                     tables[v.lower()] = o["rows"][v]
                     info["weights"][v] = o["weights"][v]
-                    info["lookahead"][v] = o["lookahead"][v]
                     info["search"][v] = o["search"][v]
                     info["fallbacks"][v] = o["fallbacks"][v]
                 tables["e3_e4_problems"] = o["problems"]
