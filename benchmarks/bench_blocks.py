@@ -13,8 +13,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from explicable.domains.blocks import dataset
-from explicable.labels import write_dataset
+from explicable.datasets import blocks as dataset
+from explicable.labels.records import write_dataset
 
 TARGET_S = 60.0
 

@@ -1,6 +1,6 @@
 """Benchmark of the CRF layer (not a test).
 
-Trains a :class:`explicable.crf.SequenceCRF` on synthetic rover-like sequences (action name,
+Trains a :class:`explicable.crf.estimator.SequenceCRF` on synthetic rover-like sequences (action name,
 arguments and about 40 state atoms per item, label pairs driven by the action and the
 previous label), then times, on the same 30-item sequences:
 
@@ -20,7 +20,7 @@ import time
 
 import pycrfsuite
 
-from explicable.crf import SequenceCRF, cross_validate
+from explicable.crf.estimator import SequenceCRF, cross_validate
 
 LABELS = ["START/COLLECT", "START/OBSERVE", "COLLECT/COLLECT", "COLLECT/STORE", "STORE/COLLECT",
           "STORE/OBSERVE", "STORE/-", "OBSERVE/OBSERVE", "OBSERVE/COLLECT", "OBSERVE/-",

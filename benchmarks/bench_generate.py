@@ -11,12 +11,12 @@ from __future__ import annotations
 import argparse
 import time
 
-from explicable.domains.rover.dataset import make_record, plan_for, record_rng
-from explicable.domains.rover.human import Labeller
+from explicable.datasets.rover import make_record, plan_for, record_rng
+from explicable.datasets.rover_human import Labeller
 from explicable.domains.rover.scenario import generate_scenario
 from explicable.domains.rover.solver import Solver
 from explicable.domains.rover.template import scenario_task, template_task
-from explicable.labels import dumps_dataset
+from explicable.labels.records import dumps_dataset
 
 
 def main() -> None:

@@ -27,11 +27,11 @@ import time
 
 
 def _records(args: argparse.Namespace, count: int, seed: int, max_hidden: int = 3):
-    from explicable.labels import read_dataset
+    from explicable.labels.records import read_dataset
 
     if args.data and seed == 0:
         return read_dataset(args.data)[:count]
-    from explicable.domains.rover.dataset import generate
+    from explicable.datasets.rover import generate
 
     return generate(count, max_hidden=max_hidden, min_hidden=1, seed=seed)
 
@@ -73,9 +73,9 @@ def main() -> None:
                     help="worker processes for training (default 2, as train --jobs 2)")
     args = ap.parse_args()
 
-    from explicable.crf import LabelModel
+    from explicable.crf.estimator import LabelModel
     from explicable.features import extract_sequence, tail_augmenter
-    from explicable.labels import read_dataset
+    from explicable.labels.records import read_dataset
 
     train = _records(args, args.train_n, 0)
     t0 = time.perf_counter()

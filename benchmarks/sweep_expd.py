@@ -17,7 +17,7 @@ between tasks, its second source of ∅, are not counted), shortest among those.
 ``--keep-below T`` keeps only the problems whose FF plan has a predicted θ below ``T``, as
 E3/E4 do (``--keep-below 0.85``; more scenarios are drawn until ``--problems`` are kept).
 
-A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.search.ff_expd`, plus
+A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.synthesis.ff_expd`, plus
 ``h_cost=split|ff``, ``suffix=rollout|relaxed``, ``lookahead=1|0``, ``policies=1|2``,
 ``fallback_lookahead=0|1`` (E3 uses ``policies=2,fallback_lookahead=1``) and ``best=1|0``
 (best- or first-improvement hill-climbing). Without ``--model`` a model is trained on 1,000
@@ -34,8 +34,8 @@ from functools import partial
 
 
 def _model(path: str | None):
-    from explicable.crf import LabelModel
-    from explicable.domains.rover.dataset import generate
+    from explicable.crf.estimator import LabelModel
+    from explicable.datasets.rover import generate
     from explicable.features import tail_augmenter
 
     if path:
@@ -92,13 +92,14 @@ def main() -> None:
                     help="also the θ upper bound of the fewest-∅ plans")
     args = ap.parse_args()
 
-    from explicable.domains.rover.human import label_plan
+    from explicable.datasets.rover_human import label_plan
     from explicable.domains.rover.scenario import generate_scenario, public_goal
     from explicable.domains.rover.solver import random_optimal_plans
     from explicable.domains.rover.template import scenario_task
     from explicable.experiments.common import rover_record
-    from explicable.measures import beta, theta
-    from explicable.search import ff, ff_expd
+    from explicable.labels.measures import beta, theta
+    from explicable.search import ff
+    from explicable.synthesis import ff_expd
 
     model = _model(args.model)
     rng = random.Random(args.seed)

@@ -10,7 +10,10 @@ from collections import Counter, defaultdict
 
 import pytest
 
-from explicable.domains.blocks import dataset, plans
+from explicable.datasets import blocks as dataset
+from explicable.datasets import blocks_plans as plans
+from explicable.datasets.labeller import ModelBasedLabeller
+from explicable.domains.blocks import template
 from explicable.domains.blocks.scenario import (
     TASK,
     Scenario,
@@ -20,9 +23,8 @@ from explicable.domains.blocks.scenario import (
     public_goal,
     rename_text,
 )
-from explicable.humans import ModelBasedLabeller
-from explicable.labels import dumps_record, parse_record
-from explicable.measures import theta
+from explicable.labels.measures import theta
+from explicable.labels.records import dumps_record, parse_record
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.search import astar, fast_downward
@@ -93,7 +95,7 @@ def test_test_set_conditions(test_set):
         assert theta(ex.labels) == 1.0
         assert co.extra["cost"] < ex.extra["cost"]
         # every cost-optimal plan is inexplicable somewhere, not just this one
-        assert plans.analyse(plans.agent_task(sc)).conflict
+        assert plans.analyse(template.agent_task(sc)).conflict
     assert set(heights) == {4, 5}
 
 
@@ -147,9 +149,9 @@ def test_cost_optimal_plans_are_optimal(train, test_set):
 def test_optimal_costs_agree_with_fast_downward_on_some_problems():
     for p in [dataset.train_problems(0)[0], *dataset.test_problems(0)[:2]]:
         fd = fast_downward.solve(domain_text(), p.problem)
-        assert fd.cost == astar.solve(plans.agent_task(p.scenario)).cost
+        assert fd.cost == astar.solve(template.agent_task(p.scenario)).cost
         human = fast_downward.solve(human_domain_text(), p.problem)
-        assert human.cost == astar.solve(plans.agent_task(p.scenario), unit=True).cost
+        assert human.cost == astar.solve(template.agent_task(p.scenario), unit=True).cost
 
 
 @pytest.mark.slow
@@ -213,8 +215,8 @@ def test_same_seed_same_bytes_other_seed_other_problems(test_set):
 
 @pytest.mark.slow
 def test_same_bytes_across_processes_and_hash_seeds(tmp_path):
-    code = ("import sys; from explicable.domains.blocks import dataset; "
-            "from explicable.labels import write_dataset; "
+    code = ("import sys; from explicable.datasets import blocks as dataset; "
+            "from explicable.labels.records import write_dataset; "
             "write_dataset(sys.argv[1], dataset.generate('test', seed=3))")
     outs = []
     for hash_seed in ("1", "2"):
@@ -251,13 +253,13 @@ def test_is_conflict_shortcuts_agree_with_the_full_analysis():
     rng = random.Random(4)
     for shape in rng.sample(dataset.shapes(4, 4), 40):
         sc = dataset.scenario_of_shape(shape, 4, rng)
-        assert dataset.is_conflict(sc) == plans.analyse(plans.agent_task(sc)).conflict
+        assert dataset.is_conflict(sc) == plans.analyse(template.agent_task(sc)).conflict
 
 
 def test_ff_plans_every_problem():
     from explicable.search import ff
 
     for p in dataset.train_problems(0) + dataset.test_problems(0):
-        task = plans.agent_task(p.scenario)
+        task = template.agent_task(p.scenario)
         result = ff.solve(task)
         assert result.plan is not None and validate(task, result.plan).valid, p.group

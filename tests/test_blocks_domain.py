@@ -6,7 +6,10 @@ import random
 
 import pytest
 
-from explicable.domains.blocks import dataset, plans
+from explicable.datasets import blocks as dataset
+from explicable.datasets import blocks_plans as plans
+from explicable.datasets.labeller import ModelBasedLabeller
+from explicable.domains.blocks import template
 from explicable.domains.blocks.scenario import (
     GOAL_ATOM,
     TASK,
@@ -20,8 +23,7 @@ from explicable.domains.blocks.scenario import (
     stacks_of_atoms,
 )
 from explicable.errors import InputError
-from explicable.humans import ModelBasedLabeller
-from explicable.measures import theta
+from explicable.labels.measures import theta
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.search import astar, fast_downward, ff
@@ -111,7 +113,7 @@ def test_agent_task_equals_direct_grounding():
     pool = dataset.shapes(4, 4)
     for shape in rng.sample(pool, 12):
         sc = dataset.scenario_of_shape(shape, 4, rng, heavy_cost=rng.choice([2, 5, 9]))
-        fast = plans.agent_task(sc)
+        fast = template.agent_task(sc)
         direct = ground_texts(domain_text(), problem_pddl(sc))
         assert sorted(fast.atoms(fast.init)) == sorted(direct.atoms(direct.init))
         assert {(op.name, op.cost) for op in fast.operators} == \

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from explicable.datasets.labeller import ModelBasedLabeller
 from explicable.domains.blocks.render import draw, states_of, table_slots
 from explicable.domains.blocks.scenario import TASK, Scenario, human_domain_text, problem_pddl
 from explicable.errors import InputError
-from explicable.humans import ModelBasedLabeller
-from explicable.labels import Record
+from explicable.labels.records import Record
 
 EXAMPLE = Scenario((("l2", "l1"), ("h",)), frozenset({"h"}), 3)
 PLAN = ["(unstack l1 l2)", "(stack l1 h)", "(pick-up l2)", "(stack l2 l1)"]

@@ -7,8 +7,8 @@ import sys
 import pytest
 
 from explicable.cli import main
-from explicable.domains.rover.dataset import generate
-from explicable.labels import dumps_dataset, read_dataset
+from explicable.datasets.rover import generate
+from explicable.labels.records import dumps_dataset, read_dataset
 
 
 def test_generate_rover(tmp_path, capsys):
@@ -51,7 +51,7 @@ def test_generate_rover_bad_input(tmp_path, capsys, argv, msg):
 
 
 def test_generate_blocks_missing_module_is_a_clean_error(tmp_path, capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "explicable.domains.blocks.dataset", None)
+    monkeypatch.setitem(sys.modules, "explicable.datasets.blocks", None)
     code = main(["generate", "blocks", "--split", "train", "--out", str(tmp_path / "b.jsonl")])
     assert code == 2
     assert "blocks-world dataset generator is not available" in capsys.readouterr().err

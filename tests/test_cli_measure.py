@@ -17,7 +17,7 @@ def run(*args: str) -> subprocess.CompletedProcess:
 
 
 def rec(rid: str, plan: list[str], keys: list[str] | None) -> dict:
-    from explicable.labels import LabelPair
+    from explicable.labels.pairs import LabelPair
 
     obj = {"id": rid, "domain": "rover", "tasks": ["C", "S", "O"], "plan": plan}
     if keys is not None:

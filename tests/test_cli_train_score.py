@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from explicable.labels import read_dataset, write_dataset
-from explicable.measures import beta, theta
+from explicable.labels.measures import beta, theta
+from explicable.labels.records import read_dataset, write_dataset
 
 EXE = str(Path(sys.executable).with_name("explicable"))
 
@@ -21,7 +21,7 @@ def run(*args: str) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def data(tmp_path_factory):
-    from explicable.domains.rover.dataset import generate
+    from explicable.datasets.rover import generate
 
     d = tmp_path_factory.mktemp("cli")
     write_dataset(d / "train.jsonl", generate(40, max_hidden=3, min_hidden=1, seed=1))
@@ -54,7 +54,7 @@ def test_score_json_lines(data):
         assert len(row["predicted"]) == len(rec.plan) + 1
         assert row["predicted"][0]["current"] == ["START"]
         assert row["theta_true"] == theta(rec.labels) and row["beta_true"] == beta(rec.labels)
-        from explicable.labels import LabelPair
+        from explicable.labels.pairs import LabelPair
 
         pred = [LabelPair.from_json(p) for p in row["predicted"]]
         assert row["theta"] == pytest.approx(theta(pred))

@@ -13,16 +13,17 @@ import numpy as np
 import pycrfsuite
 import pytest
 
-from explicable.crf import (
+from explicable.crf.decode import ModelFormatError, ModelWeights, ViterbiDecoder
+from explicable.crf.estimator import (
     LabelModel,
     SequenceCRF,
     cross_validate,
     fold_ids,
 )
-from explicable.crf_decode import ModelFormatError, ModelWeights, ViterbiDecoder
 from explicable.errors import InputError
-from explicable.labels import LabelPair, Record, pair
-from explicable.measures import beta, theta
+from explicable.labels.measures import beta, theta
+from explicable.labels.pairs import LabelPair, pair
+from explicable.labels.records import Record
 
 TASKS = ["COLLECT", "OBSERVE", "STORE"]
 RULE = {  # action name -> its label pair (a learnable, deterministic labelling scheme)
@@ -593,7 +594,7 @@ def test_item_scores_fast_path_matches_state_scores():
 
     import pycrfsuite  # noqa: F401
 
-    from explicable.crf import SequenceCRF
+    from explicable.crf.estimator import SequenceCRF
 
     rng = _random.Random(3)
     xs = [[{f"a{rng.randint(0, 9)}": 1.0, f"b{rng.randint(0, 4)}": rng.random()}
@@ -607,8 +608,8 @@ def test_item_scores_fast_path_matches_state_scores():
 
 
 def test_parallel_feature_extraction_gives_the_same_model(tmp_path):
-    from explicable.crf import LabelModel
-    from explicable.domains.rover.dataset import generate
+    from explicable.crf.estimator import LabelModel
+    from explicable.datasets.rover import generate
     from explicable.features import tail_augmenter
 
     records = generate(210, max_hidden=2, seed=5)

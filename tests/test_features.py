@@ -19,11 +19,12 @@ from explicable.features import (
     register_extractor,
     tail_augmenter,
 )
-from explicable.features.exact import ExactDistances
-from explicable.features.layers import UNREACHED, RelaxedLayers
-from explicable.labels import Record, pair
+from explicable.heuristics.exact import ExactDistances
+from explicable.heuristics.layers import UNREACHED, RelaxedLayers
+from explicable.heuristics.relaxed import INF, Relaxation
+from explicable.labels.pairs import pair
+from explicable.labels.records import Record
 from explicable.search.astar import distance
-from explicable.search.relaxed import INF, Relaxation
 
 TASKS = ["COLLECT", "STORE", "OBSERVE"]
 
@@ -123,7 +124,7 @@ def test_compressed_exact_distances_equal_the_plain_search():
             checked += 1
     assert checked == 24 * 42
     # with axioms (the blocks world's derived goal) there is no compression
-    from explicable.domains.blocks import dataset as blocks
+    from explicable.datasets import blocks
 
     for r in random.Random(2).sample(blocks.generate("train", 0), 3):
         task, goal = ground_record(r)

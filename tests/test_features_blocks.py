@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 import random
 
-from explicable.domains.blocks import dataset
+from explicable.datasets import blocks as dataset
 from explicable.features import extract_sequence
 
 

@@ -13,17 +13,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from explicable.crf import LabelModel
-from explicable.domains.rover.dataset import generate
-from explicable.domains.rover.human import label_plan
+from explicable.crf.estimator import LabelModel
+from explicable.datasets.rover import generate
+from explicable.datasets.rover_human import label_plan
 from explicable.domains.rover.scenario import generate_scenario, problem_pddl, public_goal
 from explicable.domains.rover.template import scenario_task
 from explicable.features import featurizer_for, tail_augmenter
-from explicable.measures import theta
+from explicable.labels.measures import theta
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
-from explicable.search import ff, ff_expd
+from explicable.search import ff
 from explicable.search.common import Node
+from explicable.synthesis import ff_expd
 
 EXE = str(Path(sys.executable).with_name("explicable"))
 
@@ -171,7 +172,7 @@ def test_split_cost_is_the_exact_public_distance_plus_each_private_goals_exact_e
 def test_split_cost_falls_back_to_the_relaxed_extra():
     """With too many private facts for their own projections, the private part is the
     relaxed plan's extra cost (never negative)."""
-    from explicable.search.relaxed import Relaxation
+    from explicable.heuristics.relaxed import Relaxation
 
     sc = scenarios(1, 6)[0]
     task = scenario_task(sc)
@@ -192,8 +193,8 @@ def test_split_cost_falls_back_to_the_relaxed_extra():
 def test_split_cost_needs_unit_costs(model):
     """A task with non-unit costs (heavy blocks) falls back to h_FF; an unknown h_cost is
     an input error."""
-    from explicable.domains.blocks.dataset import test_problems
-    from explicable.domains.blocks.plans import agent_task
+    from explicable.datasets.blocks import test_problems
+    from explicable.domains.blocks.template import agent_task
     from explicable.errors import InputError
 
     m, _ = model

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from explicable.datasets.labeller import ModelBasedLabeller
 from explicable.errors import InputError
-from explicable.humans import ModelBasedLabeller
-from explicable.labels import START, pair
+from explicable.labels.pairs import START, pair
 
 # a corridor l0 - l1 - l2 - l3 - l4 and a costly jump from l0 to l3
 DOMAIN = """

@@ -9,7 +9,7 @@ import pytest
 
 from explicable.labelling.export import export_records
 from explicable.labelling.storage import Storage
-from explicable.labels import START, pair
+from explicable.labels.pairs import START, pair
 from test_labelling_support import (
     BASE_PLAN,
     MARKUP_RECORD,

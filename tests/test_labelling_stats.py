@@ -10,7 +10,8 @@ import pytest
 from explicable.labelling.agreement import cronbach_alpha, fleiss_kappa
 from explicable.labelling.states import drawing
 from explicable.labelling.storage import Storage
-from explicable.labels import START, Record, pair, read_dataset
+from explicable.labels.pairs import START, pair
+from explicable.labels.records import Record, read_dataset
 from test_labelling_support import EXE, rover_record, write_dataset
 
 # Fleiss (1971) style example (10 items, 14 raters, 5 categories): kappa = 0.20993

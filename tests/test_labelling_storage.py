@@ -12,7 +12,8 @@ import pytest
 
 from explicable.errors import InputError
 from explicable.labelling.storage import Storage
-from explicable.labels import START, Record, pair
+from explicable.labels.pairs import START, pair
+from explicable.labels.records import Record
 from test_labelling_support import Client, process_server, rover_record, write_dataset
 
 

@@ -7,13 +7,11 @@ import json
 import pytest
 
 from explicable.errors import InputError
-from explicable.labels import (
-    START,
-    LabelPair,
+from explicable.labels.pairs import START, LabelPair, pair
+from explicable.labels.records import (
     Record,
     dumps_record,
     iter_dataset,
-    pair,
     read_dataset,
     write_dataset,
 )

@@ -6,8 +6,8 @@ import random
 
 import pytest
 
-from explicable.labels import START, LabelPair, pair
-from explicable.measures import MEASURES, beta, register_measure, theta
+from explicable.labels.measures import MEASURES, beta, register_measure, theta
+from explicable.labels.pairs import START, LabelPair, pair
 
 
 def seq(*keys: str) -> list[LabelPair]:

@@ -14,7 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from explicable.labels import Record, write_dataset
+from explicable.labels.records import Record, write_dataset
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.search import ff
@@ -108,7 +108,8 @@ def test_split_cost_applies_to_a_users_unit_cost_domain():
     position, whose moves mark cells visited) and its exact h*_G matches the in-process
     optimal search for the public goal."""
     from explicable.features import featurizer_for
-    from explicable.search import astar, ff_expd
+    from explicable.search import astar
+    from explicable.synthesis import ff_expd
 
     text, public = problem(0, 2, 6, 8)
     task = ground_texts(DOMAIN, text)

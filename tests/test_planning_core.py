@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
+from explicable.heuristics.relaxed import Relaxation
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import trajectory, validate
 from explicable.search import astar, fast_downward, ff
-from explicable.search.relaxed import Relaxation
 from pddl_cases import COSTS_DOMAIN, ROVER_DOMAIN, costs_problem, rover_problem
 
 EXISTS_TOWER = "(exists (?a ?b ?c - block) (and (on ?a ?b) (on ?b ?c)))"

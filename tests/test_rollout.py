@@ -10,16 +10,17 @@ import random
 import numpy as np
 import pytest
 
-from explicable.crf import LabelModel
-from explicable.domains.rover.dataset import generate
+from explicable.crf.estimator import LabelModel
+from explicable.datasets.rover import generate
 from explicable.domains.rover.scenario import generate_scenario, public_goal
 from explicable.domains.rover.solver import Solver
 from explicable.domains.rover.state import apply_action, bits, board, initial_state
 from explicable.domains.rover.template import scenario_task
 from explicable.errors import InputError
 from explicable.features import featurizer_for, tail_augmenter
-from explicable.search import ff, ff_expd
+from explicable.search import ff
 from explicable.search.common import Node
+from explicable.synthesis import ff_expd
 
 
 @pytest.fixture(scope="module")
@@ -203,8 +204,8 @@ def test_two_policies_score_a_node_by_the_better_completion(model):
 def test_relaxed_suffix_and_fallbacks(model):
     """``suffix="relaxed"`` is the paper's π̄; tasks without the exact tables (non-unit
     costs, ``h_cost="ff"``) fall back to it; an unknown suffix is an input error."""
-    from explicable.domains.blocks.dataset import test_problems
-    from explicable.domains.blocks.plans import agent_task
+    from explicable.datasets.blocks import test_problems
+    from explicable.domains.blocks.template import agent_task
 
     sc = scenarios(1, 60, (2, 4))[0]
     _, _, ev = evaluator(model, sc, suffix="relaxed")

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import pytest
 
+from explicable.datasets.rover import generate, generate_record
+from explicable.datasets.rover_human import label_plan
 from explicable.domains import domain_text
-from explicable.domains.rover.dataset import generate, generate_record
-from explicable.domains.rover.human import label_plan
 from explicable.domains.rover.scenario import Scenario, problem_pddl, public_goal
 from explicable.domains.rover.solver import optimal_cost
 from explicable.errors import InputError
-from explicable.labels import dumps_dataset, parse_record
+from explicable.labels.records import dumps_dataset, parse_record
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 

@@ -7,14 +7,14 @@ from collections import deque
 
 import pytest
 
-from explicable.domains.rover.dataset import generate_record
-from explicable.domains.rover.human import Labeller, label_plan, open_targets
+from explicable.datasets.rover import generate_record
+from explicable.datasets.rover_human import Labeller, label_plan, open_targets
 from explicable.domains.rover.scenario import Scenario, generate_scenario
 from explicable.domains.rover.solver import Solver
 from explicable.domains.rover.state import RoverState, apply_action, board, initial_state
 from explicable.errors import InputError
-from explicable.labels import LabelPair
-from explicable.measures import beta, theta
+from explicable.labels.measures import beta, theta
+from explicable.labels.pairs import LabelPair
 
 
 def keys(sc: Scenario, plan: list[str]) -> list[str]:

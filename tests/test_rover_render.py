@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from explicable.domains.rover.dataset import generate_record
+from explicable.datasets.rover import generate_record
 from explicable.domains.rover.render import draw
 from explicable.errors import InputError
 

@@ -7,8 +7,9 @@ from collections import Counter
 import pytest
 
 from explicable.errors import InputError
-from explicable.labels import Record, pair
-from explicable.select import expd_select, group_by_problem, oracle_select, rand_select
+from explicable.labels.pairs import pair
+from explicable.labels.records import Record
+from explicable.synthesis.select import expd_select, group_by_problem, oracle_select, rand_select
 
 
 class FakeModel:

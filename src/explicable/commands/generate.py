@@ -9,7 +9,7 @@ from collections.abc import Iterable, Iterator
 from typing import TypeVar
 
 from explicable.errors import InputError
-from explicable.labels import Record, write_dataset
+from explicable.labels.records import Record, write_dataset
 
 T = TypeVar("T")
 
@@ -77,7 +77,7 @@ def progress(items: Iterable[T], total: int | None, desc: str, quiet: bool) -> I
 
 
 def run_rover(args: argparse.Namespace) -> int:
-    from explicable.domains.rover.dataset import iter_records
+    from explicable.datasets.rover import iter_records
 
     if args.min_hidden > args.max_hidden:
         raise InputError(f"--min-hidden {args.min_hidden} is more than "
@@ -91,16 +91,16 @@ def run_rover(args: argparse.Namespace) -> int:
 
 def run_blocks(args: argparse.Namespace) -> int:
     try:
-        module = importlib.import_module("explicable.domains.blocks.dataset")
+        module = importlib.import_module("explicable.datasets.blocks")
     except ModuleNotFoundError as exc:
         if exc.name and exc.name.startswith("explicable"):
             raise InputError("the blocks-world dataset generator is not available "
-                             "(explicable.domains.blocks.dataset is missing)") from None
+                             "(explicable.datasets.blocks is missing)") from None
         raise
     generate = getattr(module, "generate", None)
     if generate is None:
         raise InputError("the blocks-world dataset generator is not available "
-                         "(explicable.domains.blocks.dataset has no generate())")
+                         "(explicable.datasets.blocks has no generate())")
     records: list[Record] = list(generate(args.split, args.seed))
     write_dataset(args.out, records)
     return 0

@@ -80,7 +80,7 @@ def _storage(path: str):
 
 def run_export(args: argparse.Namespace) -> int:
     from explicable.labelling.export import export_records
-    from explicable.labels import write_dataset
+    from explicable.labels.records import write_dataset
 
     storage = _storage(args.db)
     records = export_records(storage)
@@ -118,8 +118,8 @@ def run_model(args: argparse.Namespace) -> int:
     import dataclasses
     from pathlib import Path
 
-    from explicable.humans import ModelBasedLabeller
-    from explicable.labels import read_dataset, write_dataset
+    from explicable.datasets.labeller import ModelBasedLabeller
+    from explicable.labels.records import read_dataset, write_dataset
     from explicable.model.ground import read_text
 
     human = read_text(args.human_domain, "human domain")

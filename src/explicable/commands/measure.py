@@ -7,8 +7,8 @@ import json
 import sys
 
 from explicable.errors import InputError
-from explicable.labels import iter_dataset_lines
-from explicable.measures import beta, theta
+from explicable.labels.measures import beta, theta
+from explicable.labels.records import iter_dataset_lines
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
 
             result = astar.solve(task, time_limit=args.time_limit, node_limit=args.node_limit)
         else:
-            from explicable.search import ff_expd
+            from explicable.synthesis import ff_expd
 
             result = ff_expd.solve_files(task, args.domain, args.problem, args.model,
                                          weights=args.weights, public_goal=args.public_goal,

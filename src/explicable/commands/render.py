@@ -9,7 +9,7 @@ from pathlib import Path
 
 from explicable.domains import BUILTIN
 from explicable.errors import InputError
-from explicable.labels import iter_dataset
+from explicable.labels.records import iter_dataset
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -23,8 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from explicable.commands.train import blame, load_records
-    from explicable.crf import LabelModel
-    from explicable.measures import beta, theta
+    from explicable.crf.estimator import LabelModel
+    from explicable.labels.measures import beta, theta
 
     model = LabelModel.load(args.model)
     records, lines = load_records(args.data)

@@ -29,8 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from explicable.commands.train import blame, load_records
-    from explicable.crf import LabelModel
-    from explicable.select import MEASURES, expd_select, group_by_problem
+    from explicable.crf.estimator import LabelModel
+    from explicable.synthesis.select import MEASURES, expd_select, group_by_problem
 
     model = LabelModel.load(args.model)
     records, lines = load_records(args.data)

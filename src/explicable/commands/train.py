@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from explicable.errors import InputError
-from explicable.labels import Record, iter_dataset_lines
+from explicable.labels.records import Record, iter_dataset_lines
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -66,7 +66,7 @@ def blame(exc: InputError, path: str | Path, lines: dict[str, int]) -> InputErro
 
 
 def run(args: argparse.Namespace) -> int:
-    from explicable.crf import LabelModel
+    from explicable.crf.estimator import LabelModel
     from explicable.features import FeatureConfig, tail_augmenter
 
     if args.augment < 0:

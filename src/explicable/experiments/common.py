@@ -2,7 +2,7 @@
 (plan a scenario with FF or FF-EXPD, label a plan with the simulated human, predict its
 measures with the model).
 
-A :class:`ModelRef` is the bytes of a saved :class:`explicable.crf.LabelModel`; it pickles
+A :class:`ModelRef` is the bytes of a saved :class:`explicable.crf.estimator.LabelModel`; it pickles
 cheaply and each worker process loads it once (cached by its digest), so the same trained
 model serves every task of a run on joblib's processes or a Dask cluster alike.
 """
@@ -17,8 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from explicable.labels import LabelPair, Record
-from explicable.measures import beta, theta
+from explicable.labels.measures import beta, theta
+from explicable.labels.pairs import LabelPair
+from explicable.labels.records import Record
 
 #: loaded models of this process, by digest
 _LOADED: dict[str, Any] = {}
@@ -51,7 +52,7 @@ class ModelRef:
         """The model (``LabelModel.load`` of the bytes, once per process)."""
         model = _LOADED.get(self.digest)
         if model is None:
-            from explicable.crf import LabelModel
+            from explicable.crf.estimator import LabelModel
 
             fd, tmp = tempfile.mkstemp(prefix="explicable-model-")
             try:
@@ -94,7 +95,7 @@ def rover_record(scenario: Any, plan: Sequence[str], rid: str) -> Record:
 
 def rover_truth(scenario: Any, plan: Sequence[str]) -> tuple[float, float]:
     """Ground-truth ``(θ, β)`` of a rover plan: the simulated human's labels (spec 3.2)."""
-    from explicable.domains.rover.human import label_plan
+    from explicable.datasets.rover_human import label_plan
 
     return measures(label_plan(scenario, list(plan)))
 
@@ -115,8 +116,8 @@ def ff_plan(task: Any, time_limit: float | None = None) -> Any:
 
 def expd_weights(name: str) -> dict[str, float]:
     """FF-EXPD's weights: ``theta`` (θ only, E3), ``beta`` (β only, E4) or ``default``
-    (:mod:`explicable.search.ff_expd`'s documented default, E6)."""
-    from explicable.search import ff_expd
+    (:mod:`explicable.synthesis.ff_expd`'s documented default, E6)."""
+    from explicable.synthesis import ff_expd
 
     table = {"theta": ff_expd.THETA_ONLY, "beta": ff_expd.BETA_ONLY,
              "default": ff_expd.DEFAULT_WEIGHTS}
@@ -128,7 +129,7 @@ def expd_plan(task: Any, model: Any, public_goal: Sequence[str], weights: dict[s
               lookahead: bool = True, policies: int = 1, fallback_lookahead: bool = False
               ) -> Any:
     """FF-EXPD's :class:`~explicable.search.common.SearchResult` for ``task``."""
-    from explicable.search import ff_expd
+    from explicable.synthesis import ff_expd
 
     return ff_expd.solve(task, model, list(public_goal), weights=dict(weights),
                          time_limit=time_limit, node_limit=node_limit, lookahead=lookahead,

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from explicable.labels import Record
-from explicable.measures import beta, theta
+from explicable.labels.measures import beta, theta
+from explicable.labels.records import Record
 
 #: the keys of one E1 row of the results schema (interfaces.md)
 KEYS = ("k", "n", "n_skipped", "theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean",
@@ -32,7 +32,7 @@ Generator = Callable[..., list[Record]]
 
 
 def _rover_generate(count: int, max_hidden: int, min_hidden: int, seed: int) -> list[Record]:
-    from explicable.domains.rover.dataset import generate
+    from explicable.datasets.rover import generate
 
     return generate(count, max_hidden=max_hidden, min_hidden=min_hidden, seed=seed)
 
@@ -78,9 +78,9 @@ def _slug(config: str) -> str:
 
 def train_model(records: Sequence[Record], features: str, seed: int, cv: bool = True,
                 augment: int = 1) -> Any:
-    """A :class:`~explicable.crf.LabelModel` fitted on ``records`` (with the state-free
+    """A :class:`~explicable.crf.estimator.LabelModel` fitted on ``records`` (with the state-free
     tail augmentation of :func:`explicable.features.tail_augmenter`)."""
-    from explicable.crf import LabelModel
+    from explicable.crf.estimator import LabelModel
     from explicable.features import tail_augmenter
 
     model = LabelModel(features=features, cv=cv, seed=seed)

@@ -15,7 +15,6 @@ import dataclasses
 import random
 from typing import Any
 
-from explicable import select
 from explicable.experiments.common import (
     ModelRef,
     ff_plan,
@@ -29,7 +28,8 @@ from explicable.experiments.common import (
 )
 from explicable.experiments.runner import Executor, Sizes
 from explicable.experiments.stats import mean, paired_t
-from explicable.labels import Record
+from explicable.labels.records import Record
+from explicable.synthesis import select
 
 
 def _candidates(rng: random.Random, k: int, count: int) -> list[Any]:
@@ -63,8 +63,8 @@ class _Memo:
 
 def goal_task(item: tuple[int, int, int, ModelRef], seed: int) -> dict[str, Any]:
     """One public goal of E2: plan, label and predict its candidates; the three choices
-    (:mod:`explicable.select`)."""
-    from explicable.domains.rover.human import label_plan
+    (:mod:`explicable.synthesis.select`)."""
+    from explicable.datasets.rover_human import label_plan
 
     k, index, count, ref = item
     model = _Memo(ref.get())

@@ -35,9 +35,9 @@ from explicable.experiments.common import (
 from explicable.experiments.runner import Executor, Sizes
 from explicable.experiments.stats import mean, paired_t
 
-#: experiment -> the FF-EXPD weights it uses (explicable.search.ff_expd's θ-only, β-only)
+#: experiment -> the FF-EXPD weights it uses (explicable.synthesis.ff_expd's θ-only, β-only)
 VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
-#: experiment -> how FF-EXPD searches (the options of :func:`explicable.search.ff_expd.solve`).
+#: experiment -> how FF-EXPD searches (the options of :func:`explicable.synthesis.ff_expd.solve`).
 #: Both look one step ahead in hill-climbing; on the full run's problems that raises E3's θ
 #: from 0.897 to 0.899 and E4's β from 0.780 to 0.790 for about 10 % more search time. E3
 #: also scores each node by a second rollout policy (the reverse tie-break): θ 0.8989 ->

@@ -1,6 +1,6 @@
 """E6: the blocks world with heavy and light blocks, OPT vs FF-EXPD (spec 3.3, 7).
 
-FF-EXPD runs with :data:`explicable.search.ff_expd.DEFAULT_WEIGHTS`.
+FF-EXPD runs with :data:`explicable.synthesis.ff_expd.DEFAULT_WEIGHTS`.
 
 A model is trained on the blocks training set (23 problems, about 15,000 renamed
 samples); on each of the 8 test problems, OPT (Fast Downward, A* with an admissible
@@ -25,15 +25,15 @@ from explicable.experiments.common import (
 )
 from explicable.experiments.runner import Executor, Sizes
 from explicable.experiments.stats import mean, paired_t
-from explicable.measures import theta
+from explicable.labels.measures import theta
 
 
 def problem_task(item: tuple[Any, ModelRef, Sizes, dict[str, float]],
                  seed: int) -> dict[str, Any]:
     """One blocks test problem: OPT and FF-EXPD plans and their ground-truth labels."""
-    from explicable.domains.blocks.dataset import labeller
-    from explicable.domains.blocks.plans import agent_task
+    from explicable.datasets.blocks import labeller
     from explicable.domains.blocks.scenario import domain_text, public_goal
+    from explicable.domains.blocks.template import agent_task
     from explicable.search import fast_downward
 
     prob, ref, sizes, weights = item
@@ -64,7 +64,7 @@ def problem_task(item: tuple[Any, ModelRef, Sizes, dict[str, float]],
 def run(ex: Executor, sizes: Sizes, ref: ModelRef, probs: Sequence[Any],
         weights: dict[str, float] | None = None) -> dict[str, Any]:
     """E6's results object and its per-problem table, for the blocks test problems
-    ``probs`` (:func:`explicable.domains.blocks.dataset.test_problems`)."""
+    ``probs`` (:func:`explicable.datasets.blocks.test_problems`)."""
     w = dict(weights or expd_weights("default"))
     items = [(p, ref, sizes, w) for p in probs]
     rows = ex.map(problem_task, items, "E6", "E6 blocks")

@@ -50,7 +50,7 @@ def parse_only(text: str | None) -> tuple[str, ...]:
 
 
 def train_model(records: Sequence[Any], seed: int, cv: bool = True) -> Any:
-    """A :class:`explicable.crf.LabelModel` fitted on ``records`` the way E1 trains (with
+    """A :class:`explicable.crf.estimator.LabelModel` fitted on ``records`` the way E1 trains (with
     the state-free tail augmentation FF-EXPD's relaxed-plan suffixes need)."""
     from explicable.experiments.e1 import train_model as e1_train
 
@@ -59,7 +59,7 @@ def train_model(records: Sequence[Any], seed: int, cv: bool = True) -> Any:
 
 def rover_model(settings: Settings) -> ModelRef:
     """The E2-E5 model: trained on ``model_train`` generated rover plans."""
-    from explicable.domains.rover import dataset
+    from explicable.datasets import rover as dataset
 
     sz = settings.sizes
     seed = task_seed(settings.seed, "rover-model", 0)
@@ -70,7 +70,7 @@ def rover_model(settings: Settings) -> ModelRef:
 
 def blocks_model(settings: Settings) -> ModelRef:
     """The E6 model: trained on (an evenly spread subset of) the blocks training set."""
-    from explicable.domains.blocks import dataset
+    from explicable.datasets import blocks as dataset
 
     sz = settings.sizes
     records = dataset.generate("train", settings.seed)
@@ -85,7 +85,7 @@ def blocks_model(settings: Settings) -> ModelRef:
 
 def blocks_problems(settings: Settings) -> list[Any]:
     """The blocks test problems of E6 (the first ``e6_problems`` of the 8)."""
-    from explicable.domains.blocks.dataset import test_problems
+    from explicable.datasets.blocks import test_problems
 
     probs = test_problems(settings.seed)
     n = settings.sizes.e6_problems

@@ -223,11 +223,11 @@ def _blocks_task(scenario_json: str) -> Task:
     with the record's initial state. Features use the human's unit costs, so the agent's
     lifting costs are left out, and all problems with the same names and height share
     the template's operators (and so the per-task caches, e.g. exact distances)."""
-    from explicable.domains.blocks.plans import _template
     from explicable.domains.blocks.scenario import Scenario, initial_atoms
+    from explicable.domains.blocks.template import template_task
 
     sc = Scenario.from_json(json.loads(scenario_json))
-    template = _template(tuple(sc.blocks), sc.height)
+    template = template_task(tuple(sc.blocks), sc.height)
     return template.replace(init=template.state_from_atoms(initial_atoms(sc)))
 
 

@@ -3,7 +3,7 @@ distances to the public goal, in the human's view (every action costs 1).
 
 Everything here is domain-independent; it needs only the grounded task and the public goal.
 For each state ``s`` (cached, keyed by the facts relevant to the goal) one unit-cost relaxed
-planning graph (:mod:`explicable.features.layers`) gives
+planning graph (:mod:`explicable.heuristics.layers`) gives
 
 * ``h^FF`` (the relaxed plan's length) and ``h^max`` of the public goal;
 * per *goal group* (the goal atoms of one predicate, e.g. all ``stored`` atoms) the distance
@@ -30,8 +30,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from explicable.features.base import FeatureContext, Features
-from explicable.features.exact import UNSOLVABLE, ExactDistances
-from explicable.features.layers import UNREACHED, RelaxedLayers, _Index
+from explicable.heuristics.exact import UNSOLVABLE, ExactDistances
+from explicable.heuristics.layers import UNREACHED, RelaxedLayers, _Index
 from explicable.model.task import Task, iter_bits
 
 _MAX_CACHE = 200_000
@@ -186,7 +186,7 @@ class ProgressFeatures:
     """The ``progress`` extractor (see the module docstring); needs states.
 
     ``exact=True`` (the registered ``progress``) adds the sign of the change of the exact
-    unit-cost distance ``h*`` (:mod:`explicable.features.exact`) where the task is small
+    unit-cost distance ``h*`` (:mod:`explicable.heuristics.exact`) where the task is small
     enough; ``progress.relaxed`` is the same without it.
     """
 

@@ -29,8 +29,9 @@ import numpy as np
 
 from explicable.labelling.agreement import cronbach_alpha, fleiss_kappa
 from explicable.labelling.storage import Storage
-from explicable.labels import LabelPair, Record
-from explicable.measures import theta
+from explicable.labels.measures import theta
+from explicable.labels.pairs import LabelPair
+from explicable.labels.records import Record
 
 
 def _complete(answers: dict[int, LabelPair], n: int) -> list[LabelPair] | None:

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from explicable.errors import InputError
-from explicable.labels import Record
+from explicable.labels.records import Record
 
 _ATOM = re.compile(r"\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)")
 _CELL = re.compile(r"l(\d+)\Z")

@@ -32,7 +32,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from explicable.errors import InputError
-from explicable.labels import LabelPair, Record, dumps_record, parse_record
+from explicable.labels.pairs import LabelPair
+from explicable.labels.records import Record, dumps_record, parse_record
 
 SCHEMA_VERSION = "1"
 

@@ -19,7 +19,8 @@ from typing import Any
 from explicable.errors import InputError
 from explicable.labelling.states import drawing, plan_states
 from explicable.labelling.storage import Annotator, Storage, StoredPlan
-from explicable.labels import START, LabelPair, iter_dataset_lines
+from explicable.labels.pairs import START, LabelPair
+from explicable.labels.records import iter_dataset_lines
 
 MAX_NAME = 80
 

@@ -1,1 +1,1 @@
-"""Planners: FF (EHC + helpful actions + GBFS fallback), FF-EXPD, A*, Fast Downward."""
+"""Planners: FF (EHC + helpful actions + GBFS fallback), A*, Fast Downward."""

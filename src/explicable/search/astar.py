@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from heapq import heappop, heappush
 
+from explicable.heuristics.relaxed import INF, Relaxation
 from explicable.model.task import Task
 from explicable.search.common import LimitReached, Limits, Node, SearchResult
-from explicable.search.relaxed import INF, Relaxation
 
 
 def solve(task: Task, heuristic: str = "hmax", time_limit: float | None = None,

@@ -2,7 +2,7 @@
 complete greedy best-first search when hill-climbing fails (Hoffmann & Nebel 2001).
 
 The search is written against an :class:`Evaluator`, so FF-EXPD
-(:mod:`explicable.search.ff_expd`) reuses it with a heuristic that also depends on the
+(:mod:`explicable.synthesis.ff_expd`) reuses it with a heuristic that also depends on the
 path to a node (the plan so far).
 """
 
@@ -13,9 +13,9 @@ from collections.abc import Sequence
 from heapq import heappop, heappush
 from typing import Any, Protocol
 
+from explicable.heuristics.relaxed import INF, Relaxation, helpful
 from explicable.model.task import Operator, Task
 from explicable.search.common import LimitReached, Limits, Node, SearchResult
-from explicable.search.relaxed import INF, Relaxation, helpful
 
 
 class Evaluator(Protocol):

@@ -7,7 +7,7 @@ from collections import Counter
 from pathlib import Path
 
 from explicable.errors import InputError
-from explicable.labels import Record
+from explicable.labels.records import Record
 
 from .scenario import Scenario
 

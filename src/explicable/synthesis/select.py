@@ -1,7 +1,7 @@
 """Plan selection among candidates for one problem (spec section 6).
 
 * :func:`expd_select` -- EXPD-SELECT: the candidate with the highest *predicted* ``θ``
-  (or ``β``) under a learned :class:`~explicable.crf.LabelModel`;
+  (or ``β``) under a learned :class:`~explicable.crf.estimator.LabelModel`;
 * :func:`rand_select` -- RAND-SELECT: uniformly at random (seeded);
 * :func:`oracle_select` -- ORACLE-SELECT (this project's upper bound): the highest
   *ground-truth* measure of the candidates' own labels.
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from explicable.errors import InputError
-from explicable.labels import Record
-from explicable.measures import beta, theta
+from explicable.labels.measures import beta, theta
+from explicable.labels.records import Record
 
 MEASURES: dict[str, Callable[[Sequence[Any]], float]] = {"theta": theta, "beta": beta}
 

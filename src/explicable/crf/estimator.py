@@ -14,7 +14,7 @@ Three layers:
   also records the task vocabulary, the feature configuration, the label alphabet and the
   hyper-parameters).
 
-Decoding uses :class:`explicable.crf_decode.ViterbiDecoder` (numpy, identical labels to
+Decoding uses :class:`explicable.crf.decode.ViterbiDecoder` (numpy, identical labels to
 CRFsuite's own tagger, plus the incremental prefix API that FF-EXPD needs).
 """
 
@@ -34,11 +34,12 @@ from typing import Any
 import numpy as np
 import pycrfsuite
 
-from explicable.crf_decode import Item, ModelFormatError, ViterbiDecoder
+from explicable.crf.decode import Item, ModelFormatError, ViterbiDecoder
 from explicable.errors import InputError
 from explicable.fileio import atomic_write_text
-from explicable.labels import LabelPair, Record
-from explicable.measures import beta, theta
+from explicable.labels.measures import beta, theta
+from explicable.labels.pairs import LabelPair
+from explicable.labels.records import Record
 
 #: ``{"format": FORMAT, "version": VERSION, ...}`` identifies a model file
 FORMAT = "explicable-crf-model"

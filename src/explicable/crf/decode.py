@@ -1,7 +1,7 @@
 """Viterbi decoding of a trained CRFsuite model in numpy, full and incremental.
 
 :class:`ViterbiDecoder` reads the exact (float64) weights out of a CRFsuite model file
-(``lCRF`` format, the bytes :class:`explicable.crf.SequenceCRF` keeps) and labels item
+(``lCRF`` format, the bytes :class:`explicable.crf.estimator.SequenceCRF` keeps) and labels item
 sequences with the same arithmetic and the same tie-breaking as ``pycrfsuite.Tagger.tag``,
 so both give identical label sequences. (``Tagger.info()`` is not used: its text dump
 rounds the weights to six decimals.)
@@ -149,7 +149,7 @@ class LabelStructure:
     @classmethod
     def from_keys(cls, keys: Sequence[str]) -> LabelStructure:
         """From label keys such as ``START/COLLECT`` (see ``LabelPair.key``)."""
-        from explicable.labels import LabelPair
+        from explicable.labels.pairs import LabelPair
 
         ids: dict[frozenset[str], int] = {frozenset(): 0}
         cur, nxt, single = [], [], []

@@ -10,14 +10,19 @@ from __future__ import annotations
 import random
 from collections.abc import Iterator
 
+from explicable.datasets.rover_human import Labeller
+from explicable.domains.rover.scenario import (
+    TASKS,
+    Scenario,
+    generate_scenario,
+    problem_pddl,
+    public_goal,
+)
+from explicable.domains.rover.solver import Solver
+from explicable.domains.rover.state import initial_state
+from explicable.domains.rover.template import scenario_task
 from explicable.errors import InputError, NoPlanError
-from explicable.labels import Record
-
-from .human import Labeller
-from .scenario import TASKS, Scenario, generate_scenario, problem_pddl, public_goal
-from .solver import Solver
-from .state import initial_state
-from .template import scenario_task
+from explicable.labels.records import Record
 
 PLANNERS = ("ff", "optimal")
 

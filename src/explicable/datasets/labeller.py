@@ -21,12 +21,12 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 
 from explicable.errors import InputError
-from explicable.labels import START, LabelPair, pair, valid_task_name
+from explicable.heuristics.relaxed import Relaxation
+from explicable.labels.pairs import START, LabelPair, pair, valid_task_name
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.model.task import Task
 from explicable.search import astar
-from explicable.search.relaxed import Relaxation
 
 
 class ModelBasedLabeller:
@@ -88,6 +88,6 @@ class ModelBasedLabeller:
 
     def explicable_share(self, plan: Sequence[str]) -> float:
         """``θ`` of ``plan`` under this labeller."""
-        from explicable.measures import theta
+        from explicable.labels.measures import theta
 
         return theta(self.label(plan))

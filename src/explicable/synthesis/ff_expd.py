@@ -14,7 +14,7 @@ of inexplicable actions and of unpredictable label pairs of ``π̄``, in the sam
 **The completion** (``suffix``). ``"relaxed"`` is the paper's: FF's relaxed plan from
 ``n``, described by the state-free features only (its actions have no states). ``"rollout"``
 (the default) is a real plan from ``n`` to the agent's goal ``G'`` that descends the exact
-tables of the split estimate below (:mod:`explicable.search.rollout`), labelled with every
+tables of the split estimate below (:mod:`explicable.synthesis.rollout`), labelled with every
 feature, the state-based ones too; then ``h_cost`` is the rollout's length and the helpful
 actions are the operators that lower the exact estimate. A relaxed plan has no order the
 human would see and no progress to label, so its ``θ̂`` mostly ranks relaxed plans, not
@@ -51,12 +51,12 @@ not:
     h_cost(n) = h*_G(n) + w_private · Σ_g (h*_{G+g}(n) − h*_G(n))
 
 ``h*_G`` is the exact distance to the public goal that the progress features already
-compute (:mod:`explicable.features.exact`); ``h*_{G+g}`` is the exact distance to the public
+compute (:mod:`explicable.heuristics.exact`); ``h*_{G+g}`` is the exact distance to the public
 goal plus one private goal fact ``g`` of ``G'`` (one more table per private fact; when ``g``
 is a marker of the public table's moves, like the rover's ``visited`` facts, the table is
 derived from the public one and its graph, :meth:`ExactDistances.with_marker`, with no
 search of its own), so each term is the exact extra cost of ``g`` on top of ``G``. When a projection is too large or has no transport variable to compress it
-(:mod:`explicable.features.exact`), or there are more than :data:`MAX_PRIVATE` private
+(:mod:`explicable.heuristics.exact`), or there are more than :data:`MAX_PRIVATE` private
 facts, the private part is the relaxed plan's extra cost instead: the cost of FF's relaxed
 plan for ``G'`` minus that of its part that supports ``G`` (one exploration, never
 negative). The split applies when every action costs 1 (the unit of ``h*``) and ``h*_G``
@@ -79,13 +79,13 @@ from typing import Any
 import numpy as np
 
 from explicable.errors import InputError
-from explicable.features.exact import UNSOLVABLE, ExactDistances
-from explicable.features.layers import RelaxedLayers
+from explicable.heuristics.exact import UNSOLVABLE, ExactDistances
+from explicable.heuristics.layers import RelaxedLayers
+from explicable.heuristics.relaxed import INF, Relaxation, helpful
 from explicable.model.task import Operator, Task, iter_bits
 from explicable.search import ff
 from explicable.search.common import Node, SearchResult
-from explicable.search.relaxed import INF, Relaxation, helpful
-from explicable.search.rollout import Rollouts
+from explicable.synthesis.rollout import Rollouts
 
 #: weights of the combination function, chosen on E3's kind of problem (up to 6 hidden
 #: goals, FF's plan predicted below 0.85) with best-improvement hill-climbing and rollout
@@ -446,7 +446,7 @@ def solve_files(task: Task, domain: str, problem: str, model_path: str,
                 h_cost: str = "split", suffix: str = "rollout", lookahead: bool = True,
                 policies: int = 1, fallback_lookahead: bool = False) -> SearchResult:
     """FF-EXPD for ``explicable plan --planner ff-expd``: load the model, plan."""
-    from explicable.crf import LabelModel
+    from explicable.crf.estimator import LabelModel
 
     model = LabelModel.load(model_path)
     return solve(task, model, public_goal, weights, time_limit, node_limit, h_cost=h_cost,

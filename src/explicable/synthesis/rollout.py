@@ -1,7 +1,7 @@
 """Rollouts: a real completion of the plan from a search state, for FF-EXPD's ``π̄``.
 
 From a state, a rollout descends the exact distance tables of FF-EXPD's split cost
-estimate (:mod:`explicable.search.ff_expd`, with unit weights)
+estimate (:mod:`explicable.synthesis.ff_expd`, with unit weights)
 
     e(s) = h*_G(s) + Σ_g (h*_{G+g}(s) − h*_G(s))
 

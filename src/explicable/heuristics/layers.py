@@ -8,7 +8,7 @@ backwards through the layers (Hoffmann & Nebel 2001). Axioms are zero-cost rules
 effect joins the layer of their last condition.
 
 This is the human's view of section 4 of the spec (all actions cost 1). It is a breadth-first
-sweep with plain lists instead of the Dijkstra queue of :mod:`explicable.search.relaxed`,
+sweep with plain lists instead of the Dijkstra queue of :mod:`explicable.heuristics.relaxed`,
 which makes one exploration of a 4 x 4 rover task a few tens of microseconds.
 """
 

@@ -9,11 +9,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from explicable.labels import START, LabelPair, pair
-
-from .scenario import COLLECT, OBSERVE, STORE, Scenario
-from .solver import Solver
-from .state import Board, RoverState, apply_action, bits, board, initial_state
+from explicable.domains.rover.scenario import COLLECT, OBSERVE, STORE, Scenario
+from explicable.domains.rover.solver import Solver
+from explicable.domains.rover.state import (
+    Board,
+    RoverState,
+    apply_action,
+    bits,
+    board,
+    initial_state,
+)
+from explicable.labels.pairs import START, LabelPair, pair
 
 Target = tuple[int, str]  # (cell index, task)
 

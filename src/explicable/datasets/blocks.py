@@ -31,13 +31,8 @@ import itertools
 import random
 from dataclasses import dataclass
 
-from explicable.domains.blocks.plans import (
-    Candidate,
-    agent_task,
-    analyse_scenario,
-    candidates,
-    is_conflict,
-)
+from explicable.datasets.blocks_plans import Candidate, analyse_scenario, candidates, is_conflict
+from explicable.datasets.labeller import ModelBasedLabeller
 from explicable.domains.blocks.scenario import (
     TASK,
     Scenario,
@@ -46,9 +41,10 @@ from explicable.domains.blocks.scenario import (
     public_goal,
     rename_text,
 )
+from explicable.domains.blocks.template import agent_task
 from explicable.errors import InputError
-from explicable.humans import ModelBasedLabeller
-from explicable.labels import LabelPair, Record
+from explicable.labels.pairs import LabelPair
+from explicable.labels.records import Record
 
 TRAIN_PROBLEMS = 23
 TRAIN_HEIGHT = 3

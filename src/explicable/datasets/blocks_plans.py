@@ -16,13 +16,8 @@ import random
 from dataclasses import dataclass
 from functools import lru_cache
 
-from explicable.domains.blocks.scenario import (
-    Scenario,
-    domain_text,
-    initial_atoms,
-    problem_pddl,
-)
-from explicable.model.ground import ground_texts
+from explicable.domains.blocks.scenario import Scenario
+from explicable.domains.blocks.template import agent_task
 from explicable.model.task import Operator, Task
 from explicable.search import astar
 
@@ -52,30 +47,6 @@ class Analysis:
     def conflict(self) -> bool:
         """True when every cost-optimal plan has an action the human cannot explain."""
         return self.cost_optimal.cost < self.explicable.cost
-
-
-def agent_task(scenario: Scenario) -> Task:
-    """The grounded agent task of ``scenario`` (the same task as grounding
-    ``problem_pddl(scenario)`` with ``domain.pddl``, but faster).
-
-    Grounding takes most of the time of analysing a small problem, so one template per set
-    of block names and height is grounded (all blocks light, on the table) and reused: the
-    lifting costs are set per block and the initial state is made from the scenario's
-    atoms. Tests check this against direct grounding.
-    """
-    template = _template(tuple(scenario.blocks), scenario.height)
-    ops = tuple(
-        dataclasses.replace(op, cost=scenario.lift_cost(op.args[0]))
-        if op.schema in ("pick-up", "unstack") else op
-        for op in template.operators)
-    return template.replace(init=template.state_from_atoms(initial_atoms(scenario)),
-                            operators=ops)
-
-
-@lru_cache(maxsize=32)
-def _template(blocks: tuple[str, ...], height: int) -> Task:
-    flat = Scenario(tuple((b,) for b in blocks), frozenset(), height)
-    return ground_texts(domain_text(), problem_pddl(flat))
 
 
 @lru_cache(maxsize=64)

@@ -4,7 +4,7 @@ The perfect heuristic ``h*`` in the human's view (every action costs 1): the len
 shortest plan from a state to the public goal. :class:`ExactDistances` computes it for every
 state reachable from a root state by explicit search over the task *projected on the facts
 relevant to the goal* (the relevance analysis of
-:class:`explicable.features.layers.RelaxedLayers`: facts and actions that cannot contribute
+:class:`explicable.heuristics.layers.RelaxedLayers`: facts and actions that cannot contribute
 to the goal are dropped, e.g. the rover's ``visited`` facts for the public goal), then a
 backward sweep from the goal states. The projection keeps every distance exact.
 
@@ -47,7 +47,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-from explicable.features.layers import RelaxedLayers, graph_distances
+from explicable.heuristics.layers import RelaxedLayers, graph_distances
 from explicable.model.task import Task
 
 #: the distance of a state from which the goal is unreachable

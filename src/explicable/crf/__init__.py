@@ -1,0 +1,2 @@
+"""The learned labelling model: the CRF estimator (:mod:`.estimator`) and its Viterbi
+decoder (:mod:`.decode`)."""

@@ -1,0 +1,2 @@
+"""Labels: label pairs (:mod:`.pairs`), the dataset format (:mod:`.records`), θ and β
+(:mod:`.measures`)."""

@@ -1,0 +1,1 @@
+"""Explicable plan synthesis and selection: FF-EXPD, its rollouts, EXPD/RAND/ORACLE-SELECT."""
