@@ -56,12 +56,15 @@ def test_deviations_are_reported():
 
 def test_report_renders_targets_and_empty_trials():
     from explicable.experiments.report import render
+    from explicable.experiments.reproduce import selected
 
     res = copy.deepcopy(EXAMPLE)
     res["E3"].append({k: None for k in E3_KEYS} | {"trial": 2, "n": 0})
     res["E3"][0].update(expd_time_s=0.06)
     res["E4"][0].update(p_theta=0.0001, p_beta=0.0002, expd_time_s=0.04, expd_beta=0.79)
-    text = render(res, {"ran": ("E1", "E2", "E3", "E4", "E5", "E6"), "plots": {"E2": "e2.png"}})
+    sections = [s for exp, names in selected(("E1", "E2", "E3", "E4", "E5", "E6"))
+                for s in exp.sections(res, {}, names)]
+    text = render(res, {"plots": {"E2": "e2.png"}}, sections)
     for needle in ("## E1", "## E2", "## E3", "## E4", "## E5", "## E6", "![E2](e2.png)",
                    "| 2 | 0 | – |", "77.8 %", "97.0 %", "21.9 / 23.5"):
         assert needle in text, needle

@@ -11,7 +11,8 @@ from scipy import stats as st
 
 from explicable.errors import InputError
 from explicable.experiments import runner
-from explicable.experiments.reproduce import csv_text, parse_only
+from explicable.experiments.registry import parse_only
+from explicable.experiments.reproduce import csv_text
 from explicable.experiments.stats import independent_t, mean, paired_t, stars, std
 
 

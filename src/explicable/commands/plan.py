@@ -9,8 +9,7 @@ import sys
 from explicable.errors import InputError, NoPlanError
 from explicable.model.ground import ground_files, read_text
 from explicable.model.plan_io import format_plan, write_plan
-
-PLANNERS = ("ff", "ff-expd", "opt", "astar")
+from explicable.synthesis.planners import PLANNERS, PlanRequest, get
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -18,9 +17,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Plan for DOMAIN/PROBLEM and print the plan (plan format).")
     p.add_argument("domain", metavar="DOMAIN")
     p.add_argument("problem", metavar="PROBLEM")
-    p.add_argument("--planner", choices=PLANNERS, default="ff",
-                   help="ff (default); ff-expd (needs --model); opt: Fast Downward A* with "
-                        "an admissible heuristic; astar: in-process A* with h^max")
+    p.add_argument("--planner", choices=list(PLANNERS), default="ff",
+                   help="; ".join(f"{p.name}: {p.help}" for p in PLANNERS.values()))
     p.add_argument("--model", help="labelling model file (for ff-expd)")
     p.add_argument("--weights", help="ff-expd combination weights: cost, private, theta, "
                    "beta (default 'cost=1,private=1.5,theta=1,beta=0'), e.g. 'theta=0,beta=1'")
@@ -61,60 +59,28 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--time-limit must be positive")
     if args.node_limit is not None and args.node_limit <= 0:
         raise InputError("--node-limit must be positive")
-    if args.planner == "ff-expd" and not args.model:
-        raise InputError("--planner ff-expd needs --model MODEL")
+    planner = get(args.planner)
+    if planner.needs_model and not args.model:
+        raise InputError(f"--planner {planner.name} needs --model MODEL")
     task = ground_files(args.domain, args.problem)
-    extra: dict = {}
-    if args.planner == "opt":
-        from explicable.search import fast_downward
-
-        res = fast_downward.solve(read_text(args.domain, "domain"),
-                                  read_text(args.problem, "problem"),
-                                  search=args.search, time_limit=args.time_limit)
-        if res.plan is None and res.solvable is None and res.exit_code not in (12, 22, 23):
-            raise InputError(f"Fast Downward failed (exit code {res.exit_code}); check "
-                             "--search")
-        plan = res.plan
-        cost, expanded, time_s = res.cost, res.expanded, res.time_s
-        solvable = res.solvable
-    else:
-        if args.planner == "ff":
-            from explicable.search import ff
-
-            result = ff.solve(task, time_limit=args.time_limit, node_limit=args.node_limit)
-        elif args.planner == "astar":
-            from explicable.search import astar
-
-            result = astar.solve(task, time_limit=args.time_limit, node_limit=args.node_limit)
-        else:
-            from explicable.synthesis import ff_expd
-
-            result = ff_expd.solve_files(task, args.domain, args.problem, args.model,
-                                         weights=args.weights, public_goal=args.public_goal,
-                                         time_limit=args.time_limit,
-                                         node_limit=args.node_limit, h_cost=args.h_cost,
-                                         suffix=args.suffix,
-                                         lookahead=not args.no_lookahead,
-                                         policies=args.policies,
-                                         fallback_lookahead=args.fallback_lookahead)
-        if args.planner == "ff-expd":
-            extra = {"h_cost": result.info["h_cost"], "suffix": result.info["suffix"],
-                     "lookahead": result.info["lookahead"],
-                     "policies": result.info["policies"],
-                     "fallback_lookahead": result.info["fallback_lookahead"],
-                     "weights": result.info["weights"]}
-        plan = result.names if result.plan is not None else None
-        cost, expanded, time_s, solvable = result.cost, result.expanded, result.time_s, \
-            result.solvable
+    options = {"model": args.model, "weights": args.weights, "public_goal": args.public_goal,
+               "h_cost": args.h_cost, "suffix": args.suffix,
+               "lookahead": not args.no_lookahead, "policies": args.policies,
+               "fallback_lookahead": args.fallback_lookahead, "search": args.search}
+    res = planner.solve(PlanRequest(task, read_text(args.domain, "domain"),
+                                    read_text(args.problem, "problem"),
+                                    args.time_limit, args.node_limit, options))
+    plan = res.plan
     if plan is None:
-        why = "the task is unsolvable" if solvable is False else "a time or node limit was reached"
+        why = ("the task is unsolvable" if res.solvable is False
+               else "a time or node limit was reached")
         raise NoPlanError(f"{args.problem}: no plan found: {why}")
     if args.out:
-        write_plan(args.out, plan, cost, unit=not task.uses_costs)
+        write_plan(args.out, plan, res.cost, unit=not task.uses_costs)
     if args.json:
         print(json.dumps({"planner": args.planner, "plan": plan, "length": len(plan),
-                          "cost": cost, "expanded": expanded, "time_s": round(time_s, 6),
-                          **extra}))
+                          "cost": res.cost, "expanded": res.expanded,
+                          "time_s": round(res.time_s, 6), **res.info}))
     elif not args.out:
-        sys.stdout.write(format_plan(plan, cost, unit=not task.uses_costs))
+        sys.stdout.write(format_plan(plan, res.cost, unit=not task.uses_costs))
     return 0

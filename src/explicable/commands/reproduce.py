@@ -49,12 +49,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from explicable.experiments import reproduce
+    from explicable.experiments import registry, reproduce
     from explicable.experiments.runner import Settings, env_sizes, sizes_from
 
     if args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, not {args.jobs}")
-    only = reproduce.parse_only(args.only)
+    only = registry.parse_only(args.only)
     sizes = sizes_from(args.sizes or env_sizes(), args.quick)
     settings = Settings(quick=args.quick, seed=args.seed, jobs=args.jobs, dask=args.dask,
                         quiet=args.quiet, sizes=sizes)

@@ -21,6 +21,9 @@ from explicable.labels.measures import beta, theta
 from explicable.labels.pairs import LabelPair
 from explicable.labels.records import Record
 
+#: the features of every model of a reproduce run
+FEATURES = ("plan", "progress")
+
 #: loaded models of this process, by digest
 _LOADED: dict[str, Any] = {}
 

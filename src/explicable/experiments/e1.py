@@ -16,25 +16,35 @@ to each row as ``ablation_<name>_<key>``.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from explicable.crf.estimator import LabelModel
+from explicable.datasets.rover import generate as rover_generate
+from explicable.experiments import plots
+from explicable.experiments.common import FEATURES
+from explicable.experiments.protocol import Context, Outcome, Row, Section
+from explicable.experiments.report import fmt, table
+from explicable.experiments.runner import Settings, task_seed
+from explicable.experiments.schema import E1_KEYS
+from explicable.features import tail_augmenter
 from explicable.labels.measures import beta, theta
 from explicable.labels.records import Record
 
 #: the keys of one E1 row of the results schema (interfaces.md)
-KEYS = ("k", "n", "n_skipped", "theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean",
-        "beta_ratio_std", "label_accuracy")
+KEYS = E1_KEYS
+#: the paper's result (spec section 7)
+PAPER = ("ratios θ_CRF/θ* and β_CRF/β* generally within 50-150 %, flat in k "
+         "(train 1,000 plans with 1-3 hidden goals; 100 test plans per k = 1..6).")
 
 Generator = Callable[..., list[Record]]
 
 
 def _rover_generate(count: int, max_hidden: int, min_hidden: int, seed: int) -> list[Record]:
-    from explicable.datasets.rover import generate
-
-    return generate(count, max_hidden=max_hidden, min_hidden=min_hidden, seed=seed)
+    return rover_generate(count, max_hidden=max_hidden, min_hidden=min_hidden, seed=seed)
 
 
 def _stats(values: list[float]) -> tuple[float | None, float | None]:
@@ -77,12 +87,9 @@ def _slug(config: str) -> str:
 
 
 def train_model(records: Sequence[Record], features: str, seed: int, cv: bool = True,
-                augment: int = 1) -> Any:
-    """A :class:`~explicable.crf.estimator.LabelModel` fitted on ``records`` (with the state-free
-    tail augmentation of :func:`explicable.features.tail_augmenter`)."""
-    from explicable.crf.estimator import LabelModel
-    from explicable.features import tail_augmenter
-
+                augment: int = 1) -> LabelModel:
+    """A :class:`~explicable.crf.estimator.LabelModel` fitted on ``records`` (with the
+    state-free tail augmentation of :func:`explicable.features.tail_augmenter`)."""
     model = LabelModel(features=features, cv=cv, seed=seed)
     aug = tail_augmenter(features, copies=augment, seed=seed) if augment else None
     return model.fit(records, augment=aug)
@@ -115,3 +122,58 @@ def run_e1(train_n: int = 1000, test_n: int = 100, ks: Iterable[int] = range(1, 
                     row[f"ablation_{_slug(cfg)}_{key}"] = v
         rows.append(row)
     return rows
+
+
+def e1_rows(settings: Settings) -> list[Row]:
+    """E1's preparation: :func:`run_e1` at the run's sizes (it trains its own models)."""
+    sz = settings.sizes
+    kw = {} if sz.e1_ablation else {"ablation": ()}
+    return run_e1(sz.e1_train, sz.e1_test, list(sz.ks), ",".join(FEATURES),
+                  task_seed(settings.seed, "E1", 0), cv=sz.cv, **kw)
+
+
+def report_lines(rows: Sequence[Row]) -> list[str]:
+    """E1's report: the table of rows and how many mean ratios are within 50-150 %."""
+    out = table(["k", "n", "skipped", "θ ratio (mean ± std)", "β ratio (mean ± std)",
+                  "label accuracy"],
+                 [[str(r["k"]), str(r["n"]), str(r["n_skipped"]),
+                   f"{fmt(r['theta_ratio_mean'])} ± {fmt(r['theta_ratio_std'])}",
+                   f"{fmt(r['beta_ratio_mean'])} ± {fmt(r['beta_ratio_std'])}",
+                   fmt(r["label_accuracy"])] for r in rows])
+    inside = [r for r in rows if all(
+        r[f"{m}_ratio_mean"] is not None and 0.5 <= r[f"{m}_ratio_mean"] <= 1.5
+        for m in ("theta", "beta"))]
+    out += ["", f"Mean ratios within 50-150 % at {len(inside)} of {len(rows)} values of k."]
+    return out
+
+
+class E1:
+    """E1 in ``explicable reproduce`` (:class:`~explicable.experiments.protocol.Experiment`):
+    the long part runs as the preparation ``E1``, beside the models."""
+
+    names = ("E1",)
+    description = "prediction"
+    schema = {"E1": (KEYS, True)}
+    implies: Mapping[str, str] = {}
+    preparations = {"E1": e1_rows}
+
+    def needs(self, names: tuple[str, ...]) -> tuple[str, ...]:
+        return ("E1",)
+
+    def run(self, ctx: Context) -> Outcome:
+        rows = ctx.prepared["E1"]
+        return Outcome(results={"E1": [{k: r.get(k) for k in KEYS} for r in rows]},
+                       tables={"e1": [dict(r) for r in rows]})
+
+    def plots(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
+              names: tuple[str, ...], out: Path) -> dict[str, str]:
+        plots.plot_e1(results["E1"], out / "e1.png")
+        return {"E1": "e1.png"}
+
+    def sections(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
+                 names: tuple[str, ...]) -> list[Section]:
+        return [Section("E1", "E1 — prediction of θ and β by the learned model", PAPER,
+                        report_lines(results["E1"]))]
+
+
+EXPERIMENT = E1()

@@ -13,8 +13,13 @@ from __future__ import annotations
 
 import dataclasses
 import random
+from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
+from explicable.datasets.rover_human import label_plan
+from explicable.domains.rover.scenario import generate_scenario
+from explicable.experiments import plots
 from explicable.experiments.common import (
     ModelRef,
     ff_plan,
@@ -26,16 +31,22 @@ from explicable.experiments.common import (
     rover_task,
     significant,
 )
+from explicable.experiments.protocol import Context, Outcome, Row, Section
+from explicable.experiments.report import check, fmt, fmt_p, table
 from explicable.experiments.runner import Executor, Sizes
+from explicable.experiments.schema import E2_KEYS
 from explicable.experiments.stats import mean, paired_t
 from explicable.labels.records import Record
 from explicable.synthesis import select
 
+#: the paper's result (spec section 7)
+PAPER = ("similar at small k, diverging as k grows; θ significant at 0.001 except k = 1; "
+         "β significant at 0.01 at k = 3, 5, 6 (model from 1,900 plans; 50 public goals "
+         "× 20 problems per k).")
+
 
 def _candidates(rng: random.Random, k: int, count: int) -> list[Any]:
     """The public part of a random scenario and ``count`` variants with 1..k hidden goals."""
-    from explicable.domains.rover.scenario import generate_scenario
-
     base = generate_scenario(rng, max_hidden=0, min_hidden=0)
     w, h = base.grid
     used = {base.rover, *base.resources, *base.storages, *base.observations}
@@ -64,8 +75,6 @@ class _Memo:
 def goal_task(item: tuple[int, int, int, ModelRef], seed: int) -> dict[str, Any]:
     """One public goal of E2: plan, label and predict its candidates; the three choices
     (:mod:`explicable.synthesis.select`)."""
-    from explicable.datasets.rover_human import label_plan
-
     k, index, count, ref = item
     model = _Memo(ref.get())
     rng = random.Random(seed)
@@ -112,8 +121,54 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef) -> dict[str, Any]:
             row[f"rand_{m}"] = rounded(mean(r))
             row[f"oracle_{m}"] = rounded(mean(o))
             row[f"p_{m}"] = significant(paired_t(e, r).p)
-        results.append({key: row[key] for key in (
-            "k", "n_goals", "expd_theta", "rand_theta", "oracle_theta", "p_theta",
-            "expd_beta", "rand_beta", "oracle_beta", "p_beta")})
+        results.append({key: row[key] for key in E2_KEYS})
     return {"rows": results, "tables": {"e2": results, "e2_goals": goals,
                                         "e2_candidates": cands}}
+
+
+def report_lines(rows: Sequence[Row]) -> list[str]:
+    """E2's report: the table of rows and the targets."""
+    out = table(["k", "goals", "θ EXPD", "θ RAND", "θ ORACLE", "p (θ)", "β EXPD", "β RAND",
+                  "β ORACLE", "p (β)"],
+                 [[str(r["k"]), str(r["n_goals"]), fmt(r["expd_theta"]), fmt(r["rand_theta"]),
+                   fmt(r["oracle_theta"]), fmt_p(r["p_theta"]), fmt(r["expd_beta"]),
+                   fmt(r["rand_beta"]), fmt(r["oracle_beta"]), fmt_p(r["p_beta"])] for r in rows])
+    big = [r for r in rows if r["k"] >= 2]
+    sig = all(r["p_theta"] is not None and r["p_theta"] < 0.01
+              and r["expd_theta"] > r["rand_theta"] for r in big) if big else None
+    near = all(r["expd_theta"] is not None and r["oracle_theta"]
+               and r["expd_theta"] >= 0.95 * r["oracle_theta"] for r in big) if big else None
+    out += ["", "Targets (issue 5):", "",
+            f"* EXPD θ above RAND with p < 0.01 for every k ≥ 2: {check(sig)}",
+            f"* EXPD θ within 5 % of ORACLE for every k ≥ 2: {check(near)}"]
+    return out
+
+
+class E2:
+    """E2 in ``explicable reproduce``: selection with the shared rover model."""
+
+    names = ("E2",)
+    description = "selection"
+    schema = {"E2": (E2_KEYS, True)}
+    implies: Mapping[str, str] = {}
+    preparations: Mapping[str, Any] = {}
+
+    def needs(self, names: tuple[str, ...]) -> tuple[str, ...]:
+        return ("rover model",)
+
+    def run(self, ctx: Context) -> Outcome:
+        o = run(ctx.executor, ctx.settings.sizes, ctx.prepared["rover model"])
+        return Outcome(results={"E2": o["rows"]}, tables=o["tables"])
+
+    def plots(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
+              names: tuple[str, ...], out: Path) -> dict[str, str]:
+        plots.plot_e2(results["E2"], out / "e2.png")
+        return {"E2": "e2.png"}
+
+    def sections(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
+                 names: tuple[str, ...]) -> list[Section]:
+        return [Section("E2", "E2 — EXPD-SELECT vs RAND-SELECT (and ORACLE-SELECT)", PAPER,
+                        report_lines(results["E2"]))]
+
+
+EXPERIMENT = E2()

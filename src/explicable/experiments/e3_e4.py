@@ -17,8 +17,13 @@ never helps FF-EXPD).
 from __future__ import annotations
 
 import random
+from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
+from explicable.domains.rover.scenario import generate_scenario, public_goal
+from explicable.domains.rover.solver import random_optimal_plans
+from explicable.experiments import plots
 from explicable.experiments.common import (
     ModelRef,
     expd_plan,
@@ -32,9 +37,20 @@ from explicable.experiments.common import (
     rover_truth,
     significant,
 )
+from explicable.experiments.plots import PAPER_E5_EXPD, PAPER_E5_FF
+from explicable.experiments.protocol import Context, Outcome, Row, Section
+from explicable.experiments.report import check, fmt, fmt_p, pct, table
 from explicable.experiments.runner import Executor, Sizes
+from explicable.experiments.schema import E3_KEYS
 from explicable.experiments.stats import mean, paired_t
 
+#: the paper's results (spec section 7)
+PAPER = {
+    "E3": "θ significantly higher in every trial; β higher, less significant "
+          "(6 trials × 100 problems, max 6 hidden goals, kept when FF's predicted θ < 0.85).",
+    "E4": "both θ and β significantly higher in every trial (as E3).",
+    "E5": "FF 21.9-24.1 steps, FF-EXPD 23.4-26.3 (about 10 % longer).",
+}
 #: experiment -> the FF-EXPD weights it uses (explicable.synthesis.ff_expd's θ-only, β-only)
 VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 #: experiment -> how FF-EXPD searches (the options of :func:`explicable.synthesis.ff_expd.solve`).
@@ -55,9 +71,6 @@ SEARCH: dict[str, dict[str, Any]] = {
 def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
                  seed: int) -> dict[str, Any]:
     """One problem of a trial: FF, the keep test, FF-EXPD per variant, the oracle."""
-    from explicable.domains.rover.scenario import generate_scenario, public_goal
-    from explicable.domains.rover.solver import random_optimal_plans
-
     trial, index, variants, sizes, ref, weights = item
     model = ref.get()
     rng = random.Random(seed)
@@ -130,3 +143,119 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, variants: tuple[str, ...],
     return {"rows": results, "problems": per_problem, "fallbacks": fallbacks,
             "weights": {v: weights[v] for v in variants},
             "search": {v: SEARCH[v] for v in variants}}
+
+
+def trial_lines(rows: Sequence[Row], beta_target: bool) -> list[str]:
+    """E3's (``beta_target`` False) or E4's report: the trials' table and the targets."""
+    out = table(["trial", "kept", "θ FF", "θ FF-EXPD", "p (θ)", "β FF", "β FF-EXPD",
+                  "p (β)", "θ oracle", "β oracle", "time FF (s)", "time FF-EXPD (s)"],
+                 [[str(r["trial"]), str(r["n"]), fmt(r["ff_theta"]), fmt(r["expd_theta"]),
+                   fmt_p(r["p_theta"]), fmt(r["ff_beta"]), fmt(r["expd_beta"]), fmt_p(r["p_beta"]),
+                   fmt(r["oracle_theta"]), fmt(r["oracle_beta"]), fmt(r["ff_time_s"], 4),
+                   fmt(r["expd_time_s"], 4)] for r in rows])
+    ok = [r for r in rows if r["n"]]
+
+    def every(cond: Any) -> bool | None:
+        return all(cond(r) for r in ok) if ok else None
+
+    out += ["", "Targets (issue 5):", "",
+            "* FF-EXPD θ above FF with p < 0.001 in every trial: " + check(every(
+                lambda r: r["p_theta"] is not None and r["p_theta"] < 0.001
+                and r["expd_theta"] > r["ff_theta"]))]
+    if beta_target:
+        out.append("* FF-EXPD β above FF with p < 0.001 in every trial: " + check(every(
+            lambda r: r["p_beta"] is not None and r["p_beta"] < 0.001
+            and r["expd_beta"] > r["ff_beta"])))
+    # the variant's own measure against the oracle's best of it: θ for E3, β for E4
+    m, sym = ("beta", "β") if beta_target else ("theta", "θ")
+    n = sum(r["n"] for r in ok)
+    ex_mean = sum(r[f"expd_{m}"] * r["n"] for r in ok) / n if n else None
+    or_mean = sum(r[f"oracle_{m}"] * r["n"] for r in ok) / n if n else None
+    out.append(f"* FF-EXPD {sym} at or above the oracle's on average ({fmt(ex_mean, 4)} vs "
+               f"{fmt(or_mean, 4)} over the {n} kept problems): "
+               + check(None if not n else ex_mean >= or_mean - 1e-9))
+    out.append("* FF-EXPD search time at most 5× FF's in every trial: " + check(every(
+        lambda r: r["expd_time_s"] <= 5 * r["ff_time_s"])))
+    return out
+
+
+def e5_lines(rows: Sequence[Row]) -> list[str]:
+    """E5's report from E4's rows: plan lengths against FF's and the paper's."""
+    body = []
+    for r in rows:
+        t = r["trial"]
+        paper = (f"{PAPER_E5_FF[t - 1]} / {PAPER_E5_EXPD[t - 1]}" if t <= len(PAPER_E5_FF)
+                 else "–")
+        longer = (r["expd_steps"] / r["ff_steps"] - 1) if r["n"] and r["ff_steps"] else None
+        body.append([str(t), str(r["n"]), fmt(r["ff_steps"], 1), fmt(r["expd_steps"], 1),
+                     pct(longer), paper])
+    out = table(["trial", "kept", "FF steps", "FF-EXPD steps", "longer by",
+                  "paper FF / FF-EXPD"], body)
+    ff = [r["ff_steps"] * r["n"] for r in rows if r["n"]]
+    ex = [r["expd_steps"] * r["n"] for r in rows if r["n"]]
+    ratio = sum(ex) / sum(ff) - 1 if ff and sum(ff) else None
+    how = "longer" if ratio is None or ratio >= 0 else "shorter"
+    size = ratio if ratio is None or ratio >= 0 else -ratio
+    out += ["", f"Over all kept problems FF-EXPD's plans are {pct(size)} {how} than FF's "
+                f"(target: at most 10 % longer: "
+                f"{check(None if ratio is None else ratio <= 0.10)})."]
+    return out
+
+
+class E3E4:
+    """E3, E4 and E5 in ``explicable reproduce``: one set of problems per trial, FF-EXPD
+    with θ only (E3) and β only (E4); E5 is the plan lengths of E4."""
+
+    names = ("E3", "E4", "E5")
+    description = "synthesis"
+    schema = {"E3": (E3_KEYS, True), "E4": (E3_KEYS, True)}
+    implies = {"E5": "E4"}
+    preparations: Mapping[str, Any] = {}
+
+    def needs(self, names: tuple[str, ...]) -> tuple[str, ...]:
+        return ("rover model",)
+
+    def run(self, ctx: Context) -> Outcome:
+        variants = tuple(v for v in VARIANTS if v in ctx.names)
+        o = run(ctx.executor, ctx.settings.sizes, ctx.prepared["rover model"], variants)
+        out = Outcome(tables={"e3_e4_problems": o["problems"]})
+        for v in variants:
+            out.results[v] = o["rows"][v]
+            out.tables[v.lower()] = o["rows"][v]
+            out.info[v] = {"weights": o["weights"][v], "search": o["search"][v],
+                           "fallbacks": o["fallbacks"][v]}
+        if "E5" in ctx.names:
+            out.tables["e5"] = [{k: r[k] for k in ("trial", "n", "ff_steps", "expd_steps")}
+                                for r in o["rows"]["E4"]]
+        return out
+
+    def plots(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
+              names: tuple[str, ...], out: Path) -> dict[str, str]:
+        files = {}
+        if "E3" in results:
+            plots.plot_trials(results["E3"], out / "e3.png", "E3: FF vs FF-EXPD (θ only)")
+            files["E3"] = "e3.png"
+        if "E4" in results:
+            plots.plot_trials(results["E4"], out / "e4.png", "E4: FF vs FF-EXPD (β only)")
+            files["E4"] = "e4.png"
+            if "E5" in names:
+                plots.plot_e5(results["E4"], out / "e5.png")
+                files["E5"] = "e5.png"
+        return files
+
+    def sections(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
+                 names: tuple[str, ...]) -> list[Section]:
+        out = []
+        if "E3" in results:
+            out.append(Section("E3", "E3 — FF vs FF-EXPD, θ only", PAPER["E3"],
+                               trial_lines(results["E3"], False)))
+        if "E4" in results:
+            out.append(Section("E4", "E4 — FF vs FF-EXPD, β only", PAPER["E4"],
+                               trial_lines(results["E4"], True)))
+            if "E5" in names:
+                out.append(Section("E5", "E5 — plan length of E4", PAPER["E5"],
+                                   e5_lines(results["E4"])))
+        return out
+
+
+EXPERIMENT = E3E4()

@@ -12,9 +12,14 @@ labels both plans. Reported: the share of explicable actions over all actions of
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
+from explicable.datasets.blocks import labeller
+from explicable.domains.blocks.scenario import domain_text, public_goal
+from explicable.domains.blocks.template import agent_task
+from explicable.experiments import plots
 from explicable.experiments.common import (
     ModelRef,
     expd_plan,
@@ -23,19 +28,22 @@ from explicable.experiments.common import (
     rounded,
     significant,
 )
+from explicable.experiments.protocol import Context, Outcome, Row, Section
+from explicable.experiments.report import check, fmt, fmt_p, pct, table
 from explicable.experiments.runner import Executor, Sizes
+from explicable.experiments.schema import E6_KEYS
 from explicable.experiments.stats import mean, paired_t
 from explicable.labels.measures import theta
+from explicable.search import fast_downward
+
+#: the paper's result (spec section 7)
+PAPER = ("explicable actions 77.8 % (OPT) vs 97.3 % (FF-EXPD); mean θ 0.78 vs 0.98; "
+         "p < 0.001 (13 people; here the simulated human of spec 3.3).")
 
 
 def problem_task(item: tuple[Any, ModelRef, Sizes, dict[str, float]],
                  seed: int) -> dict[str, Any]:
     """One blocks test problem: OPT and FF-EXPD plans and their ground-truth labels."""
-    from explicable.datasets.blocks import labeller
-    from explicable.domains.blocks.scenario import domain_text, public_goal
-    from explicable.domains.blocks.template import agent_task
-    from explicable.search import fast_downward
-
     prob, ref, sizes, weights = item
     human = labeller(prob)
     task = agent_task(prob.scenario)
@@ -81,3 +89,59 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, probs: Sequence[Any],
                "expd_cost": rounded(mean([r["expd_cost"] for r in rows]), 4)}
     return {"summary": summary, "problems": rows, "weights": w,
             "fallbacks": sum(1 for r in rows if r["expd_fallback"])}
+
+
+def report_lines(s: Mapping[str, Any], problems: Sequence[Row]) -> list[str]:
+    """E6's report: OPT against FF-EXPD beside the paper, the test, each problem's plans."""
+    out = table(["", "OPT", "FF-EXPD", "paper OPT", "paper FF-EXPD"],
+                 [["explicable actions", pct(s["opt_explicable_share"]),
+                   pct(s["expd_explicable_share"]), "77.8 %", "97.3 %"],
+                  ["mean θ", fmt(s["opt_theta"]), fmt(s["expd_theta"]), "0.78", "0.98"],
+                  ["mean cost", fmt(s["opt_cost"], 2), fmt(s["expd_cost"], 2), "–", "–"]])
+    out += ["", f"Paired t-test of θ over the {s['n_problems']} problems: p = {fmt_p(s['p_theta'])}"
+                " (paper: p < 0.001).", ""]
+    if problems:
+        out += table(["problem", "h", "blocks", "OPT plan (θ, cost)", "FF-EXPD plan (θ, cost)"],
+                      [[p["problem"], str(p["height"]), str(p["blocks"]),
+                        f"{p['opt_plan']} ({fmt(p['opt_theta'], 2)}, {p['opt_cost']})",
+                        f"{p['expd_plan']} ({fmt(p['expd_theta'], 2)}, {p['expd_cost']})"]
+                       for p in problems])
+    share = s["expd_explicable_share"]
+    out += ["", "Target (issue 5): FF-EXPD at least 97 % explicable actions: "
+            + check(None if share is None else share >= 0.97)]
+    return out
+
+
+class E6:
+    """E6 in ``explicable reproduce``: the blocks model and test problems are prepared."""
+
+    names = ("E6",)
+    description = "OPT vs FF-EXPD"
+    schema = {"E6": (E6_KEYS, False)}
+    implies: Mapping[str, str] = {}
+    preparations: Mapping[str, Any] = {}
+
+    def needs(self, names: tuple[str, ...]) -> tuple[str, ...]:
+        return ("blocks problems", "blocks model")
+
+    def run(self, ctx: Context) -> Outcome:
+        o = run(ctx.executor, ctx.settings.sizes, ctx.prepared["blocks model"],
+                ctx.prepared["blocks problems"])
+        return Outcome(results={"E6": o["summary"]},
+                       tables={"e6": [o["summary"]], "e6_problems": o["problems"]},
+                       info={"E6": {"problems": o["problems"], "weights": o["weights"],
+                                    "fallbacks": o["fallbacks"]}})
+
+    def plots(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
+              names: tuple[str, ...], out: Path) -> dict[str, str]:
+        plots.plot_e6(results["E6"], info.get("E6", {}).get("problems", []), out / "e6.png")
+        return {"E6": "e6.png"}
+
+    def sections(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
+                 names: tuple[str, ...]) -> list[Section]:
+        problems = info.get("E6", {}).get("problems", [])
+        return [Section("E6", "E6 — blocks world, OPT vs FF-EXPD", PAPER,
+                        report_lines(results["E6"], problems))]
+
+
+EXPERIMENT = E6()

@@ -7,6 +7,7 @@ p value with fewer than two samples, or a mean over no kept problems).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 SETTINGS_KEYS = ("quick", "seed", "jobs")
@@ -54,12 +55,16 @@ def _check_row(where: str, row: Any, keys: tuple[str, ...], errors: list[str]) -
             errors.append(f"{where}.{k}: a p value must be in [0, 1], not {v!r}")
 
 
-def check_results(obj: Any) -> list[str]:
-    """The ways ``obj`` differs from the results schema (empty when it conforms)."""
+def check_results(obj: Any,
+                  keys: Mapping[str, tuple[tuple[str, ...], bool]] | None = None) -> list[str]:
+    """The ways ``obj`` differs from the results schema (empty when it conforms).
+    ``keys``: experiment -> (row keys, is a list of rows); default :data:`KEYS` (E1-E6;
+    ``reproduce`` passes :func:`explicable.experiments.registry.schema`)."""
+    keys = KEYS if keys is None else keys
     errors: list[str] = []
     if not isinstance(obj, dict):
         return ["results: expected an object"]
-    extra = sorted(set(obj) - {"settings", *KEYS})
+    extra = sorted(set(obj) - {"settings", *keys})
     if extra:
         errors.append(f"results: unknown top-level keys {extra}")
     s = obj.get("settings")
@@ -71,7 +76,7 @@ def check_results(obj: Any) -> list[str]:
         for k in ("seed", "jobs"):
             if not isinstance(s[k], int) or isinstance(s[k], bool):
                 errors.append(f"settings.{k}: expected an integer")
-    for name, (keys, is_list) in KEYS.items():
+    for name, (row_keys, is_list) in keys.items():
         if name not in obj:
             continue
         v = obj[name]
@@ -80,7 +85,7 @@ def check_results(obj: Any) -> list[str]:
                 errors.append(f"{name}: expected a list of rows")
                 continue
             for i, row in enumerate(v):
-                _check_row(f"{name}[{i}]", row, keys, errors)
+                _check_row(f"{name}[{i}]", row, row_keys, errors)
         else:
-            _check_row(name, v, keys, errors)
+            _check_row(name, v, row_keys, errors)
     return errors

@@ -24,7 +24,7 @@ import copy
 import json
 import random
 import zlib
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -455,10 +455,3 @@ def tail_augmenter(config: str | Sequence[str] | FeatureConfig = DEFAULT, copies
             yield list(items[: n + 1 - k]) + free[n - k:], list(labels)
 
     return augment
-
-
-def iter_items(records: Iterable[Any], config: str | Sequence[str] | FeatureConfig = DEFAULT,
-               base_dir: str | Path | None = None) -> Iterator[list[Features]]:
-    """:func:`extract_sequence` of each record."""
-    for r in records:
-        yield extract_sequence(r, config, base_dir=base_dir)

@@ -12,7 +12,7 @@ over).
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -204,9 +204,3 @@ def dumps_dataset(records: Iterable[Record]) -> str:
 def write_dataset(path: str | Path, records: Iterable[Record]) -> None:
     """Write ``records`` to ``path`` as JSON Lines, atomically."""
     atomic_write_text(path, dumps_dataset(records))
-
-
-def labels_from_json(items: Sequence[object], where: str | Path | None = None,
-                     line: int | None = None) -> list[LabelPair]:
-    """A list of :class:`LabelPair` from their JSON forms."""
-    return [LabelPair.from_json(x, where, line) for x in items]

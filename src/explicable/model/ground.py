@@ -50,15 +50,20 @@ def ground_files(domain: str | Path, problem: str | Path) -> Task:
 
 
 def ground_texts(domain_text: str, problem_text: str, *, domain_name: str = "domain",
-                 problem_name: str = "problem") -> Task:
-    """Parse and ground PDDL given as text (results are cached on the texts)."""
-    return _ground_cached(domain_text, problem_text, domain_name, problem_name)
+                 problem_name: str = "problem", keep_unreachable_facts: bool = False) -> Task:
+    """Parse and ground PDDL given as text (results are cached on the texts).
+    ``keep_unreachable_facts``: keep the values of variables the translator proves
+    unreachable from the initial state (for a template task whose states are set later,
+    e.g. :mod:`explicable.domains.rover.template`)."""
+    return _ground_cached(domain_text, problem_text, domain_name, problem_name,
+                          keep_unreachable_facts)
 
 
 @lru_cache(maxsize=64)
 def _ground_cached(domain_text: str, problem_text: str, domain_name: str,
-                   problem_name: str) -> Task:
-    task, sas, schemas = translate(domain_text, problem_text, domain_name, problem_name)
+                   problem_name: str, keep_unreachable_facts: bool = False) -> Task:
+    task, sas, schemas = translate(domain_text, problem_text, domain_name, problem_name,
+                                   keep_unreachable_facts=keep_unreachable_facts)
     static = _static_atoms(task)
     result = _from_sas(sas, task.problem_name, static, bool(task.use_min_cost_metric),
                        domain_name)
@@ -76,17 +81,24 @@ def sas_text(domain_text: str, problem_text: str, *, domain_name: str = "domain"
     return out.getvalue()
 
 
+#: the translator options of every call (variables that matter only to axioms are kept)
+_OPTIONS = ["domain.pddl", "problem.pddl", "--keep-unimportant-variables"]
+
+
 def translate(domain_text: str, problem_text: str, domain_name: str = "domain",
-              problem_name: str = "problem"):
+              problem_name: str = "problem", *, keep_unreachable_facts: bool = False):
     """Run Fast Downward's translator: ``(parsed PDDL task, SAS+ task, schemas)``; the
-    schemas (see :func:`_schemas`) are taken before normalization."""
+    schemas (see :func:`_schemas`) are taken before normalization.
+    ``keep_unreachable_facts``: the translator's ``--keep-unreachable-facts``."""
     options, normalize, fd_main, lisp_parser, parsing_functions = _fd()
     dom = _parse_lisp(lisp_parser, domain_text, domain_name, "domain")
     prob = _parse_lisp(lisp_parser, problem_text, problem_name, "problem")
     _check_requirements(dom, domain_name)
     sink = io.StringIO()
     with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
-        options.set_options(["domain.pddl", "problem.pddl", "--keep-unimportant-variables"])
+        # the options are global to the translator: every call sets all of them
+        extra = ["--keep-unreachable-facts"] if keep_unreachable_facts else []
+        options.set_options(_OPTIONS + extra)
         try:
             task = parsing_functions.parse_task(dom, prob)
         except SystemExit as exc:

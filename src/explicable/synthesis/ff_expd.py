@@ -438,17 +438,3 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
             "setup_s": setup}
     # the evaluator's set-up (features, exact tables) is part of FF-EXPD's search time
     return replace(result, time_s=result.time_s + setup, info=info)
-
-
-def solve_files(task: Task, domain: str, problem: str, model_path: str,
-                weights: str | None = None, public_goal: Sequence[str] | None = None,
-                time_limit: float | None = None, node_limit: int | None = None,
-                h_cost: str = "split", suffix: str = "rollout", lookahead: bool = True,
-                policies: int = 1, fallback_lookahead: bool = False) -> SearchResult:
-    """FF-EXPD for ``explicable plan --planner ff-expd``: load the model, plan."""
-    from explicable.crf.estimator import LabelModel
-
-    model = LabelModel.load(model_path)
-    return solve(task, model, public_goal, weights, time_limit, node_limit, h_cost=h_cost,
-                 suffix=suffix, lookahead=lookahead, policies=policies,
-                 fallback_lookahead=fallback_lookahead)

@@ -16,14 +16,18 @@ no storage) is kept.
 
 from __future__ import annotations
 
-import contextlib
-import io
 from functools import lru_cache
 
 from explicable.domains import domain_text
+from explicable.domains.rover.scenario import (
+    Scenario,
+    agent_goal,
+    init_atoms,
+    problem_from_atoms,
+    public_goal,
+)
+from explicable.model.ground import ground_texts
 from explicable.model.task import Task
-
-from .scenario import Scenario, agent_goal, init_atoms, problem_from_atoms, public_goal
 
 
 def template_problem(grid: tuple[int, int]) -> str:
@@ -40,24 +44,9 @@ def template_problem(grid: tuple[int, int]) -> str:
 @lru_cache(maxsize=16)
 def template_task(grid: tuple[int, int]) -> Task:
     """The grounded template task of a grid (cached per grid size)."""
-    from explicable.model import ground
-
-    options, normalize, fd_main, lisp_parser, parsing_functions = ground._fd()
-    dom = ground._parse_lisp(lisp_parser, domain_text("rover"), "rover domain", "domain")
-    prob = ground._parse_lisp(lisp_parser, template_problem(grid), "rover template", "problem")
-    sink = io.StringIO()
-    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
-        options.set_options(["domain.pddl", "problem.pddl", "--keep-unimportant-variables",
-                             "--keep-unreachable-facts"])
-        try:
-            task = parsing_functions.parse_task(dom, prob)
-            normalize.normalize(task)
-            sas = fd_main.pddl_to_sas(task)
-        finally:
-            # leave the translator's global options as every other caller sets them
-            options.set_options(["domain.pddl", "problem.pddl", "--keep-unimportant-variables"])
-    return ground._from_sas(sas, f"rover-{grid[0]}x{grid[1]}", ground._static_atoms(task),
-                            False, "rover domain")
+    return ground_texts(domain_text("rover"), template_problem(grid),
+                        domain_name="rover domain", problem_name="rover template",
+                        keep_unreachable_facts=True)
 
 
 def scenario_task(scenario: Scenario, goal: str = "agent") -> Task:

@@ -1,0 +1,127 @@
+"""The planners of ``explicable plan --planner NAME``, by name.
+
+A :class:`Planner` turns a :class:`PlanRequest` (the grounded task, the PDDL texts, the
+limits and the command's planner options) into a :class:`PlanOutcome`. Adding a planner is
+one :func:`register` call; ``explicable plan`` offers every registered name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from explicable.crf.estimator import LabelModel
+from explicable.errors import InputError
+from explicable.model.task import Task
+from explicable.search import astar, fast_downward, ff
+from explicable.search.common import SearchResult
+from explicable.synthesis import ff_expd
+
+#: Fast Downward's exit codes that are answers, not failures (unsolvable, time or memory)
+_FD_ANSWERS = (12, 22, 23)
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """What a planner gets: ``task`` grounded from ``domain_text``/``problem_text``, the
+    limits, and ``options`` (the planner's own
+    settings, e.g. FF-EXPD's ``model``, ``weights``, ``public_goal``; Fast Downward's
+    ``search``)."""
+
+    task: Task
+    domain_text: str
+    problem_text: str
+    time_limit: float | None = None
+    node_limit: int | None = None
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PlanOutcome:
+    """A planner's answer: the plan (None when there is none), its cost, the expanded
+    nodes, the time, whether the task is solvable (False proven, None unknown) and
+    ``info`` (the planner's settings, for ``--json``)."""
+
+    plan: list[str] | None
+    cost: int | None
+    expanded: int | None
+    time_s: float
+    solvable: bool | None
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Planner:
+    """A named planner: ``solve(request)``; ``needs_model``: it needs ``options["model"]``
+    (a model file)."""
+
+    name: str
+    help: str
+    solve: Callable[[PlanRequest], PlanOutcome]
+    needs_model: bool = False
+
+
+PLANNERS: dict[str, Planner] = {}
+
+
+def register(planner: Planner) -> Planner:
+    """Make ``planner`` available by its name (a second one of a name replaces the first)."""
+    PLANNERS[planner.name] = planner
+    return planner
+
+
+def get(name: str) -> Planner:
+    """The planner called ``name``; :class:`InputError` naming the choices otherwise."""
+    try:
+        return PLANNERS[name]
+    except KeyError:
+        raise InputError(f"unknown planner {name!r}; choose from "
+                         f"{', '.join(PLANNERS)}") from None
+
+
+def _outcome(result: SearchResult, info: dict[str, Any] | None = None) -> PlanOutcome:
+    plan = result.names if result.plan is not None else None
+    return PlanOutcome(plan, result.cost, result.expanded, result.time_s, result.solvable,
+                       info or {})
+
+
+def _ff(req: PlanRequest) -> PlanOutcome:
+    return _outcome(ff.solve(req.task, time_limit=req.time_limit, node_limit=req.node_limit))
+
+
+def _astar(req: PlanRequest) -> PlanOutcome:
+    return _outcome(astar.solve(req.task, time_limit=req.time_limit,
+                                node_limit=req.node_limit))
+
+
+#: the FF-EXPD settings reported with its plan (``--json``)
+EXPD_INFO = ("h_cost", "suffix", "lookahead", "policies", "fallback_lookahead", "weights")
+
+
+def _ff_expd(req: PlanRequest) -> PlanOutcome:
+    o = req.options
+    model = LabelModel.load(o["model"])
+    public: Sequence[str] | None = o.get("public_goal")
+    result = ff_expd.solve(req.task, model, public, o.get("weights"),
+                           time_limit=req.time_limit, node_limit=req.node_limit,
+                           h_cost=o.get("h_cost", "split"), suffix=o.get("suffix", "rollout"),
+                           lookahead=o.get("lookahead", True), policies=o.get("policies", 1),
+                           fallback_lookahead=o.get("fallback_lookahead", False))
+    return _outcome(result, {k: result.info[k] for k in EXPD_INFO})
+
+
+def _opt(req: PlanRequest) -> PlanOutcome:
+    res = fast_downward.solve(req.domain_text, req.problem_text, search=req.options.get("search"),
+                              time_limit=req.time_limit)
+    if res.plan is None and res.solvable is None and res.exit_code not in _FD_ANSWERS:
+        raise InputError(f"Fast Downward failed (exit code {res.exit_code}); check --search")
+    return PlanOutcome(res.plan, res.cost, res.expanded, res.time_s, res.solvable)
+
+
+register(Planner("ff", "FF: enforced hill-climbing with helpful actions, greedy best-first "
+                 "fallback (default)", _ff))
+register(Planner("ff-expd", "FF-EXPD: FF with the learned explicability in its heuristic "
+                 "(needs --model)", _ff_expd, needs_model=True))
+register(Planner("opt", "Fast Downward's A* with an admissible heuristic (--search)", _opt))
+register(Planner("astar", "in-process A* with h^max", _astar))
