@@ -54,11 +54,9 @@ def _clear_problem_caches() -> None:
 def _clear_state_caches() -> None:
     """Forget the per-state relaxed summaries but keep the per-task precomputation (the
     relevance analysis and the exact-distance table): a new plan of a known task."""
-    import explicable.features as feats
+    from explicable.features import clear_state_caches
 
-    for _, cache in feats._TASK_CACHES.values():
-        for gm in cache.get("progress:goals", {}).values():
-            gm.cache.clear()
+    clear_state_caches()
 
 
 def main() -> None:

@@ -246,20 +246,22 @@ def test_rover_record_task_equals_the_scenario_task():
 
 
 def test_clearing_problem_caches_keeps_the_operator_caches():
-    import explicable.features as feats
-
-    sc = generate_scenario(random.Random(9), 3)
+    from explicable.features import task_cache
+    from explicable.features.plan import ACTION_ITEMS, STATE_ATOMS
+    from explicable.features.progress import GOAL_MODELS
     from explicable.search import ff
 
-    rec = _record(sc, [o.name for o in ff.solve(scenario_task(sc)).plan])
+    sc = generate_scenario(random.Random(9), 3)
+    task = scenario_task(sc)
+    rec = _record(sc, [o.name for o in ff.solve(task).plan])
     items = extract_sequence(rec)
+    cache = task_cache(task)  # the record's task shares the template's operators
+    assert all(s in cache for s in (ACTION_ITEMS, STATE_ATOMS, GOAL_MODELS))
     clear_caches(problems_only=True)
-    kept = [set(cache) for _, cache in feats._TASK_CACHES.values()]
-    assert kept and all(k <= feats._OPERATOR_KEYS for k in kept)
-    assert any("progress:index" in k for k in kept)
+    assert ACTION_ITEMS in cache and STATE_ATOMS in cache and GOAL_MODELS not in cache
     assert extract_sequence(rec) == items
     clear_caches()
-    assert not feats._TASK_CACHES
+    assert task_cache(task) is not cache
     assert extract_sequence(rec) == items
 
 

@@ -348,6 +348,21 @@ class PrefixState:
         return [names[i] for i in idx + path]
 
 
+class ScoreMemo(dict):
+    """The label scores a decoder keeps for feature extractors (``memo[key] = scores``,
+    keys of the extractors' own making, e.g. ``(extractor name, step key)``): a dict that
+    forgets everything when it holds :attr:`max_size` entries and another one comes."""
+
+    __slots__ = ()
+    #: the most entries kept
+    max_size = 200_000
+
+    def __setitem__(self, key: Any, value: np.ndarray) -> None:
+        if len(self) >= self.max_size and key not in self:
+            self.clear()
+        super().__setitem__(key, value)
+
+
 class ViterbiDecoder:
     """Labels item sequences with a CRFsuite model's weights (same result as
     ``pycrfsuite.Tagger.tag``), fully or incrementally (:class:`PrefixState`)."""
@@ -367,8 +382,8 @@ class ViterbiDecoder:
         _readonly(self.state, self.trans, self.trans_t, self.arange, self._state_ext,
                   self._zero_best)
         #: label scores that feature extractors keep between calls, by their own keys
-        #: (:meth:`explicable.features.Featurizer.step_scores`); cleared when it grows large
-        self.memo: dict[Any, np.ndarray] = {}
+        #: (:meth:`explicable.features.Featurizer.step_scores`); bounded
+        self.memo = ScoreMemo()
 
     @cached_property
     def structure(self) -> LabelStructure:

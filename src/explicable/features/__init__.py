@@ -36,13 +36,16 @@ from explicable.features.base import (
     Extractor,
     FeatureContext,
     Features,
+    Slot,
+    TaskCache,
     check_items,
     get_extractor,
     register_extractor,
     registered,
 )
 from explicable.features.plan import ActionFeatures, StateFeatures
-from explicable.features.progress import ProgressFeatures
+from explicable.features.progress import GOAL_MODELS, ProgressFeatures
+from explicable.heuristics import index as relaxation_index_cache
 from explicable.model.task import Operator, Task, iter_bits
 
 __all__ = [
@@ -117,12 +120,7 @@ def _parse(spec: str) -> FeatureConfig:
 
 # -- grounding --------------------------------------------------------------------------
 
-#: the most label-score rows extractors keep in a decoder's memo (then it is cleared)
-_MAX_MEMO = 200_000
-_TASK_CACHES: dict[int, tuple[tuple[Operator, ...], dict[str, Any]]] = {}
-
-#: task-cache entries that depend only on the operators (kept by ``clear_caches(True)``)
-_OPERATOR_KEYS = frozenset({"progress:index", "plan.action:ops", "plan.state:atoms"})
+_TASK_CACHES: dict[int, TaskCache] = {}
 
 
 def clear_caches(problems_only: bool = False) -> None:
@@ -135,23 +133,33 @@ def clear_caches(problems_only: bool = False) -> None:
     _blocks_task.cache_clear()
     if not problems_only:
         _TASK_CACHES.clear()
+        relaxation_index_cache.clear()
         return
-    for _, cache in _TASK_CACHES.values():
-        for key in [k for k in cache if k not in _OPERATOR_KEYS]:
-            del cache[key]
+    for cache in _TASK_CACHES.values():
+        cache.clear_problems()
 
 
-def _task_cache(task: Task) -> dict[str, Any]:
-    """A dict that lives as long as the task's operators (shared by tasks that differ only
-    in init/goal, e.g. all rover scenarios of one grid)."""
+def clear_state_caches() -> None:
+    """Forget the per-state summaries of the progress features but keep the per-task and
+    per-goal precomputation (relevance analysis, exact distances): the state of the process
+    when it meets a new plan of a known task (for benchmarks)."""
+    for cache in _TASK_CACHES.values():
+        if GOAL_MODELS in cache:
+            for gm in cache.get(GOAL_MODELS).values():
+                gm.cache.clear()
+
+
+def task_cache(task: Task) -> TaskCache:
+    """The :class:`~explicable.features.base.TaskCache` of ``task``: it lives as long as
+    the task's operators (shared by tasks that differ only in init/goal, e.g. all rover
+    scenarios of one grid)."""
     key = id(task.operators)
-    entry = _TASK_CACHES.get(key)
-    if entry is None or entry[0] is not task.operators:
+    cache = _TASK_CACHES.get(key)
+    if cache is None or cache.task.operators is not task.operators:
         if len(_TASK_CACHES) > 256:
             _TASK_CACHES.clear()
-        entry = (task.operators, {})
-        _TASK_CACHES[key] = entry
-    return entry[1]
+        cache = _TASK_CACHES[key] = TaskCache(task)
+    return cache
 
 
 @lru_cache(maxsize=4096)
@@ -268,7 +276,7 @@ class Featurizer:
         self.task = task
         self.goal = goal
         self.config = FeatureConfig.parse(config)
-        self.cache = _task_cache(task)
+        self.cache = task_cache(task)
         self.extractors: list[Extractor] = []
         for name in self.config.extractor_names():
             try:
@@ -341,8 +349,6 @@ class Featurizer:
             total = part if total is None else total + part
         if total is None:
             return decoder.item_scores({})
-        if len(decoder.memo) > _MAX_MEMO:
-            decoder.memo.clear()
         return total
 
     def plan_items(self, ops: Sequence[Operator], record: Any = None) -> list[Features]:
@@ -383,12 +389,16 @@ class Featurizer:
 def featurizer_for(task: Task, goal: int, config: str | Sequence[str] | FeatureConfig = DEFAULT
                    ) -> Featurizer:
     """A (cached) :class:`Featurizer` for a task, goal and configuration."""
-    cache = _task_cache(task)
-    key = ("featurizer", goal, str(FeatureConfig.parse(config)))
-    fz = cache.get(key)
+    featurizers = task_cache(task).get(FEATURIZERS)
+    key = (goal, str(FeatureConfig.parse(config)))
+    fz = featurizers.get(key)
     if fz is None or fz.task is not task:
-        fz = cache[key] = Featurizer(task, goal, config)
+        fz = featurizers[key] = Featurizer(task, goal, config)
     return fz
+
+
+#: the featurizers of a task, by (public goal, configuration)
+FEATURIZERS: Slot[dict[tuple[int, str], Featurizer]] = Slot("featurizers", lambda task: {})
 
 
 def _resolve(task: Task, record: Any) -> list[Operator]:

@@ -25,12 +25,56 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Generic, Protocol, TypeVar, runtime_checkable
 
 from explicable.model.task import Operator, Task
 
 #: one item's features
 Features = dict[str, float]
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True, eq=False)
+class Slot(Generic[T]):
+    """One typed entry of a :class:`TaskCache`, declared once by the module that owns it
+    (a module-level constant; the slot object itself is the key). ``make(task)`` builds
+    the entry on first use; ``per_operators``: it depends only on the task's operators and
+    facts, not on its initial state or goal, so :meth:`TaskCache.clear_problems` keeps it."""
+
+    name: str
+    make: Callable[[Task], T]
+    per_operators: bool = False
+
+
+class TaskCache:
+    """What feature extraction keeps per grounded task between plans: one cache per
+    operator tuple, shared by the tasks that differ only in their initial state or goal
+    (e.g. all rover scenarios of a grid). Entries are reached through their owner's
+    :class:`Slot`, never by a shared string key."""
+
+    __slots__ = ("_entries", "task")
+
+    def __init__(self, task: Task):
+        #: the first task seen with these operators (what :attr:`Slot.make` gets)
+        self.task = task
+        self._entries: dict[Slot[Any], Any] = {}
+
+    def get(self, slot: Slot[T]) -> T:
+        """The entry of ``slot`` (built by ``slot.make`` on first use)."""
+        try:
+            return self._entries[slot]
+        except KeyError:
+            got = self._entries[slot] = slot.make(self.task)
+            return got
+
+    def __contains__(self, slot: Slot[Any]) -> bool:
+        return slot in self._entries
+
+    def clear_problems(self) -> None:
+        """Forget the entries that depend on a problem (keep the ``per_operators`` ones)."""
+        for slot in [s for s in self._entries if not s.per_operators]:
+            del self._entries[slot]
 
 
 @dataclass
@@ -40,17 +84,21 @@ class FeatureContext:
     ``ops[i - 1]`` is action ``a_i`` (``i = 1..N``); ``states[i]`` is the state after
     ``a_i`` (``states[0]`` the initial state) and exists only for the first ``len(states)``
     items -- the rest (a relaxed-plan suffix) have no state. ``goal`` is the public goal
-    (bit set over ``task.facts``), ``cache`` a per-task dict where extractors may keep
-    precomputed data between plans (it lives as long as the grounded task), ``record`` the
-    dataset record when there is one.
+    (bit set over ``task.facts``), ``cache`` the task's :class:`TaskCache` where extractors
+    keep precomputed data between plans (each in a :class:`Slot` of its own), ``record``
+    the dataset record when there is one.
     """
 
     task: Task
     goal: int
     ops: Sequence[Operator]
     states: Sequence[int]
-    cache: dict[str, Any] = field(default_factory=dict)
+    cache: TaskCache = field(default=None)  # type: ignore[assignment]
     record: Any = None
+
+    def __post_init__(self) -> None:
+        if self.cache is None:
+            self.cache = TaskCache(self.task)
 
     @property
     def n_items(self) -> int:

@@ -13,7 +13,29 @@ from typing import Any
 
 import numpy as np
 
-from explicable.features.base import FeatureContext, Features
+from explicable.features.base import FeatureContext, Features, Slot
+from explicable.model.task import Task
+
+
+def _atom_features(task: Task) -> tuple[int, dict[int, str]]:
+    names: dict[int, str] = {}
+    mask = 0
+    for bit, name in task.atom_bits:
+        names[bit] = "s=" + name
+        mask |= bit
+    return mask, names
+
+
+#: ``plan.action``'s items by operator index
+ACTION_ITEMS: Slot[dict[int, Features]] = Slot("plan.action items", lambda task: {},
+                                               per_operators=True)
+#: ``plan.state``'s mask of the fluent atoms and each atom bit's feature name
+STATE_ATOMS: Slot[tuple[int, dict[int, str]]] = Slot("plan.state atoms", _atom_features,
+                                                     per_operators=True)
+#: ``plan.state``'s label-score tables, by decoder: (decoder, rows per bit, mask, bytes,
+#: the scores of the states seen)
+STATE_ROWS: Slot[dict[int, tuple[Any, Any, int, int, dict[int, Any]]]] = Slot(
+    "plan.state rows", lambda task: {})
 
 
 class ActionFeatures:
@@ -50,9 +72,7 @@ class ActionFeatures:
 
     def extract(self, context: FeatureContext) -> list[Features]:
         # by operator index, kept with the task (shared by its problems)
-        memo = context.cache.get("plan.action:ops")
-        if memo is None:
-            memo = context.cache["plan.action:ops"] = {}
+        memo = context.cache.get(ACTION_ITEMS)
         items: list[Features] = [{"START": 1.0}]
         for op in context.ops:
             f = memo.get(op.index)
@@ -73,22 +93,14 @@ class StateFeatures:
     @staticmethod
     def _atoms(context: FeatureContext) -> tuple[int, dict[int, str]]:
         """The mask of the task's fluent atoms and each one's feature (kept with the task)."""
-        atoms = context.cache.get("plan.state:atoms")
-        if atoms is None:
-            names: dict[int, str] = {}
-            mask = 0
-            for bit, name in context.task._atom_bits:
-                names[bit] = "s=" + name
-                mask |= bit
-            atoms = context.cache["plan.state:atoms"] = (mask, names)
-        return atoms
+        return context.cache.get(STATE_ATOMS)
 
     def step_scores(self, context: FeatureContext, decoder: Any) -> Any:
         """The label scores of the atoms true after one action: the sum of each atom's
         scores (a table per task and decoder, kept with the task, as are the sums of the
         states seen)."""
-        key = ("plan.state:rows", id(decoder))
-        got = context.cache.get(key)
+        tables = context.cache.get(STATE_ROWS)
+        got = tables.get(id(decoder))
         if got is None or got[0] is not decoder:
             mask, names = self._atoms(context)
             n_bytes = (max(mask.bit_length(), 1) + 7) // 8
@@ -97,7 +109,7 @@ class StateFeatures:
             bits = list(names)
             rows[[b.bit_length() - 1 for b in bits]] = decoder.attribute_rows(
                 names[b] for b in bits)
-            got = context.cache[key] = (decoder, rows, mask, n_bytes, {})
+            got = tables[id(decoder)] = (decoder, rows, mask, n_bytes, {})
         _, rows, mask, n_bytes, seen = got
         true = context.states[-1] & mask
         out = seen.get(true)  # states recur: reached from several others

@@ -29,9 +29,10 @@ from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
 
-from explicable.features.base import FeatureContext, Features
+from explicable.features.base import FeatureContext, Features, Slot
 from explicable.heuristics.exact import UNSOLVABLE, ExactDistances
-from explicable.heuristics.layers import UNREACHED, RelaxedLayers, _Index
+from explicable.heuristics.index import RelaxationIndex, relaxation_index
+from explicable.heuristics.layers import UNREACHED, RelaxedLayers
 from explicable.model.task import Task, iter_bits
 
 _MAX_CACHE = 200_000
@@ -54,10 +55,12 @@ class Summary:
     targets: tuple[tuple[int, int], ...]   # (operator index, distance)
 
 
-class _GoalModel:
-    """Per (task, public goal) precomputation."""
+class GoalModel:
+    """Per (task, public goal) precomputation: the unit-cost relaxed layers of the goal,
+    the summary of each state seen (:meth:`summary`) and the exact distance tables
+    (:meth:`exact_distances`), shared with FF-EXPD's split estimate."""
 
-    def __init__(self, task: Task, goal: int, index: _Index):
+    def __init__(self, task: Task, goal: int, index: RelaxationIndex):
         self.task = task
         self.goal = goal
         self.layers = RelaxedLayers(task, goal, index)
@@ -78,12 +81,23 @@ class _GoalModel:
             self.group_of[f] = name[1:].split(" ", 1)[0].rstrip(")")
         self.groups = sorted(set(self.group_of.values()))
         self.cache: dict[int, Summary] = {}
-        self.exact: ExactDistances | None = None
+        #: max_states -> the exact distances to the goal (:meth:`exact_distances`)
+        self._exact: dict[int, ExactDistances] = {}
         #: (decoder, (extractor, projection, operator) -> label scores) of
         #: :meth:`ProgressFeatures.step_scores`
         self.step_rows: tuple[Any, dict[tuple[str, int, int], Any]] | None = None
 
+    def exact_distances(self, max_states: int = 200_000) -> ExactDistances:
+        """The exact unit-cost distances to the goal (:mod:`explicable.heuristics.exact`),
+        built on first use from this model's layers."""
+        got = self._exact.get(max_states)
+        if got is None:
+            got = self._exact[max_states] = ExactDistances(self.task, self.goal, self.layers,
+                                                           max_states)
+        return got
+
     def summary(self, state: int) -> Summary:
+        """The progress facts of ``state`` (cached by its facts relevant to the goal)."""
         key = state & self.relevant
         s = self.cache.get(key)
         if s is not None:
@@ -163,17 +177,17 @@ def _bucket(d: int) -> str:
     return str(d) if d < 4 else "4+"
 
 
-def goal_model(context: FeatureContext) -> _GoalModel:
+#: the goal models of a task, by public goal (least recently used first)
+GOAL_MODELS: Slot[OrderedDict[int, GoalModel]] = Slot("progress goal models",
+                                                      lambda task: OrderedDict())
+
+
+def goal_model(context: FeatureContext) -> GoalModel:
     """The (cached) per-goal precomputation of a context's task and public goal."""
-    models = context.cache.get("progress:goals")
-    if models is None:
-        models = context.cache["progress:goals"] = OrderedDict()
+    models = context.cache.get(GOAL_MODELS)
     gm = models.get(context.goal)
     if gm is None:
-        index = context.cache.get("progress:index")
-        if index is None:
-            index = context.cache["progress:index"] = _Index(context.task)
-        gm = _GoalModel(context.task, context.goal, index)
+        gm = GoalModel(context.task, context.goal, relaxation_index(context.task))
         models[context.goal] = gm
         if len(models) > _MAX_GOALS:
             models.popitem(last=False)
@@ -199,13 +213,11 @@ class ProgressFeatures:
         if not exact:
             self.name = "progress.relaxed"
 
-    def _hstar(self, gm: _GoalModel, context: FeatureContext) -> ExactDistances | None:
+    def _hstar(self, gm: GoalModel, context: FeatureContext) -> ExactDistances | None:
         """The goal model's exact distances (built on first use), None without ``exact``."""
         if not self.exact:
             return None
-        if gm.exact is None:
-            gm.exact = ExactDistances(context.task, context.goal, gm.layers, self.max_states)
-        return gm.exact
+        return gm.exact_distances(self.max_states)
 
     def extract(self, context: FeatureContext) -> list[Features]:
         gm = goal_model(context)
@@ -262,7 +274,7 @@ class ProgressFeatures:
 _StepKey = tuple
 
 
-def _step_key(gm: _GoalModel, op: Any, before: int, b: Summary, a: Summary,
+def _step_key(gm: GoalModel, op: Any, before: int, b: Summary, a: Summary,
               hb: int | None, ha: int | None, cb: str, ca: str) -> _StepKey:
     """The values the features of action ``op`` from ``before`` (summary ``b``, exact
     distance ``hb``, closest groups ``cb``) to the state after it (``a``, ``ha``, ``ca``)

@@ -18,6 +18,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from explicable.heuristics.index import RelaxationIndex, relaxation_index
 from explicable.model.task import Task, iter_bits
 
 #: the layer of an unreachable fact or operator
@@ -39,91 +40,6 @@ class Exploration:
     op_layer: list[int]
     plan: tuple[int, ...] | None
     needed: int
-
-
-class _Index:
-    """Per-task precomputation shared by every goal: preconditions, effects and the
-    achievers of each fact (operators first, then axioms), each operator's schema and
-    whether it is a *transport* operator (its whole precondition is on one variable that it
-    changes, e.g. ``navigate``), and a cache of transport graphs' distance tables."""
-
-    def __init__(self, task: Task):
-        pres: list[tuple[int, ...]] = [op.pre_facts for op in task.operators]
-        adds: list[tuple[int, ...]] = [op.add_facts for op in task.operators]
-        costs = [1] * len(pres)
-        for ax in task.axioms:
-            pres.append(ax.condition_facts)
-            adds.append((ax.effect.bit_length() - 1,))
-            costs.append(0)
-        self.pres, self.adds, self.costs = pres, adds, costs
-        self.n_ops = len(task.operators)
-        adders: list[list[int]] = [[] for _ in task.facts]
-        for a, add in enumerate(adds):
-            for f in add:
-                adders[f].append(a)
-        self.adders = [tuple(x) for x in adders]
-        self.schemas = tuple(op.schema for op in task.operators)
-        fv = task.fact_var
-        transport = []
-        for op in task.operators:
-            pre = op.pre_facts
-            if len(pre) == 1:
-                v = fv[pre[0]]
-                transport.append(any(fv[f] == v for f in op.add_facts))
-            else:
-                pre_vars = {fv[f] for f in pre}
-                transport.append(len(pre_vars) == 1
-                                 and pre_vars <= {fv[f] for f in op.add_facts})
-        self.transport = tuple(transport)
-        #: the bit set of each operator's and axiom's added facts, and its precondition size
-        self.add_masks = [sum(1 << f for f in add) for add in adds]
-        self.pre_masks = [sum(1 << f for f in pre) for pre in pres]
-        #: (operator, the relevant part of its effect) -> those facts, in effect order
-        self.some_adds: dict[tuple[int, int], tuple[int, ...]] = {}
-        self.n_pre = [len(pre) for pre in pres]
-        #: (variable, its moves, its relevant facts) -> :class:`_Moves`
-        self.moves: dict[tuple[int, tuple[int, ...], int], _Moves] = {}
-        #: fact -> (the facts relevant for it, the bit set of the achievers of those)
-        self._closures: dict[int, tuple[int, int]] = {}
-        #: (variable, its relevant facts) -> the achievers of those facts (sorted), whether
-        #: each has one precondition fact, on the variable, and costs 1, and the facts
-        #: they add off the variable (see :meth:`RelaxedLayers._find_transport`)
-        self.var_achievers: dict[tuple[int, int], tuple[tuple[int, ...], bool, int]] = {}
-
-    def relevance(self, goal: int) -> tuple[int, int]:
-        """The facts relevant for ``goal`` (backwards through the achievers'
-        preconditions) and the bit set of their achievers: the union over the goal's facts
-        of each fact's own (memoised) closure."""
-        relevant = goal
-        acts = 0
-        closures = self._closures
-        while goal:
-            low = goal & -goal
-            goal ^= low
-            f = low.bit_length() - 1
-            got = closures.get(f)
-            if got is None:
-                got = closures[f] = self._closure(f)
-            relevant |= got[0]
-            acts |= got[1]
-        return relevant, acts
-
-    def _closure(self, fact: int) -> tuple[int, int]:
-        all_adders, all_pres = self.adders, self.pres
-        relevant = 1 << fact
-        stack = [fact]
-        acts = 0
-        while stack:
-            f = stack.pop()
-            for a in all_adders[f]:
-                if acts >> a & 1:
-                    continue
-                acts |= 1 << a
-                for p in all_pres[a]:
-                    if not relevant >> p & 1:
-                        relevant |= 1 << p
-                        stack.append(p)
-        return relevant, acts
 
 
 def graph_distances(succ: Mapping[Any, Iterable[Any]], source: Any) -> dict[Any, int]:
@@ -205,8 +121,8 @@ class RelaxedLayers:
     ``pre_of[f]`` the relevant operators other than pure transport moves with ``f`` in
     their precondition."""
 
-    def __init__(self, task: Task, goal: int, index: _Index | None = None):
-        idx = index or _Index(task)
+    def __init__(self, task: Task, goal: int, index: RelaxationIndex | None = None):
+        idx = index or relaxation_index(task)
         self.task = task
         self.goal = goal
         self.n_ops = idx.n_ops
@@ -288,7 +204,7 @@ class RelaxedLayers:
         self._pre_of_for.append((have, pre_of))
         return pre_of
 
-    def _find_transport(self, task: Task, idx: _Index) -> None:
+    def _find_transport(self, task: Task, idx: RelaxationIndex) -> None:
         """Find the *pure transport* variables: every relevant fact of the variable is
         added only by operators whose whole precondition is one fact of the same variable
         and whose relevant effects stay on it (e.g. the rover's position, moved by

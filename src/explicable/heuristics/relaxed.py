@@ -1,7 +1,7 @@
 """Delete-relaxation heuristics: h^max, h^add and FF's relaxed plans (Hoffmann & Nebel 2001).
 
-Axioms count as zero-cost relaxed actions. :class:`Relaxation` precomputes the
-fact-to-action index once per task; each evaluation is a Dijkstra-style propagation
+Axioms count as zero-cost relaxed actions. :class:`Relaxation` uses the task's shared
+fact-to-action index (:func:`explicable.heuristics.index.relaxation_index`); each evaluation is a Dijkstra-style propagation
 that stops once every goal fact is reached.
 """
 
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from heapq import heappop, heappush
 
+from explicable.heuristics.index import relaxation_index
 from explicable.model.task import Operator, Task, iter_bits
 
 INF = float("inf")
@@ -24,39 +25,22 @@ class Relaxation:
     def __init__(self, task: Task, unit: bool = False):
         self.task = task
         n_facts = len(task.facts)
-        pres: list[tuple[int, ...]] = []
-        adds: list[tuple[int, ...]] = []
-        costs: list[int] = []
-        ops: list[Operator | None] = []
-        for op in task.operators:
-            pres.append(op.pre_facts)
-            adds.append(op.add_facts)
-            costs.append(1 if unit else op.cost)
-            ops.append(op)
-        for ax in task.axioms:
-            pres.append(ax.condition_facts)
-            adds.append((ax.effect.bit_length() - 1,))
-            costs.append(0)
-            ops.append(None)
+        idx = relaxation_index(task)
+        pres = idx.pres
         self.pres = pres
-        self.adds = adds
-        self.costs = costs
-        self.ops = ops
-        self.n_pre = [len(p) for p in pres]
-        self.pre_of: list[list[int]] = [[] for _ in range(n_facts)]
-        for a, pre in enumerate(pres):
-            for f in pre:
-                self.pre_of[f].append(a)
-        self.no_pre = [a for a, p in enumerate(pres) if not p]
+        self.adds = idx.adds
+        costs = idx.costs if unit else [op.cost for op in task.operators] + [0] * len(task.axioms)
+        self.costs: list[int] = costs
+        self.ops: list[Operator | None] = [*task.operators, *([None] * len(task.axioms))]
+        self.n_pre = idx.n_pre
+        self.pre_of = idx.pre_of
+        self.no_pre = idx.no_pre
         self.goal_facts = tuple(iter_bits(task.goal))
         self._n_facts = n_facts
         self._inf = [INF] * n_facts
         self._nosup = [-1] * n_facts
         self._zeros = [0] * len(pres)
-        relevant = task.goal
-        for pre in pres:
-            for f in pre:
-                relevant |= 1 << f
+        relevant = task.goal | idx.pre_union
         #: facts that some precondition or the goal mentions; the others never matter
         self._relevant = relevant
         self._large_costs = max(costs, default=0) > 16 or any(c != int(c) for c in costs)

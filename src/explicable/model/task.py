@@ -154,6 +154,12 @@ class Task:
     def is_goal(self, state: int) -> bool:
         return state & self.goal == self.goal
 
+    @property
+    def atom_bits(self) -> tuple[tuple[int, str], ...]:
+        """``(bit, name)`` of each positive fluent atom (not ``(not …)``/``(none-of …)``),
+        in fact order."""
+        return self._atom_bits
+
     def atoms(self, state: int) -> list[str]:
         """The positive PDDL atoms that hold in ``state`` (fluents only), e.g. ``(at l1)``."""
         return [name for bit, name in self._atom_bits if state & bit]

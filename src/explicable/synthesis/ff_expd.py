@@ -79,7 +79,11 @@ from typing import Any
 import numpy as np
 
 from explicable.errors import InputError
+from explicable.features import featurizer_for
+from explicable.features.base import FeatureContext, Slot, TaskCache
+from explicable.features.progress import GoalModel, goal_model
 from explicable.heuristics.exact import UNSOLVABLE, ExactDistances
+from explicable.heuristics.index import relaxation_index
 from explicable.heuristics.layers import RelaxedLayers
 from explicable.heuristics.relaxed import INF, Relaxation, helpful
 from explicable.model.task import Operator, Task, iter_bits
@@ -146,6 +150,12 @@ def parse_weights(spec: str | Mapping[str, float] | None) -> dict[str, float]:
     return out
 
 
+#: per feature configuration, (decoder, (operator index, last) -> the label scores of the
+#: operator's state-free suffix item); kept with the task's featurizer cache
+OP_ROWS: Slot[dict[str, tuple[Any, dict[tuple[int, bool], Any]]]] = Slot(
+    "ff_expd operator rows", lambda task: {})
+
+
 class ExpdEvaluator:
     """The FF-EXPD node evaluator (see the module docstring)."""
 
@@ -153,8 +163,6 @@ class ExpdEvaluator:
                  weights: Mapping[str, float] | str | None = None, h_cost: str = "split",
                  suffix: str = "rollout", lookahead: bool = True, policies: int = 1,
                  fallback_lookahead: bool = False):
-        from explicable.features import featurizer_for
-
         if h_cost not in H_COSTS:
             raise InputError(f"unknown h_cost {h_cost!r} (known: {', '.join(H_COSTS)})")
         self.task = task
@@ -167,11 +175,12 @@ class ExpdEvaluator:
         #: suffix, when the state-free extractors describe each action on its own
         self._op_rows: dict[tuple[int, bool], Any] | None = None
         if {e.name for e in self.featurizer.state_free} <= PER_ACTION:
-            # kept with the task's operators (shared by the problems of one grid)
-            key = ("ff_expd:op_rows", str(self.featurizer.config))
-            got = self.featurizer.cache.get(key)
+            # kept with the task (shared by the problems of one grid)
+            tables = self.featurizer.cache.get(OP_ROWS)
+            key = str(self.featurizer.config)
+            got = tables.get(key)
             if got is None or got[0] is not self.decoder:
-                got = self.featurizer.cache[key] = (self.decoder, {})
+                got = tables[key] = (self.decoder, {})
             self._op_rows = got[1]
         self.public = _PublicDistance.create(task, public_goal, self.featurizer.cache) \
             if h_cost == "split" else None
@@ -331,11 +340,11 @@ class _PublicDistance:
     """The split ``h_cost`` (module docstring): ``h*_G`` from the progress features'
     per-goal model, plus the weighted extra cost of the private goal facts."""
 
-    def __init__(self, task: Task, goal_model: Any, index: Any):
-        self.gm = goal_model
-        self.goal = goal = goal_model.goal
-        if goal_model.exact is None:
-            goal_model.exact = ExactDistances(task, goal, goal_model.layers)
+    def __init__(self, task: Task, model: GoalModel):
+        self.goal = goal = model.goal
+        #: ``h*_G``: the goal model's exact distances (shared with the progress features)
+        self.exact = exact = model.exact_distances()
+        index = relaxation_index(task)
         private = list(iter_bits(task.goal & ~goal))
         #: (private fact bit, its exact distances) per private goal fact
         self.private: list[tuple[int, Any]] | None = None
@@ -343,9 +352,9 @@ class _PublicDistance:
             self.private = []
             for f in private:
                 g = goal | (1 << f)
-                table = ExactDistances.with_marker(goal_model.exact, f, PRIVATE_MAX_STATES) \
+                table = ExactDistances.with_marker(exact, f, PRIVATE_MAX_STATES) \
                     or ExactDistances(task, g, RelaxedLayers(task, g, index),
-                                      PRIVATE_MAX_STATES, base=goal_model.exact)
+                                      PRIVATE_MAX_STATES, base=exact)
                 if table.transport is None:
                     # only the compressed search is cheap enough to run per private fact
                     self.private = None
@@ -353,19 +362,15 @@ class _PublicDistance:
                 self.private.append((1 << f, table))
 
     @classmethod
-    def create(cls, task: Task, goal: int, cache: dict[str, Any]) -> _PublicDistance | None:
+    def create(cls, task: Task, goal: int, cache: TaskCache) -> _PublicDistance | None:
         """The estimator, or None when the task has non-unit costs (``h*`` is unit-cost)."""
-        from explicable.features.base import FeatureContext
-        from explicable.features.progress import goal_model
-
         if any(op.cost != 1 for op in task.operators):
             return None
-        gm = goal_model(FeatureContext(task, goal, [], [], cache))
-        return cls(task, gm, cache.get("progress:index"))
+        return cls(task, goal_model(FeatureContext(task, goal, [], [], cache)))
 
     def hstar(self, state: int) -> int | None:
         """``h*_G(state)``; None when unknown (too large a state space) or unsolvable."""
-        d = self.gm.exact(state)
+        d = self.exact(state)
         return None if d is None or d >= UNSOLVABLE else d
 
     def split(self, state: int) -> tuple[int, int] | None:

@@ -1,0 +1,134 @@
+"""The delete relaxation's index of a task: one per task's operators, shared by h^max,
+h^add and FF's relaxed plans (:mod:`explicable.heuristics.relaxed`), the unit-cost layers
+(:mod:`explicable.heuristics.layers`) and the features built on them.
+
+:func:`relaxation_index` keeps one :class:`RelaxationIndex` per operator and axiom tuple
+(tasks that differ only in the initial state or goal share it, e.g. all rover scenarios of
+a grid); :func:`clear` forgets them.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from explicable.model.task import Task
+
+#: the most indexes kept (then all are forgotten)
+_MAX_KEPT = 256
+_KEPT: dict[tuple[int, int], tuple[Task, RelaxationIndex]] = {}
+
+
+def relaxation_index(task: Task) -> RelaxationIndex:
+    """The (kept) :class:`RelaxationIndex` of ``task``'s operators and axioms."""
+    key = (id(task.operators), id(task.axioms))
+    got = _KEPT.get(key)
+    if got is None or got[0].operators is not task.operators \
+            or got[0].axioms is not task.axioms:
+        if len(_KEPT) >= _MAX_KEPT:
+            _KEPT.clear()
+        got = _KEPT[key] = (task, RelaxationIndex(task))
+    return got[1]
+
+
+def clear() -> None:
+    """Forget the kept indexes."""
+    _KEPT.clear()
+
+
+class RelaxationIndex:
+    """The delete relaxation's structure of a task, shared by every goal and every
+    heuristic: the relaxed actions (the operators, then the axioms as zero-cost actions),
+    their preconditions ``pres`` and effects ``adds`` (fact indices), ``n_pre``, the
+    achievers ``adders[f]`` and the users ``pre_of[f]`` of each fact, ``no_pre``, unit
+    ``costs`` (1 per operator, 0 per axiom), each operator's schema and whether it is a
+    *transport* operator (its whole precondition is on one variable that it changes, e.g.
+    ``navigate``); and memo tables of the unit-cost layers (relevance closures, transport
+    graphs' distance tables) that :mod:`explicable.heuristics.layers` fills."""
+
+    def __init__(self, task: Task):
+        pres: list[tuple[int, ...]] = [op.pre_facts for op in task.operators]
+        adds: list[tuple[int, ...]] = [op.add_facts for op in task.operators]
+        costs = [1] * len(pres)
+        for ax in task.axioms:
+            pres.append(ax.condition_facts)
+            adds.append((ax.effect.bit_length() - 1,))
+            costs.append(0)
+        self.pres, self.adds, self.costs = pres, adds, costs
+        self.n_ops = len(task.operators)
+        adders: list[list[int]] = [[] for _ in task.facts]
+        for a, add in enumerate(adds):
+            for f in add:
+                adders[f].append(a)
+        self.adders = [tuple(x) for x in adders]
+        pre_of: list[list[int]] = [[] for _ in task.facts]
+        for a, pre in enumerate(pres):
+            for f in pre:
+                pre_of[f].append(a)
+        self.pre_of = pre_of
+        self.no_pre = [a for a, p in enumerate(pres) if not p]
+        self.schemas = tuple(op.schema for op in task.operators)
+        fv = task.fact_var
+        transport = []
+        for op in task.operators:
+            pre = op.pre_facts
+            if len(pre) == 1:
+                v = fv[pre[0]]
+                transport.append(any(fv[f] == v for f in op.add_facts))
+            else:
+                pre_vars = {fv[f] for f in pre}
+                transport.append(len(pre_vars) == 1
+                                 and pre_vars <= {fv[f] for f in op.add_facts})
+        self.transport = tuple(transport)
+        #: the bit set of each operator's and axiom's added facts, and its precondition size
+        self.add_masks = [sum(1 << f for f in add) for add in adds]
+        self.pre_masks = [sum(1 << f for f in pre) for pre in pres]
+        #: the facts some precondition mentions
+        self.pre_union = 0
+        for m in self.pre_masks:
+            self.pre_union |= m
+        #: (operator, the relevant part of its effect) -> those facts, in effect order
+        self.some_adds: dict[tuple[int, int], tuple[int, ...]] = {}
+        self.n_pre = [len(pre) for pre in pres]
+        #: (variable, its moves, its relevant facts) -> :class:`~.layers.Moves`
+        self.moves: dict[tuple[int, tuple[int, ...], int], Any] = {}
+        #: fact -> (the facts relevant for it, the bit set of the achievers of those)
+        self._closures: dict[int, tuple[int, int]] = {}
+        #: (variable, its relevant facts) -> the achievers of those facts (sorted), whether
+        #: each has one precondition fact, on the variable, and costs 1, and the facts
+        #: they add off the variable (see :meth:`RelaxedLayers._find_transport`)
+        self.var_achievers: dict[tuple[int, int], tuple[tuple[int, ...], bool, int]] = {}
+
+    def relevance(self, goal: int) -> tuple[int, int]:
+        """The facts relevant for ``goal`` (backwards through the achievers'
+        preconditions) and the bit set of their achievers: the union over the goal's facts
+        of each fact's own (memoised) closure."""
+        relevant = goal
+        acts = 0
+        closures = self._closures
+        while goal:
+            low = goal & -goal
+            goal ^= low
+            f = low.bit_length() - 1
+            got = closures.get(f)
+            if got is None:
+                got = closures[f] = self._closure(f)
+            relevant |= got[0]
+            acts |= got[1]
+        return relevant, acts
+
+    def _closure(self, fact: int) -> tuple[int, int]:
+        all_adders, all_pres = self.adders, self.pres
+        relevant = 1 << fact
+        stack = [fact]
+        acts = 0
+        while stack:
+            f = stack.pop()
+            for a in all_adders[f]:
+                if acts >> a & 1:
+                    continue
+                acts |= 1 << a
+                for p in all_pres[a]:
+                    if not relevant >> p & 1:
+                        relevant |= 1 << p
+                        stack.append(p)
+        return relevant, acts
