@@ -19,6 +19,7 @@ from test_labelling_support import (
     rover_record,
     thread_server,
     write_dataset,
+    write_study,
 )
 
 
@@ -28,7 +29,7 @@ def server(tmp_path_factory):
     data = write_dataset(tmp / "plans.jsonl", [rover_record("p1"), rover_record("p2"),
                                                MARKUP_RECORD])
     db = tmp / "answers.sqlite"
-    with thread_server(data, db) as url:
+    with thread_server(data, db, write_study(tmp / "study.toml")) as url:
         yield url, db
 
 
@@ -87,22 +88,28 @@ def test_full_plan_score_resume_and_export(server):
             assert v["kind"] == "step" and v["step"] == 5
             c2.close()
         assert c.answer("p1", step, cur, nxt).status_code == 200
-    # revise step 1, then score
-    assert c.answer("p1", 1, ["COLLECT", "STORE"], ["STORE"]).status_code == 200
+    # step 1 is locked (step 2 was shown); the last step may be revised from the score page
+    r = c.answer("p1", 1, ["COLLECT", "STORE"], ["STORE"])
+    assert r.status_code == 409 and "locked" in r.json()["error"]
+    v = c.get("/next").json()
+    assert v["kind"] == "score"
+    assert c.answer("p1", 8, ["OBSERVE", "STORE"], []).status_code == 200
     v = c.get("/next").json()
     assert v["kind"] == "score" and v["actions"] == BASE_PLAN
     r = c.post("/scores", {"plan": "p1", "score": 7})
     assert r.status_code == 200 and r.json()["next"]["plan"]["id"] == "p2"
     assert r.json()["next"]["progress"]["plans_done"] == 1
 
-    mine = [x for x in export_records(Storage(db)) if x.source == f"human:{c.id}"]
+    mine = [x for x in export_records(Storage(db, writable=False))
+            if x.source == f"human:{c.pseudonym}"]
     assert len(mine) == 1
     rec = mine[0]
-    assert rec.id == f"p1:human:{c.id}" and rec.score == 7 and rec.plan == BASE_PLAN
-    assert rec.extra["plan_id"] == "p1" and rec.extra["annotator"] == "full"
+    assert rec.id == f"p1:human:{c.pseudonym}" and rec.score == 7 and rec.plan == BASE_PLAN
+    assert rec.extra["plan_id"] == "p1" and rec.extra["annotator"] == c.pseudonym
+    assert "name" not in rec.extra and rec.extra["revisions"] == [1] * 8 + [2]
     assert rec.extra["note"] == "kept"
     expected = [pair(START, labels[0][1])] + [pair(cu, nx) for cu, nx in labels[1:]]
-    expected[1] = pair(["COLLECT", "STORE"], ["STORE"])
+    expected[8] = pair(["OBSERVE", "STORE"], [])
     assert rec.labels == expected
 
 
@@ -184,7 +191,8 @@ def test_markup_in_actions_is_plain_data(server, client):
         assert client.post("/scores", {"plan": plan, "score": 5}).status_code == 200
     v = client.get("/next").json()
     assert v["plan"]["id"] == "markup" and v["after"] == {"atoms": None,
-                                                          "drawing": {"kind": "none"}}
+                                                          "drawing": {"kind": "none"},
+                                                          "description": ""}
     r = client.answer("markup", 0, [], ["A"])
     assert r.json()["next"]["action"] == "(<b>bold</b> x)"
     assert r.headers["content-type"] == "application/json"

@@ -41,19 +41,19 @@ def study_db(tmp_path) -> tuple:
     rec = Record.from_json({"id": "q", "domain": "rover", "tasks": ["C", "S"],
                             "plan": ["(a)", "(b)", "(c)"]})
     st = Storage(tmp_path / "study.sqlite")
-    st.load_plans([rec])
+    st.bind([rec])
     pid = st.plans()[0].id
     rows = {"A": (["C", "C", ""], 10), "B": (["C", "S", ""], 1), "C": (["", "", ""], 1)}
     ids = {}
     for name, (cur, score) in rows.items():
-        a = st.add_annotator(name)
-        ids[name] = a.id
-        st.save_answer(a.id, pid, 0, pair(START, "C"))
+        a = st.add_participant(name, {}, [pid])
+        ids[name] = a.pseudonym
+        st.add_answer(a.id, pid, 0, pair(START, "C"))
         for i, c in enumerate(cur, 1):
-            st.save_answer(a.id, pid, i, pair(c or (), ()))
+            st.add_answer(a.id, pid, i, pair(c or (), ()))
         st.save_score(a.id, pid, score)
-    b = st.add_annotator("partial")
-    st.save_answer(b.id, pid, 0, pair(START))
+    b = st.add_participant("partial", {}, [pid])
+    st.add_answer(b.id, pid, 0, pair(START))
     st.close()
     return tmp_path / "study.sqlite", ids
 
@@ -91,7 +91,8 @@ def test_export_writes_the_dataset_format(tmp_path):
     assert [r.source for r in recs] == [f"human:{ids[n]}" for n in "ABC"]
     assert [r.score for r in recs] == [10, 1, 1]
     assert recs[1].labels == [pair(START, "C"), pair("C"), pair("S"), pair()]
-    assert recs[1].id == f"q:human:{ids['B']}" and recs[1].extra["annotator"] == "B"
+    assert recs[1].id == f"q:human:{ids['B']}" and recs[1].extra["annotator"] == ids["B"]
+    assert "name" not in recs[1].extra
     first = out.read_bytes()
     assert run("label", "export", "--db", str(db), "--out", str(out)).returncode == 0
     assert out.read_bytes() == first

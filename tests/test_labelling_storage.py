@@ -14,59 +14,81 @@ from explicable.errors import InputError
 from explicable.labelling.storage import Storage
 from explicable.labels.pairs import START, pair
 from explicable.labels.records import Record
-from test_labelling_support import Client, process_server, rover_record, write_dataset
+from test_labelling_support import (
+    BASE_PLAN,
+    Client,
+    process_server,
+    rover_record,
+    write_dataset,
+)
 
 
 def records(*ids: str) -> list[Record]:
     return [Record.from_json(rover_record(i)) for i in ids]
 
 
-def test_schema_wal_answers_scores_and_revisions(tmp_path):
+def test_schema_wal_answers_revisions_and_scores(tmp_path):
     db = tmp_path / "s.sqlite"
     st = Storage(db)
-    assert st.load_plans(records("a", "b")) == 2
-    assert st.load_plans(records("a", "b", "c")) == 1        # only the new one is added
+    st.bind(records("a", "b", "c"))
     assert [p.record.id for p in st.plans()] == ["a", "b", "c"]
     assert [p.position for p in st.plans()] == [0, 1, 2]
-    ann = st.add_annotator("Ada")
-    other = st.add_annotator("Ada")
+    pids = [p.id for p in st.plans()]
+    ann = st.add_participant("Ada", {"PROLIFIC_PID": "x1"}, pids)
+    other = st.add_participant("Ada", {}, pids[:1])
     assert ann.token != other.token and len(ann.token) >= 32 and ann.id != other.id
-    assert st.annotator_by_token(ann.token) == ann and st.annotator_by_token("nope") is None
-    pid = st.plans()[0].id
-    st.save_answer(ann.id, pid, 0, pair(START, "COLLECT"))
-    st.save_answer(ann.id, pid, 1, pair("COLLECT", "STORE"))
-    st.save_answer(ann.id, pid, 1, pair((), ()))             # a revision replaces
+    assert (ann.pseudonym, other.pseudonym) == ("P001", "P002")
+    assert st.participant_by_token(ann.token) == ann and st.participant_by_token("x") is None
+    pid = pids[0]
+    assert st.add_answer(ann.id, pid, 0, pair(START, "COLLECT")) == 1
+    assert st.add_answer(ann.id, pid, 1, pair("COLLECT", "STORE")) == 1
+    assert st.add_answer(ann.id, pid, 1, pair((), ())) == 2          # a revision is kept
+    st.add_view(ann.id, pid, 1)
     st.save_score(ann.id, pid, 4)
-    st.save_score(ann.id, pid, 9)
+    with pytest.raises(sqlite3.IntegrityError):
+        st.save_score(ann.id, pid, 9)                                 # a score is final
     st.close()
 
     # a separate plain sqlite3 connection sees the committed data and WAL mode
     con = sqlite3.connect(db)
     assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-    assert con.execute("SELECT COUNT(*) FROM answers").fetchone()[0] == 2
-    assert con.execute("SELECT score FROM scores").fetchall() == [(9,)]
+    assert con.execute("SELECT COUNT(*) FROM answers").fetchone()[0] == 3
+    assert con.execute("SELECT score FROM scores").fetchall() == [(4,)]
     con.close()
-    again = Storage(db, create=False)
-    assert again.answers(ann.id, pid) == {0: pair(START, "COLLECT"), 1: pair()}
-    assert again.score(ann.id, pid) == 9
-    assert again.all_answers() == {(ann.id, pid): {0: pair(START, "COLLECT"), 1: pair()}}
+    again = Storage(db, writable=False)
+    prog = again.progress(ann.id)[pid]
+    assert [a.label for a in prog.answers[1]] == [pair("COLLECT", "STORE"), pair()]
+    assert prog.answers[1][0].answered <= prog.answers[1][1].answered
+    assert prog.score == 4 and set(prog.views) == {1}
+    assert again.participant(ann.id).params == {"PROLIFIC_PID": "x1"}
 
 
-def test_a_changed_plan_with_a_known_id_is_refused(tmp_path):
+def test_a_database_is_bound_to_its_dataset(tmp_path):
+    """Fault 6: a second start with other plans (another server, another dataset) is
+    refused; the same plans are fine."""
     st = Storage(tmp_path / "s.sqlite")
-    st.load_plans(records("a"))
-    changed = Record.from_json({**rover_record("a"), "plan": ["(navigate l0 l1)"]})
-    with pytest.raises(InputError, match="differs from the plan"):
-        st.load_plans([changed])
+    st.bind(records("a", "b"))
+    st.close()
+    again = Storage(tmp_path / "s.sqlite")
+    again.bind(records("a", "b"))
+    for other in (records("a"), records("a", "b", "c"),
+                  [Record.from_json({**rover_record("a"), "plan": ["(navigate l0 l1)"]}),
+                   *records("b")]):
+        with pytest.raises(InputError, match="belongs to another dataset"):
+            again.bind(other)
+    with pytest.raises(InputError, match=r"design differs .*seed"):
+        again.bind(records("a", "b"), {"seed": 4})
 
 
 def test_missing_or_foreign_database(tmp_path):
     with pytest.raises(InputError, match="not found"):
-        Storage(tmp_path / "none.sqlite", create=False)
+        Storage(tmp_path / "none.sqlite", writable=False)
     junk = tmp_path / "junk.sqlite"
     junk.write_bytes(b"this is not a database" * 100)
-    with pytest.raises(InputError, match="not a usable labelling database"):
-        Storage(junk)
+    for writable in (True, False):
+        with pytest.raises(InputError, match="not a labelling database"):
+            Storage(junk, writable=writable)
+    assert junk.read_bytes() == b"this is not a database" * 100
 
 
 def test_kill_9_loses_no_acknowledged_answer(tmp_path):
@@ -82,21 +104,25 @@ def test_kill_9_loses_no_acknowledged_answer(tmp_path):
         stop = threading.Event()
 
         def work(c: Client, k: int) -> None:
-            for plan in plans:
-                for step in range(len(plan["plan"]) + 1):
+            for _ in plans:
+                try:
+                    rid = c.get("/next").json()["plan"]["id"]
+                except httpx.TransportError:
+                    return
+                for step in range(len(BASE_PLAN) + 1):
                     nxt = ["COLLECT", "STORE", "OBSERVE"][(step + k) % 3]
                     try:
-                        r = c.answer(plan["id"], step, [] if step == 0 else [nxt], [nxt])
+                        r = c.answer(rid, step, [] if step == 0 else [nxt], [nxt])
                     except httpx.TransportError:
                         return
                     if r.status_code != 200:
                         return
                     with lock:
-                        acked.append((c.id, plan["id"], step, (nxt,)))
+                        acked.append((c.id, rid, step, (nxt,)))
                     if stop.is_set():
                         return
                 try:
-                    c.post("/scores", {"plan": plan["id"], "score": 5})
+                    c.post("/scores", {"plan": rid, "score": 5})
                 except httpx.TransportError:
                     return
 
@@ -116,9 +142,11 @@ def test_kill_9_loses_no_acknowledged_answer(tmp_path):
             t.join(30)
         assert proc.returncode == -signal.SIGKILL
     assert len(acked) >= 40
-    st = Storage(db, create=False)
+    st = Storage(db, writable=False)
     ids = {p.record.id: p.id for p in st.plans()}
-    stored = st.all_answers()
+    stored = st.all_progress()
     for aid, rid, step, nxt in acked:
-        got = stored[(aid, ids[rid])][step]
-        assert got.next == frozenset(nxt)
+        got = stored[(aid, ids[rid])].answers[step]
+        assert len(got) == 1 and got[0].label.next == frozenset(nxt)     # none twice
+    # at most one unacknowledged answer in flight per client when the server died
+    assert len(acked) <= st.answer_count() <= len(acked) + 3

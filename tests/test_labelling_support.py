@@ -76,13 +76,17 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def thread_server(dataset: Path, db: Path):
-    """The app in a uvicorn server in this process (a thread), on a free loopback port."""
+def thread_server(dataset: Path, db: Path, study: Path | None = None, app_out: list | None = None):
+    """The app in a uvicorn server in this process (a thread), on a free loopback port;
+    ``study`` a study file (defaults without); the app is appended to ``app_out``."""
     import uvicorn
 
+    from explicable.labelling.config import load_study
     from explicable.labelling.server import create_app
 
-    app = create_app(dataset, db)
+    app = create_app(dataset, db, load_study(study))
+    if app_out is not None:
+        app_out.append(app)
     sock = free_socket()
     config = uvicorn.Config(app, log_level="warning", access_log=False)
     server = uvicorn.Server(config)
@@ -102,11 +106,11 @@ def thread_server(dataset: Path, db: Path):
 
 
 @contextlib.contextmanager
-def process_server(dataset: Path, db: Path):
+def process_server(dataset: Path, db: Path, *extra: str):
     """``explicable label serve`` as a real process on a free loopback port."""
     port = free_port()
     proc = subprocess.Popen([str(EXE), "label", "serve", str(dataset), "--db", str(db),
-                             "--port", str(port)], stdout=subprocess.PIPE,
+                             "--port", str(port), *extra], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 30
@@ -138,12 +142,14 @@ def process_server(dataset: Path, db: Path):
 class Client:
     """One annotator talking to the API."""
 
-    def __init__(self, url: str, name: str, http: httpx.Client | None = None):
+    def __init__(self, url: str, name: str | None, http: httpx.Client | None = None, **join):
         self.http = http or httpx.Client(base_url=url, timeout=30)
-        r = self.http.post("/api/join", json={"name": name})
+        body = {"name": name, **join} if name is not None else join
+        r = self.http.post("/api/join", json=body)
         assert r.status_code == 201, r.text
         body = r.json()
         self.id, self.token = body["annotator"], body["token"]
+        self.pseudonym = body["pseudonym"]
         self.headers = {"Authorization": f"Bearer {self.token}"}
 
     def get(self, path: str, **kw) -> httpx.Response:
@@ -153,9 +159,17 @@ class Client:
         return self.http.post(f"/api/annotators/{self.id}{path}", headers=self.headers,
                               json=body, **kw)
 
-    def answer(self, plan: str, step: int, current: list[str], next_: list[str]):
+    def answer(self, plan: str, step: int, current: list[str], next_: list[str], **kw):
         return self.post("/answers", {"plan": plan, "step": step, "current": current,
-                                      "next": next_})
+                                      "next": next_, **kw})
+
+
+DATASET_ORDER = 'title = "test"\n[assignment]\norder = "dataset"\n'
+
+
+def write_study(path: Path, text: str = DATASET_ORDER) -> Path:
+    path.write_text(text, encoding="utf-8")
+    return path
 
 
 def test_the_hand_made_plan_runs_in_its_problem(tmp_path):

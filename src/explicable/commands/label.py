@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import socket
 import sys
 
 from explicable.errors import InputError
@@ -21,8 +22,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                                     "the SQLite database --db (created when missing).")
     s.add_argument("data", metavar="DATA", help="dataset (JSON Lines) of the plans to label")
     s.add_argument("--db", required=True, metavar="FILE.sqlite", help="the answers database")
+    s.add_argument("--study", metavar="STUDY.toml",
+                   help="the study file: consent and debrief pages, participants, "
+                        "assignment, checks, export (docs/labelling.md); defaults without")
     s.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     s.add_argument("--port", type=int, default=8765, help="port (default 8765)")
+    s.add_argument("--allow-host", action="append", default=[], metavar="NAME",
+                   help="a further host name the page may be reached by (the Host header; "
+                        "repeatable; '*' allows any)")
     s.set_defaults(func=run_serve)
 
     e = cmds.add_parser("export", help="the people's labels as a dataset",
@@ -30,6 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                                     "step; source human:<id>, with the score.")
     e.add_argument("--db", required=True, metavar="FILE.sqlite")
     e.add_argument("--out", required=True, metavar="DATA", help="dataset to write")
+    e.add_argument("--answer", choices=("first", "last"),
+                   help="which answer of a revised step counts (default: the study file's)")
     e.set_defaults(func=run_export)
 
     t = cmds.add_parser("stats", help="progress and agreement",
@@ -52,38 +61,68 @@ def register(sub: argparse._SubParsersAction) -> None:
     m.set_defaults(func=run_model)
 
 
+def _listen(host: str, port: int) -> socket.socket:
+    """A socket bound to host:port, before anything else is done (InputError if taken)."""
+    try:
+        info = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+    except (socket.gaierror, UnicodeError) as exc:
+        raise InputError(f"--host {host}: cannot resolve: {exc}") from None
+    sock = socket.socket(info[0], socket.SOCK_STREAM)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(info[4])
+        sock.listen(128)
+    except OSError as exc:
+        sock.close()
+        raise InputError(f"cannot listen on {host}:{port}: {exc.strerror or exc}") from None
+    sock.set_inheritable(True)
+    return sock
+
+
 def run_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
+    from explicable.labelling.config import load_study
     from explicable.labelling.server import create_app
 
     if not 0 < args.port < 65536:
         raise InputError(f"--port {args.port} is not a port number")
-    app = create_app(args.data, args.db)
-    n = len(app.state.study.storage.plans())
-    sys.stderr.write(f"explicable label: {n} plans; answers in {args.db}; "
-                     f"open http://{args.host}:{args.port}/\n")
-    sys.stderr.flush()
+    config = load_study(args.study)
+    sock = _listen(args.host, args.port)  # before the database is created
     try:
-        uvicorn.run(app, host=args.host, port=args.port, log_level="warning",
-                    access_log=False)
-    except OSError as exc:
-        raise InputError(f"cannot listen on {args.host}:{args.port}: {exc}") from None
+        hosts = {"127.0.0.1", "localhost", "::1", args.host, *args.allow_host}
+        app = create_app(args.data, args.db, config, allowed_hosts=hosts)
+        study = app.state.study
+        host = f"[{args.host}]" if ":" in args.host else args.host
+        url = f"http://{host}:{args.port}"
+        n = len(study.storage.plans())
+        lines = [f"explicable label: {n} plans; answers in {args.db}",
+                 f"participants: {url}/",
+                 f"admin (keep this link private): {url}/admin#{app.state.admin_token}"]
+        if config["participants"]["mode"] == "invite":
+            lines.append(f"invitation links: see the admin page "
+                         f"({config['participants']['invitations']} links)")
+        sys.stderr.write("\n".join(lines) + "\n")
+        sys.stderr.flush()
+        server = uvicorn.Server(uvicorn.Config(app, log_level="warning", access_log=False))
+        server.run(sockets=[sock])
+    finally:
+        sock.close()
     return 0
 
 
 def _storage(path: str):
     from explicable.labelling.storage import Storage
 
-    return Storage(path, create=False)
+    return Storage(path, writable=False)
 
 
 def run_export(args: argparse.Namespace) -> int:
-    from explicable.labelling.export import export_records
+    from explicable.labelling.export import Settings, export_records
     from explicable.labels.records import write_dataset
 
     storage = _storage(args.db)
-    records = export_records(storage)
+    records = export_records(storage, Settings.of(storage, answer=args.answer))
     write_dataset(args.out, records)
     sys.stderr.write(f"{len(records)} labelled plans written to {args.out}\n")
     return 0
@@ -91,18 +130,26 @@ def run_export(args: argparse.Namespace) -> int:
 
 def run_stats(args: argparse.Namespace) -> int:
     from explicable.labelling.export import study_stats
+    from explicable.labelling.text import printable
 
     stats = study_stats(_storage(args.db))
     out = sys.stdout
     if args.json:
-        out.write(json.dumps(stats, ensure_ascii=False) + "\n")
+        out.write(json.dumps(stats, ensure_ascii=True) + "\n")
         return 0
+    people = stats["annotators"]
     out.write(f"plans: {stats['plans']}   answers: {stats['answers']}   "
-              f"annotators: {len(stats['annotators'])}\n")
-    for a in stats["annotators"]:
-        out.write(f"  #{a['id']} {a['name']}: {a['plans_labelled']}/{stats['plans']} "
+              f"annotators: {len(people)}\n")
+    for a in people:
+        state = ("withdrawn" if a["withdrawn"] else "excluded" if a["excluded"]
+                 else "finished" if a["finished"] else "")
+        flags = ", ".join(a["flags"])
+        name = printable(a["name"])
+        out.write(f"  {a['pseudonym']} {name}: {a['plans_labelled']}/{a['plans']} "
                   f"labelled, {a['plans_scored']} scored, {a['steps_answered']} steps, "
-                  f"last {a['last_activity'] or '-'}\n")
+                  f"last {a['last_activity'] or '-'}"
+                  + (f" [{state}]" if state else "") + (f" flags: {flags}" if flags else "")
+                  + "\n")
     k = stats["fleiss_kappa"]
     out.write("Fleiss' kappa (current labels): "
               + (f"{k['kappa']:.3f}" if k["kappa"] is not None else "n/a")
