@@ -6,6 +6,7 @@ import random
 import threading
 import time
 
+import httpx
 import pytest
 
 from explicable.labelling.export import export_records
@@ -34,7 +35,7 @@ def test_20_annotators_x_50_answers(tmp_path):
             rng = random.Random(c.id)
             barrier.wait()
             for i in range(N_PLANS):
-                rid = f"p{i}"
+                rid = c.get("/next").json()["plan"]["id"]   # each has their own order
                 mine = []
                 for step in range(len(PLAN) + 1):
                     cur = [] if step == 0 else rng.sample(TASKS, rng.randrange(0, 3))
@@ -60,19 +61,21 @@ def test_20_annotators_x_50_answers(tmp_path):
         elapsed = time.monotonic() - t0
         for c in clients:
             c.http.close()
+    # a restart on the same database: everything is still there, nothing new is added
+    with process_server(data, db) as (_, url):
+        assert httpx.get(url + "/api/health").json()["plans"] == N_PLANS
     assert not errors, errors[:3]
     assert len(sent) == N_ANNOTATORS * N_PLANS
-    st = Storage(db, create=False)
+    st = Storage(db, writable=False)
     assert st.answer_count() == N_ANNOTATORS * 50
     exported = export_records(st)
     assert len(exported) == N_ANNOTATORS * N_PLANS
     keys = [(r.source, r.extra["plan_id"]) for r in exported]
     assert len(set(keys)) == len(keys)                       # none twice
-    by_id = {a.id: a for a in st.annotators()}
+    by_pseudonym = {a.pseudonym: a.id for a in st.participants()}
     total = 0
     for r in exported:
-        aid = int(r.source.removeprefix("human:"))
-        assert aid in by_id
+        aid = by_pseudonym[r.source.removeprefix("human:")]
         want = sent[(aid, r.extra["plan_id"])]
         assert [(sorted(lp.current), sorted(lp.next)) for lp in r.labels[1:]] == \
             [(sorted(c), sorted(n)) for c, n in want[1:]]

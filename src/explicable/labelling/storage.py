@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import secrets
 import sqlite3
 import threading
@@ -202,6 +203,10 @@ class Storage:
                                  f"{exc.strerror or exc}", p) from None
         elif not p.parent.is_dir():
             raise InputError(f"cannot create the database: {p.parent} is not a folder", p)
+        # SQLite needs to write the file and, for its journal, the folder
+        if (p.exists() and not os.access(p, os.W_OK)) or not os.access(p.parent, os.W_OK):
+            raise InputError("the database (or its folder) is read-only; the server must "
+                             "be able to write it", p)
         try:
             db = sqlite3.connect(p, check_same_thread=False, timeout=30, isolation_level=None)
             db.execute("PRAGMA busy_timeout = 30000")
