@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import string
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -53,12 +54,15 @@ class Phrasing:
                                      f"{'action' if table == 'actions' else 'predicate'} "
                                      f"{name!r} (it has {', '.join(sorted(sigs))})", where)
                 params = sigs.get(name, [])
-                try:
-                    template.format(*params, **{p: p for p in params})
-                except (KeyError, IndexError) as exc:
-                    raise InputError(f"{table}.{name}: placeholder {exc} is not a parameter "
-                                     f"of {name} ({', '.join(params) or 'none'})",
-                                     where) from None
+                if not sigs:
+                    continue
+                for _, f, _, _ in string.Formatter().parse(template):
+                    if f is None or f in params or (f.isdigit() and int(f) < len(params)):
+                        continue
+                    raise InputError(f"{table}.{name}: placeholder {{{f}}} is not a parameter "
+                                     f"of {name} (its parameters: "
+                                     f"{', '.join(params) or 'none'}; or 0..{len(params) - 1})",
+                                     where)
 
     def _say(self, text: str, templates: dict[str, str], sigs: dict[str, list[str]]
              ) -> str | None:

@@ -271,7 +271,7 @@ class Study:
         k = a["annotators_per_plan"]
         free = [p for p in self.storage.plans() if p.record.id not in gold
                 and (not k or counts[p.id] < k)]
-        if not free and not gold:
+        if not free:
             raise StudyError(409, "the study is full: every plan has its annotators, "
                                   "thank you")
         rng.shuffle(free)
