@@ -316,18 +316,21 @@ def create_app(dataset_path: str | Path, db_path: str | Path,
     def answer(annotator_id: int, body: AnswerIn, authorization: Auth = None
                ) -> dict[str, Any]:
         a = study.authorize(annotator_id, _token(authorization))
-        label, rev = study.answer(a, body.plan, body.step, body.current, body.next,
-                                  body.revision)
+        with study.storage.transaction():  # the answer and the next step's view: one commit
+            label, rev = study.answer(a, body.plan, body.step, body.current, body.next,
+                                      body.revision)
+            view = study.next_view(a)
         return {"saved": {"plan": body.plan, "step": body.step, "revision": rev,
-                          **label.to_json()},
-                "next": study.next_view(a)}
+                          **label.to_json()}, "next": view}
 
     @app.post("/api/annotators/{annotator_id}/scores")
     def score(annotator_id: int, body: ScoreIn, authorization: Auth = None
               ) -> dict[str, Any]:
         a = study.authorize(annotator_id, _token(authorization))
-        value = study.score(a, body.plan, body.score)
-        return {"saved": {"plan": body.plan, "score": value}, "next": study.next_view(a)}
+        with study.storage.transaction():
+            value = study.score(a, body.plan, body.score)
+            view = study.next_view(a)
+        return {"saved": {"plan": body.plan, "score": value}, "next": view}
 
     @app.post("/api/annotators/{annotator_id}/withdraw")
     def withdraw(annotator_id: int, authorization: Auth = None) -> dict[str, Any]:

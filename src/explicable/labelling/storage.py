@@ -303,6 +303,13 @@ class Storage:
         with self._lock:
             self._db.close()
 
+    @property
+    def lock(self) -> threading.RLock:
+        """The lock that serialises use of the connection; hold it to make several calls
+        atomic within this process (:meth:`transaction` also makes them atomic across
+        processes)."""
+        return self._lock
+
     def meta(self, key: str) -> str | None:
         rows = self._read("SELECT value FROM meta WHERE key = ?", (key,))
         return rows[0][0] if rows else None

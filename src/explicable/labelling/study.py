@@ -20,7 +20,6 @@ Problems with a request raise :class:`StudyError` with the HTTP status to answer
 from __future__ import annotations
 
 import random
-import threading
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -58,6 +57,7 @@ class Position:
     revisions: dict[int, int]
     views: dict[int, float]
     score: int | None
+    latest: dict[int, LabelPair]
 
     def locked(self, step: int, n: int) -> bool:
         if self.score is not None:
@@ -89,7 +89,7 @@ class Study:
         self.storage = storage
         self.config = config or default_study()
         self.base_dir = Path(base_dir) if base_dir is not None else None
-        self._lock = threading.RLock()
+        self._lock = storage.lock   # one lock: no lock-order inversion with storage
         self._joins: dict[str, deque[float]] = {}
         self._states: dict[int, list[list[str]] | None] = {}
         self._phrasing: dict[str, Phrasing] = {}
@@ -314,7 +314,8 @@ class Study:
             while k in got.answers:
                 k += 1
             out[pid] = Position(k, {s: revs[-1].revision for s, revs in got.answers.items()},
-                                got.views, got.score)
+                                got.views, got.score,
+                                {s: revs[-1].label for s, revs in got.answers.items()})
         return out
 
     def _current(self, who: Participant, pos: dict[int, Position]) -> StoredPlan | None:
@@ -363,13 +364,16 @@ class Study:
             pos = self._positions(who)
             plan = self._current(who, pos)
             if plan is None:
-                self.storage.set_finished(who.id)
+                if who.finished is None:
+                    self.storage.set_finished(who.id)
                 return self._done_view(who, pos)
             p = pos[plan.id]
             if p.open_step > plan.record.n:
-                self.storage.add_view(who.id, plan.id, plan.record.n + 1)
+                if plan.record.n + 1 not in p.views:
+                    self.storage.add_view(who.id, plan.id, plan.record.n + 1)
                 return self._score_view(who, plan, pos)
-            self.storage.add_view(who.id, plan.id, p.open_step)
+            if p.open_step not in p.views:
+                self.storage.add_view(who.id, plan.id, p.open_step)
             return self._step_view(who, plan, p.open_step, pos)
 
     def step_view(self, who: Participant, record_id: str, step: int) -> dict[str, Any]:
@@ -440,15 +444,14 @@ class Study:
     def _step_view(self, who: Participant, plan: StoredPlan, step: int,
                    pos: dict[int, Position]) -> dict[str, Any]:
         r = plan.record
-        prog = self.storage.progress(who.id).get(plan.id, Progress())
-        revs = prog.answers.get(step, [])
         p = pos[plan.id]
+        answer = p.latest.get(step)
         return {
             **self._step_payload(r, self._states.get(plan.id), step),
             "annotator": who.id,
             "plan": self._plan_info(r, who.plans.index(plan.id), len(who.plans)),
-            "answer": revs[-1].label.to_json() if revs else None,
-            "revision": revs[-1].revision if revs else 0,
+            "answer": answer.to_json() if answer is not None else None,
+            "revision": p.revisions.get(step, 0),
             "locked": p.locked(step, r.n),
             "open_step": p.open_step,
             "progress": self.progress(who, pos),
