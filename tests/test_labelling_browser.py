@@ -287,14 +287,9 @@ def test_the_small_faults_of_the_page(tmp_path):
     numbered; a stopped server gives a plain message; log-out leaves a fresh page."""
     sync_api = pytest.importorskip("playwright.sync_api")
     tasks = [f"T{i}" for i in range(1, 12)]
-    blocks = {"id": "b", "domain": "blocks", "tasks": tasks,
-              "problem": "(define (problem b) (:domain blocks-heavy) (:objects a b c - block "
-                         "n1 n2 - num) (:init (handempty) (ontable a) (ontable b) "
-                         "(ontable c) (clear a) (clear b) (clear c) (succ n1 n2) (bottom n1) "
-                         "(top n2) (= (lift-cost a) 1) (= (lift-cost b) 1) "
-                         "(= (lift-cost c) 1) (= (total-cost) 0)) "
-                         "(:goal (tower-built)) (:metric minimize (total-cost)))",
-              "plan": ["(pick-up a)", "(stack a b)"]}
+    from test_labelling_support import blocks_record
+
+    blocks = blocks_record("b", tasks)
     data = write_dataset(tmp_path / "b.jsonl", [blocks])
     problems: list[str] = []
     with sync_api.sync_playwright() as pw:

@@ -60,7 +60,7 @@ def test_study_file_errors_name_the_key(tmp_path, text, words):
 
 def test_study_file_errors_that_need_the_plans(tmp_path):
     data = write_dataset(tmp_path / "d.jsonl", [rover_record("p1")])
-    cases = [("[actions]\nfly = 'fly to {to}'", "actions.fly: the domain has no action 'fly'"),
+    cases = [("[actions]\nfly = 'fly to {to}'", "actions.fly: no domain of the plans has the action 'fly'"),
              ("[actions]\nnavigate = 'drive to {where}'", "placeholder {where} is not a parameter"),
              ("[goals]\nstored = 'stored at {0} {1}'", "goals.stored: placeholder {1} is not"),
              ("[[attention]]\nplan = 'p9'\nstep = 1\nnext = []", "attention[0].plan: no plan 'p9'"),
@@ -74,6 +74,21 @@ def test_study_file_errors_that_need_the_plans(tmp_path):
         assert res.returncode == 2, res.stderr
         lines = res.stderr.strip().splitlines()
         assert len(lines) == 1 and words in lines[0], (words, res.stderr)
+
+
+def test_templates_over_two_domains(tmp_path):
+    """Each template needs its schema in some plan's domain, not in all of them."""
+    from test_labelling_support import blocks_record
+
+    data = write_dataset(tmp_path / "d.jsonl", [rover_record("r"), blocks_record("b")])
+    study = write_study(tmp_path / "s.toml", "[actions]\nnavigate = 'drive from {from} to "
+                                             "{to}'\npick-up = 'lift {b}'\n")
+    with thread_server(data, tmp_path / "x.sqlite", study) as url:
+        c = Client(url, "two")
+        v = c.get("/next").json()
+        c.answer(v["plan"]["id"], 0, [], [])
+        v = c.get("/next").json()
+        assert v["action_text"] in ("drive from l0 to l1", "lift a")
 
 
 def test_markdown_is_rendered_with_html_escaped():

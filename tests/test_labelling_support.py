@@ -53,6 +53,18 @@ def rover_record(rid: str, plan: list[str] | None = None) -> dict:
             "source": "simulated", "score": None, "note": "kept"}
 
 
+def blocks_record(rid: str, tasks: list[str] | None = None) -> dict:
+    """Three light blocks on the table, a tower of 2 to build; pick-up a, stack a on b."""
+    return {"id": rid, "domain": "blocks", "tasks": tasks or ["BUILD"],
+            "problem": "(define (problem b) (:domain blocks-heavy) (:objects a b c - block "
+                       "n1 n2 - num) (:init (handempty) (ontable a) (ontable b) "
+                       "(ontable c) (clear a) (clear b) (clear c) (succ n1 n2) (bottom n1) "
+                       "(top n2) (= (lift-cost a) 1) (= (lift-cost b) 1) "
+                       "(= (lift-cost c) 1) (= (total-cost) 0)) "
+                       "(:goal (tower-built)) (:metric minimize (total-cost)))",
+            "plan": ["(pick-up a)", "(stack a b)"]}
+
+
 MARKUP_RECORD = {"id": "markup", "domain": "custom.pddl", "tasks": ["A", "B"],
                  "plan": ["(<b>bold</b> x)", "(<img src=x onerror=window.pwned=1> y)"],
                  "public_goal": ["(<i>goal</i>)"]}

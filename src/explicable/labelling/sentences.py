@@ -33,7 +33,7 @@ def _signatures(domain_text: str) -> tuple[dict[str, list[str]], dict[str, list[
 
 class Phrasing:
     """Sentences for one domain: ``actions``/``goals`` map a schema or predicate name to a
-    template; both are checked against the domain (unknown names and placeholders are an
+    template; a template of one of the domain's schemas must use only its parameters (an
     :class:`InputError` naming the key)."""
 
     def __init__(self, domain_text: str | None, actions: dict[str, str],
@@ -49,13 +49,9 @@ class Phrasing:
         for table, templates, sigs in (("actions", self.actions, self._act),
                                        ("goals", self.goals, self._pred)):
             for name, template in templates.items():
-                if sigs and name not in sigs:
-                    raise InputError(f"{table}.{name}: the domain has no "
-                                     f"{'action' if table == 'actions' else 'predicate'} "
-                                     f"{name!r} (it has {', '.join(sorted(sigs))})", where)
-                params = sigs.get(name, [])
-                if not sigs:
-                    continue
+                if name not in sigs:
+                    continue   # another domain's (Study checks that some domain has it)
+                params = sigs[name]
                 for _, f, _, _ in string.Formatter().parse(template):
                     if f is None or f in params or (f.isdigit() and int(f) < len(params)):
                         continue
@@ -63,6 +59,11 @@ class Phrasing:
                                      f"of {name} (its parameters: "
                                      f"{', '.join(params) or 'none'}; or 0..{len(params) - 1})",
                                      where)
+
+    @property
+    def known(self) -> dict[str, set[str]]:
+        """The domain's action schemas and predicates (empty when it could not be read)."""
+        return {"actions": set(self._act), "goals": set(self._pred)}
 
     def _say(self, text: str, templates: dict[str, str], sigs: dict[str, list[str]]
              ) -> str | None:

@@ -130,10 +130,26 @@ class Study:
             raise
 
     def _check_config(self) -> None:
-        for p in [*self.storage.plans()]:
-            self.phrasing(p.record)
+        """Every template names an action schema or predicate of some plan's domain."""
+        known: dict[str, set[str]] = {"actions": set(), "goals": set()}
+        readable = True
+        for p in [*self.storage.plans(), *self.practice]:
+            k = self.phrasing(p).known
+            readable = readable and bool(k["actions"])
+            for table in known:
+                known[table] |= k[table]
+        if not readable:
+            return
+        for table, what in (("actions", "action"), ("goals", "predicate")):
+            for name in self.config[table]:
+                if name not in known[table]:
+                    raise InputError(f"{table}.{name}: no domain of the plans has the {what} "
+                                     f"{name!r} (they have "
+                                     f"{', '.join(sorted(known[table]))})", self.config.where)
 
-    def phrasing(self, record: Record) -> Phrasing:
+    def phrasing(self, record: Record | StoredPlan) -> Phrasing:
+        if isinstance(record, StoredPlan):
+            record = record.record
         ph = self._phrasing.get(record.domain)
         if ph is None:
             ph = phrasing_for(record.domain, self.base_dir, self.config["actions"],
