@@ -188,6 +188,7 @@ function drawBlocks(d) {
 
 // -- views -------------------------------------------------------------------------------
 function updateProgress(p, v) {
+  $("progress").hidden = !p;
   if (!p) { $("progress-text").textContent = ""; $("progress-bar").style.width = "0"; return; }
   const done = p.steps_answered, total = Math.max(p.steps_total, 1);
   $("progress-bar").style.width = Math.round(100 * done / total) + "%";
@@ -456,6 +457,7 @@ function whoami() {
 
 function instructions() {
   show("instructions");
+  updateProgress(null);
   const dl = $("task-words"); clear(dl);
   for (const t of info.tasks) {
     dl.appendChild(el("dt", {}, t.name));
@@ -514,6 +516,7 @@ async function boot() {
     } catch (e) { forget(); if (e.status !== 401 && e.status !== 410) message(e.message); }
   }
   show("intro");
+  updateProgress(null);
   html($("consent"), info.consent);
   $("estimate").textContent = `About ${info.minutes} minute${info.minutes === 1 ? "" : "s"}: ` +
     `${info.plans} plan${info.plans === 1 ? "" : "s"} to label` +
