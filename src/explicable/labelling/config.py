@@ -48,8 +48,8 @@ DEFAULT_CONSENT = """\
 ## About this study
 
 You will watch a robot carry out plans, one action at a time, and say what you think it is
-doing. There are no right or wrong answers except in a few checks that make sure you are
-paying attention. Your answers are stored under a pseudonym.
+doing. There are no right or wrong answers: we want to know how the plans look to you.
+Your answers are stored under a pseudonym.
 
 You may stop at any time; **Withdraw** (top right) deletes all your answers.
 """
