@@ -20,6 +20,7 @@ from test_labelling_support import (
     BASE_PLAN,
     EXE,
     Client,
+    free_port,
     free_socket,
     process_server,
     rover_record,
@@ -143,10 +144,10 @@ def test_fault3_read_only_database_is_caught_at_start(tmp_path, data):
     st.close()
     with read_only(folder) as view:
         one_error(run("label", "serve", str(data), "--db", str(view / "ro.sqlite"),
-                      "--port", "1"), "read-only")
+                      "--port", str(free_port())), "read-only")
         # a new database in a read-only folder
         one_error(run("label", "serve", str(data), "--db", str(view / "new.sqlite"),
-                      "--port", "1"))
+                      "--port", str(free_port())))
 
 
 def test_fault3_port_checked_first_but_read_only_before_listening(tmp_path, data):
@@ -166,7 +167,7 @@ def test_fault3_port_checked_first_but_read_only_before_listening(tmp_path, data
 
 def test_fault4_impossible_database_paths(tmp_path, data):
     for db in (str(data / "x.sqlite"), "/proc/x/y.sqlite", str(tmp_path)):
-        one_error(run("label", "serve", str(data), "--db", db, "--port", "1"))
+        one_error(run("label", "serve", str(data), "--db", db, "--port", str(free_port())))
         one_error(run("label", "stats", "--db", db))
         one_error(run("label", "export", "--db", db, "--out", str(tmp_path / "o.jsonl")))
 
@@ -182,7 +183,7 @@ def test_fault5_foreign_sqlite_files_are_never_modified(tmp_path, data):
     one_error(run("label", "stats", "--db", str(other)), "not a labelling database")
     one_error(run("label", "export", "--db", str(other), "--out", str(tmp_path / "o.jsonl")),
               "not a labelling database")
-    one_error(run("label", "serve", str(data), "--db", str(other), "--port", "1"),
+    one_error(run("label", "serve", str(data), "--db", str(other), "--port", str(free_port())),
               "not a labelling database")
     assert other.read_bytes() == before
     assert sorted(os.listdir(tmp_path)) == ["other.sqlite", "plans.jsonl"]
@@ -223,12 +224,12 @@ def test_fault6_a_second_server_with_another_dataset_is_refused(tmp_path, data):
     other = write_dataset(tmp_path / "other.jsonl", [rover_record("p1"), rover_record("p3")])
     db = tmp_path / "one.sqlite"
     with process_server(data, db) as (proc, url):
-        one_error(run("label", "serve", str(other), "--db", str(db), "--port", "1"),
+        one_error(run("label", "serve", str(other), "--db", str(db), "--port", str(free_port())),
                   "belongs to another dataset")
         assert httpx.get(url + "/api/health").json()["plans"] == 2
     changed = write_study(tmp_path / "k.toml", "[assignment]\nannotators_per_plan = 2\n")
     one_error(run("label", "serve", str(data), "--db", str(db), "--study", str(changed),
-                  "--port", "1"), "design differs", "assignment")
+                  "--port", str(free_port())), "design differs", "assignment")
 
 
 # -- fault 7: hindsight, finished plans, second tab, history -----------------------------------
