@@ -96,8 +96,7 @@ def test_markdown_is_rendered_with_html_escaped():
                           "[a](javascript:alert(1)) [ok](https://example.org)")
     assert "<h1>Hi</h1>" in out and "<strong>bold</strong>" in out
     assert "<script>" not in out and "&lt;script&gt;" in out and "<b>" not in out
-    assert "javascript:" not in out.replace("[a](javascript:alert(1))", "") or \
-        'href="javascript' not in out
+    assert 'href="javascript' not in out                    # the link is dropped
     assert 'href="https://example.org"' in out
 
 
