@@ -24,11 +24,11 @@ DOMAIN = """
 """
 
 
-def problem(start: str, goal: str = "(at l3)") -> str:
+def problem(start: str, goal: str = "(at l3)", jump: bool = True) -> str:
     adj = " ".join(f"(adj l{i} l{i + 1}) (adj l{i + 1} l{i})" for i in range(4))
     return f"""(define (problem p) (:domain corridor)
   (:objects l0 l1 l2 l3 l4 - loc)
-  (:init (at {start}) {adj} (jumpable l0 l3) (= (total-cost) 0))
+  (:init (at {start}) {adj} {"(jumpable l0 l3)" if jump else ""} (= (total-cost) 0))
   (:goal {goal})
   (:metric minimize (total-cost)))"""
 
@@ -82,3 +82,68 @@ def test_unknown_or_inapplicable_action_is_an_input_error():
         lab.label(["(move l1 l2)", "(move l1 l2)"])
     with pytest.raises(InputError):
         ModelBasedLabeller(DOMAIN, problem("l1"), "-")
+
+
+# -- several tasks (spec 3.4) ---------------------------------------------------------
+
+def test_two_tasks_current_by_the_parts_that_fell_next_by_the_nearest():
+    # visit l0 (LEFT) and l4 (RIGHT) from l1: d = 1 + 4 = 5, d_LEFT = 1, d_RIGHT = 3
+    lab = ModelBasedLabeller(DOMAIN, problem("l1", "(and (visited l0) (visited l4))", jump=False),
+                             ["(visited l0)=LEFT", "(visited l4)=RIGHT"])
+    plan = ["(move l1 l0)", "(move l0 l1)", "(move l1 l2)", "(move l2 l3)", "(move l3 l4)"]
+    # d: 5 -> 4 -> 3 -> 2 -> 1 -> 0; the first move lowers d_LEFT only (d_RIGHT rises)
+    assert keys(lab.label(plan)) == ["START/LEFT", "LEFT/RIGHT", "RIGHT/RIGHT",
+                                     "RIGHT/RIGHT", "RIGHT/RIGHT", "RIGHT/-"]
+    # going right first: d rises to 6 (l2: 2 to l4, then 4 back to l0): inexplicable
+    assert keys(lab.label(["(move l1 l2)"])) == ["START/LEFT", "-/-"]
+
+
+def test_a_tie_between_tasks_gives_no_next_label():
+    # from l2, l0 and l4 are both 2 away: a_0's next label is a tie
+    lab = ModelBasedLabeller(DOMAIN, problem("l2", "(and (visited l0) (visited l4))", jump=False),
+                             ["(visited l0)=LEFT", "(visited l4)=RIGHT"])
+    assert keys(lab.label(["(move l2 l1)"])) == ["START/-", "LEFT/LEFT"]
+
+
+def test_several_parts_falling_at_once_and_the_tie_rule():
+    text = problem("l1", "(and (visited l3) (visited l4))", jump=False)
+    specs = ["(visited l3)=NEAR", "(visited l4)=FAR"]
+    both = ModelBasedLabeller(DOMAIN, text, specs)
+    # l1 -> l2 brings both nearer; NEAR (1 away) is then the nearest unfinished one
+    assert keys(both.label(["(move l1 l2)", "(move l2 l3)"])) == \
+        ["START/NEAR", "FAR+NEAR/NEAR", "FAR+NEAR/FAR"]
+    rover_rule = ModelBasedLabeller(DOMAIN, text, specs, ties="none")
+    assert keys(rover_rule.label(["(move l1 l2)", "(move l2 l3)"])) == \
+        ["START/NEAR", "-/-", "-/-"]
+
+
+def test_tasks_by_goal_predicate():
+    text = problem("l1", "(and (at l3) (visited l0))")
+    lab = ModelBasedLabeller(DOMAIN, text, ["at=ARRIVE", "visited=VISIT"])
+    assert [(p.name, lab.task.fact_names(p.goal)) for p in lab.parts] == \
+        [("ARRIVE", ["(at l3)"]), ("VISIT", ["(visited l0)"])]
+    # d = 2 (move to l0, jump to l3) and d_ARRIVE = 2 (two moves, or the same way);
+    # l1 -> l0 lowers d, d_VISIT (1 -> 0) and d_ARRIVE (2 -> 1: the jump)
+    assert keys(lab.label(["(move l1 l0)", "(jump l0 l3)"])) == \
+        ["START/VISIT", "ARRIVE+VISIT/ARRIVE", "ARRIVE/-"]
+
+
+def test_one_task_is_the_single_task_rule():
+    text = problem("l1")
+    plan = ["(move l1 l2)", "(move l2 l1)", "(move l1 l2)", "(move l2 l3)"]
+    assert keys(ModelBasedLabeller(DOMAIN, text, ["GO"]).label(plan)) == \
+        keys(ModelBasedLabeller(DOMAIN, text, "GO").label(plan)) == \
+        keys(ModelBasedLabeller(DOMAIN, text, "at=GO").label(plan))
+
+
+def test_bad_task_specs_are_input_errors():
+    text = problem("l1", "(and (at l3) (visited l0))")
+    for bad, msg in [(["holding=X"], "no atom of the public goal"),
+                     (["(visited l4)=X"], "not an atom of the public goal"),
+                     (["at=X", "visited=X"], "named twice"),
+                     (["at=START"], "invalid task name"),
+                     (["(at l3=X"], "expected")]:
+        with pytest.raises(InputError, match=msg):
+            ModelBasedLabeller(DOMAIN, text, bad)
+    with pytest.raises(InputError, match="tie rule"):
+        ModelBasedLabeller(DOMAIN, text, "GO", ties="some")

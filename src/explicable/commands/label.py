@@ -56,7 +56,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     m.add_argument("data", metavar="DATA", help="dataset (JSON Lines) with plans to label")
     m.add_argument("--human-domain", required=True, metavar="HUMAN.pddl",
                    help="the human's view of the domain (e.g. the agent's with unit costs)")
-    m.add_argument("--task", required=True, help="the one task name explicable actions serve")
+    m.add_argument("--task", action="append", default=[], metavar="[PART=]TASK",
+                   help="a task and the part of the public goal it names: TASK (all of "
+                        "it), PREDICATE=TASK (its atoms of that predicate, e.g. "
+                        "delivered=DELIVER) or '(atom) (atom)=TASK'; repeat for several "
+                        "tasks (spec 3.4). Default: the record's 'task_goals' (an object "
+                        "TASK -> predicate or list of atoms), else its one task")
+    m.add_argument("--tasks", action="append", default=[], metavar="SPEC,SPEC",
+                   help="several --task values separated by commas")
+    m.add_argument("--ties", choices=("all", "none"), default="all",
+                   help="when the distances of several tasks fall at once, the current "
+                        "label is all of them (default) or none (the rover's rule)")
     m.add_argument("--out", required=True, metavar="DATA", help="labelled dataset to write")
     m.set_defaults(func=run_model)
 
@@ -161,29 +171,61 @@ def run_stats(args: argparse.Namespace) -> int:
     return 0
 
 
+def _record_tasks(rec, where: str, line: int) -> list:
+    """The task specs of a record without ``--task``: its ``task_goals`` (task -> predicate
+    or atoms), else its one task (naming the whole public goal)."""
+    from explicable.datasets.labeller import TaskSpec
+
+    goals = rec.extra.get("task_goals")
+    if goals is None:
+        if len(rec.tasks) != 1:
+            raise InputError(f"record {rec.id!r}: {len(rec.tasks)} tasks and no "
+                             "'task_goals'; give --task PART=TASK", where, line)
+        return [TaskSpec(rec.tasks[0])]
+    if not isinstance(goals, dict) or not goals:
+        raise InputError(f"record {rec.id!r}: 'task_goals' must be an object "
+                         "TASK -> predicate or list of atoms", where, line)
+    out = []
+    for name, sel in goals.items():
+        if isinstance(sel, str) and not sel.startswith("("):
+            text = f"{sel}={name}"
+        elif isinstance(sel, list) and sel and all(isinstance(a, str) for a in sel):
+            text = " ".join(sel) + f"={name}"
+        else:
+            raise InputError(f"record {rec.id!r}: 'task_goals' of {name!r} must be a "
+                             "predicate name or a list of atoms", where, line)
+        try:
+            out.append(TaskSpec.parse(text))
+        except InputError as exc:
+            raise InputError(f"record {rec.id!r}: {exc.message}", where, line) from None
+    return out
+
+
 def run_model(args: argparse.Namespace) -> int:
     import dataclasses
     from pathlib import Path
 
-    from explicable.datasets.labeller import ModelBasedLabeller
+    from explicable.datasets.labeller import ModelBasedLabeller, parse_tasks
     from explicable.labels.records import read_dataset, write_dataset
     from explicable.model.ground import read_text
 
     human = read_text(args.human_domain, "human domain")
+    specs = parse_tasks([*args.task, *args.tasks])
     records = read_dataset(args.data)
     out = []
     for n, rec in enumerate(records, 1):
         if not rec.problem:
             raise InputError(f"record {rec.id!r} has no 'problem'", args.data, n)
-        labeller = ModelBasedLabeller(human, rec.problem, args.task,
-                                      goal_atoms=rec.public_goal or None,
-                                      domain_name=args.human_domain,
-                                      problem_name=f"{args.data}:{n}")
+        tasks = specs or _record_tasks(rec, args.data, n)
         try:
+            labeller = ModelBasedLabeller(human, rec.problem, tasks,
+                                          goal_atoms=rec.public_goal or None,
+                                          ties=args.ties, domain_name=args.human_domain,
+                                          problem_name=f"{args.data}:{n}")
             labels = labeller.label(rec.plan)
         except InputError as exc:
             raise InputError(f"record {rec.id!r}: {exc.message}", args.data, n) from None
-        tasks = list(rec.tasks) if args.task in rec.tasks else [*rec.tasks, args.task]
+        tasks = list(rec.tasks) + [t for t in labeller.task_names if t not in rec.tasks]
         out.append(dataclasses.replace(rec, labels=labels, tasks=tasks,
                                        source="model-based"))
     write_dataset(Path(args.out), out)

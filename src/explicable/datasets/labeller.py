@@ -1,66 +1,203 @@
 """A model-based simulated human for a user's own domain (spec 3.4).
 
 Where the human's model ``M_R*`` can be written down as a PDDL domain (for example the
-agent's domain with unit costs), the human is simulated by optimal distances in it:
+agent's domain with unit costs), the human is simulated by optimal distances in it. Each
+task ``t_j`` names a part ``G_j`` of the public goal ``G`` (:class:`TaskPart`; one task
+names all of ``G``); ``d(s)`` is the distance to ``G``, ``d_j(s)`` the distance to ``G_j``:
 
-* ``a_0``: current ``{START}``; next ``{task}`` unless the goal already holds (then ``∅``).
-* ``a_i``, ``i ≥ 1``: current ``{task}`` when ``a_i`` strictly reduces the optimal distance
-  to the public goal in the human's model (``d(s_i) < d(s_{i-1})``), else ``∅``; next
-  ``{task}`` when the current label is ``{task}`` and the goal does not hold in ``s_i``,
-  else ``∅``.
+* ``a_0``: current ``{START}``; next: the unfinished task (``G_j`` not holding) with the
+  smallest ``d_j(s_0)``; ``∅`` on a tie or when none is left.
+* ``a_i``, ``i ≥ 1``: current ``∅`` when ``d(s_i) ≥ d(s_{i-1})``; otherwise the tasks whose
+  ``d_j`` fell (``∅`` when none fell; with ``ties="none"``, also when more than one fell,
+  the rover's rule of spec 3.2). Next: ``∅`` when the current label is ``∅``, else the
+  unfinished task with the smallest ``d_j(s_i)``, ``∅`` on a tie or when none is left.
 
-Distances are exact (A*, :func:`explicable.search.astar.distance`), by default counting
-actions (the human's unit-cost view, spec 3.3); ``unit=False`` uses the costs of the
-human's domain instead. They are memoized per state, so labelling many plans of one
-problem is cheap. The human's model must know the agent's actions by the same names.
-The blocks world's simulated human (spec 3.3) is this labeller on ``human_domain.pddl``.
+With one task this is spec 3.3's rule: current ``{task}`` when ``a_i`` strictly reduces
+``d``, next ``{task}`` then unless the goal holds.
+
+Distances are exact, by default counting actions (the human's unit-cost view, spec 3.3);
+``unit=False`` uses the costs of the human's domain instead. They are memoized per state
+and part, so labelling many plans of one problem is cheap. The human's model must know the
+agent's actions by the same names. The blocks world's simulated human (spec 3.3) is this
+labeller on ``human_domain.pddl``.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 
 from explicable.errors import InputError
-from explicable.heuristics.relaxed import Relaxation
+from explicable.heuristics.exact import UNSOLVABLE, ExactDistances
+from explicable.heuristics.layers import RelaxedLayers
+from explicable.heuristics.relaxed import INF, Relaxation
 from explicable.labels.pairs import START, LabelPair, pair, valid_task_name
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
-from explicable.model.task import Task
+from explicable.model.task import Task, iter_bits, normalize_atom
 from explicable.search import astar
+
+#: how the current label treats several tasks whose distance fell at once
+TIES = ("all", "none")
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """A task and the part of the public goal it names: a goal predicate (``delivered``)
+    or explicit atoms (``("(at b1 roomb)", ...)``); ``selector`` None names all of ``G``."""
+
+    name: str
+    selector: str | tuple[str, ...] | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> TaskSpec:
+        """``TASK`` (all of the public goal), ``PREDICATE=TASK`` or ``(atom) (atom)=TASK``;
+        :class:`InputError` for a malformed one."""
+        text = text.strip()
+        if "=" not in text:
+            spec = cls(text)
+        else:
+            left, name = (p.strip() for p in text.rsplit("=", 1))
+            if left.startswith("("):
+                atoms = re.findall(r"\([^()]*\)", left)
+                if not atoms or re.sub(r"\([^()]*\)", "", left).strip():
+                    raise InputError(f"task {text!r}: expected atoms like (at b1 roomb) "
+                                     "before '='")
+                spec = cls(name, tuple(normalize_atom(a) for a in atoms))
+            elif re.fullmatch(r"[A-Za-z][A-Za-z0-9_\-]*", left):
+                spec = cls(name, left.lower())
+            else:
+                raise InputError(f"task {text!r}: expected PREDICATE=TASK or "
+                                 "(atom) ...=TASK")
+        if not valid_task_name(spec.name) or spec.name == START:
+            raise InputError(f"invalid task name {spec.name!r}")
+        return spec
+
+
+def parse_tasks(items: Iterable[str]) -> list[TaskSpec]:
+    """Task specs from ``--task`` values and comma-separated ``--tasks`` lists."""
+    out = [TaskSpec.parse(x) for item in items for x in item.split(",") if x.strip()]
+    names = [t.name for t in out]
+    if len(set(names)) != len(names):
+        raise InputError(f"a task is named twice in {', '.join(names)}")
+    return out
+
+
+@dataclass(frozen=True)
+class TaskPart:
+    """A task with the part ``goal`` (bit set) of the public goal it names."""
+
+    name: str
+    goal: int
+
+
+def _resolve(task: Task, specs: Sequence[TaskSpec]) -> tuple[TaskPart, ...]:
+    """Each spec's part of ``task``'s goal; :class:`InputError` when a part is empty or
+    an atom is not in the public goal."""
+    goal_facts = {task.facts[f]: f for f in iter_bits(task.goal)}
+    out = []
+    for spec in specs:
+        if spec.selector is None:
+            bits = task.goal
+        elif isinstance(spec.selector, str):
+            bits = 0
+            for name, f in goal_facts.items():
+                if name[1:].split(" ", 1)[0].rstrip(")") == spec.selector:
+                    bits |= 1 << f
+            if not bits:
+                raise InputError(f"task {spec.name}: no atom of the public goal has the "
+                                 f"predicate {spec.selector!r}")
+        else:
+            bits = 0
+            for atom in spec.selector:
+                f = goal_facts.get(atom)
+                if f is None:
+                    raise InputError(f"task {spec.name}: {atom} is not an atom of the "
+                                     "public goal")
+                bits |= 1 << f
+        if not bits and task.goal:
+            raise InputError(f"task {spec.name} names no atom of the public goal")
+        out.append(TaskPart(spec.name, bits))
+    return tuple(out)
+
+
+class _Distances:
+    """Exact distances to one goal, memoized per state: the projected tables of
+    :class:`ExactDistances` where their search fits, else A*."""
+
+    def __init__(self, task: Task, unit: bool):
+        self.task = task
+        self.unit = unit
+        self._memo: dict[int, float] = {}
+        self._table = ExactDistances(task, task.goal, RelaxedLayers(task, task.goal)) \
+            if unit else None
+        self._relaxation: Relaxation | None = None
+
+    def __call__(self, state: int) -> float:
+        d = self._memo.get(state)
+        if d is None:
+            got = self._table(state) if self._table is not None else None
+            if got is not None:
+                d = INF if got >= UNSOLVABLE else float(got)
+            else:
+                if self._relaxation is None:
+                    self._relaxation = Relaxation(self.task, unit=self.unit)
+                d = astar.distance(self.task, state, unit=self.unit,
+                                   relaxation=self._relaxation)
+            self._memo[state] = d
+        return d
 
 
 class ModelBasedLabeller:
     """Labels plans like a human whose model is ``human_domain_text``.
 
     ``problem_text`` gives the initial state; the public goal is the problem's goal, or
-    ``goal_atoms`` when given (fluent atoms of the grounded task). ``task_name`` is the one
-    task every explicable action serves.
+    ``goal_atoms`` when given (fluent atoms of the grounded task). ``tasks`` is one task
+    name (it names the whole public goal) or several :class:`TaskSpec` (or their text,
+    ``PREDICATE=TASK``), each naming a part of the public goal. ``ties`` is ``"all"``
+    (the current label is every task whose distance fell) or ``"none"`` (``∅`` when more
+    than one fell).
     """
 
-    def __init__(self, human_domain_text: str, problem_text: str, task_name: str, *,
+    def __init__(self, human_domain_text: str, problem_text: str,
+                 tasks: str | TaskSpec | Sequence[str | TaskSpec], *,
                  goal_atoms: Iterable[str] | None = None, unit: bool = True,
-                 domain_name: str = "human domain", problem_name: str = "problem"):
-        if not valid_task_name(task_name) or task_name == START:
-            raise InputError(f"invalid task name {task_name!r}")
+                 ties: str = "all", domain_name: str = "human domain",
+                 problem_name: str = "problem"):
+        if isinstance(tasks, str | TaskSpec):
+            tasks = [tasks]
+        specs = [t if isinstance(t, TaskSpec) else TaskSpec.parse(t) for t in tasks]
+        if not specs:
+            raise InputError("no task given")
+        if len({s.name for s in specs}) != len(specs):
+            raise InputError("a task is named twice")
+        if ties not in TIES:
+            raise InputError(f"unknown tie rule {ties!r} (choose from {', '.join(TIES)})")
         task = ground_texts(human_domain_text, problem_text, domain_name=domain_name,
                             problem_name=problem_name)
         if goal_atoms is not None:
             task = task.replace(goal=task.goal_from_atoms(goal_atoms))
         self.task: Task = task
-        self.task_name = task_name
+        self.parts = _resolve(task, specs)
+        self.task_names = tuple(p.name for p in self.parts)
+        self.task_name = self.task_names[0]
         self.unit = unit
-        self._relaxation = Relaxation(task, unit=unit)
-        self._distance: dict[int, float] = {}
+        self.ties = ties
         self._where = problem_name
+        self._full = _Distances(task, unit)
+        self._part_dist = [self._full if p.goal == task.goal
+                           else _Distances(task.replace(goal=p.goal), unit)
+                           for p in self.parts]
 
     def distance(self, state: int) -> float:
         """The optimal distance (actions, or costs when ``unit=False``) from ``state`` to the
         public goal in the human's model; ``inf`` when it cannot be reached."""
-        d = self._distance.get(state)
-        if d is None:
-            d = astar.distance(self.task, state, unit=self.unit, relaxation=self._relaxation)
-            self._distance[state] = d
-        return d
+        return self._full(state)
+
+    def part_distance(self, j: int, state: int) -> float:
+        """``d_j(state)``: the distance to the part of task ``j`` (:attr:`parts`)."""
+        return self._part_dist[j](state)
 
     def states(self, plan: Sequence[str]) -> list[int]:
         """``s_0 .. s_N`` of ``plan`` in the human's model; :class:`InputError` at the first
@@ -71,18 +208,40 @@ class ModelBasedLabeller:
                              "(in the human's model)", self._where)
         return list(result.states)
 
+    def _nearest(self, state: int, dists: list[float]) -> tuple[str, ...]:
+        """The unfinished task with the smallest distance; ``()`` on a tie or none."""
+        best: list[int] = []
+        low = INF
+        for j, p in enumerate(self.parts):
+            if state & p.goal == p.goal:
+                continue
+            d = dists[j]
+            if not best or d < low:
+                best, low = [j], d
+            elif d == low:
+                best.append(j)
+        return (self.parts[best[0]].name,) if len(best) == 1 else ()
+
     def label(self, plan: Sequence[str]) -> list[LabelPair]:
         """The ``N + 1`` label pairs of ``plan`` (``labels[0]`` is ``a_0``)."""
         states = self.states(plan)
-        task = {self.task_name}
-        out = [pair(START, () if self.task.is_goal(states[0]) else task)]
+        parts = range(len(self.parts))
         before = self.distance(states[0])
+        dj = [self.part_distance(j, states[0]) for j in parts]
+        out = [pair(START, self._nearest(states[0], dj))]
         for state in states[1:]:
             after = self.distance(state)
             if after < before:
-                out.append(pair(task, () if self.task.is_goal(state) else task))
+                dj2 = [self.part_distance(j, state) for j in parts]
+                fell = [self.parts[j].name for j in parts if dj2[j] < dj[j]]
+                if not fell or (self.ties == "none" and len(fell) > 1):
+                    out.append(pair())
+                else:
+                    out.append(pair(fell, self._nearest(state, dj2)))
+                dj = dj2
             else:
                 out.append(pair())
+                dj = [self.part_distance(j, state) for j in parts]
             before = after
         return out
 
