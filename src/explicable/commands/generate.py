@@ -4,14 +4,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import sys
-from collections.abc import Iterable, Iterator
-from typing import TypeVar
 
+from explicable.console import busy, progress
 from explicable.errors import InputError
 from explicable.labels.records import Record, write_dataset
-
-T = TypeVar("T")
 
 
 def _grid(text: str) -> tuple[int, int]:
@@ -65,17 +61,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.set_defaults(func=run_blocks)
 
 
-def progress(items: Iterable[T], total: int | None, desc: str, quiet: bool) -> Iterator[T]:
-    """``items`` with a tqdm bar on stderr when it is a terminal and not ``quiet``."""
-    if quiet or not sys.stderr.isatty():
-        yield from items
-        return
-    from tqdm import tqdm
-
-    yield from tqdm(items, total=total, desc=desc, leave=False, dynamic_ncols=True,
-                    file=sys.stderr)
-
-
 def run_rover(args: argparse.Namespace) -> int:
     from explicable.datasets.rover import iter_records
 
@@ -84,7 +69,7 @@ def run_rover(args: argparse.Namespace) -> int:
                          f"--max-hidden {args.max_hidden}")
     records = iter_records(args.count, args.max_hidden, args.min_hidden, args.seed,
                            args.grid, args.planner)
-    out = list(progress(records, args.count, "rover plans", args.quiet))
+    out = list(progress(records, args.count, "rover plans", args.quiet, unit="plan"))
     write_dataset(args.out, out)
     return 0
 
@@ -101,6 +86,7 @@ def run_blocks(args: argparse.Namespace) -> int:
     if generate is None:
         raise InputError("the blocks-world dataset generator is not available "
                          "(explicable.datasets.blocks has no generate())")
-    records: list[Record] = list(generate(args.split, args.seed))
+    with busy(f"blocks {args.split} set", args.quiet):
+        records: list[Record] = list(generate(args.split, args.seed))
     write_dataset(args.out, records)
     return 0

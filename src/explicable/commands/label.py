@@ -67,6 +67,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--ties", choices=("all", "none"), default="all",
                    help="when the distances of several tasks fall at once, the current "
                         "label is all of them (default) or none (the rover's rule)")
+    m.add_argument("--human", choices=("exact", "bounded"), default="exact",
+                   help="exact: optimal distances in the human's model (default); bounded: "
+                        "a different observer who judges progress by the length of FF's "
+                        "relaxed plan (h^FF) there")
+    m.add_argument("--max-states", type=int, default=200_000, metavar="N",
+                   help="largest exact table per goal part before Fast Downward answers "
+                        "state by state (default 200000)")
+    m.add_argument("--json", action="store_true",
+                   help="print one JSON object per record: {\"id\", \"time_s\", "
+                        "\"methods\", \"distance\", \"method\", \"tasks\"} (which method "
+                        "gave each state's distance)")
+    m.add_argument("--quiet", action="store_true", help="no progress bar")
     m.add_argument("--out", required=True, metavar="DATA", help="labelled dataset to write")
     m.set_defaults(func=run_model)
 
@@ -203,30 +215,51 @@ def _record_tasks(rec, where: str, line: int) -> list:
 
 def run_model(args: argparse.Namespace) -> int:
     import dataclasses
+    import time
     from pathlib import Path
 
+    from explicable.console import progress
     from explicable.datasets.labeller import ModelBasedLabeller, parse_tasks
     from explicable.labels.records import read_dataset, write_dataset
     from explicable.model.ground import read_text
 
+    if args.max_states < 1:
+        raise InputError(f"--max-states must be at least 1, not {args.max_states}")
     human = read_text(args.human_domain, "human domain")
     specs = parse_tasks([*args.task, *args.tasks])
     records = read_dataset(args.data)
     out = []
-    for n, rec in enumerate(records, 1):
+    # one labeller per problem, public goal and tasks: its distance tables serve every
+    # plan of the problem
+    labellers: dict[tuple, ModelBasedLabeller] = {}
+    for n, rec in enumerate(progress(records, len(records), "labelling", args.quiet,
+                                     unit="plan"), 1):
         if not rec.problem:
             raise InputError(f"record {rec.id!r} has no 'problem'", args.data, n)
         tasks = specs or _record_tasks(rec, args.data, n)
+        key = (rec.problem, tuple(rec.public_goal), tuple(tasks))
+        start = time.perf_counter()
         try:
-            labeller = ModelBasedLabeller(human, rec.problem, tasks,
-                                          goal_atoms=rec.public_goal or None,
-                                          ties=args.ties, domain_name=args.human_domain,
-                                          problem_name=f"{args.data}:{n}")
-            labels = labeller.label(rec.plan)
+            labeller = labellers.get(key)
+            if labeller is None:
+                labeller = labellers[key] = ModelBasedLabeller(
+                    human, rec.problem, tasks, goal_atoms=rec.public_goal or None,
+                    ties=args.ties, human=args.human, max_states=args.max_states,
+                    domain_name=args.human_domain, problem_name=f"{args.data}:{n}")
+            before = labeller.methods
+            labels, info = labeller.label_with_info(rec.plan)
         except InputError as exc:
             raise InputError(f"record {rec.id!r}: {exc.message}", args.data, n) from None
-        tasks = list(rec.tasks) + [t for t in labeller.task_names if t not in rec.tasks]
-        out.append(dataclasses.replace(rec, labels=labels, tasks=tasks,
+        except RuntimeError as exc:  # Fast Downward could not answer within its limit
+            raise InputError(f"record {rec.id!r}: {exc}", args.data, n) from None
+        if args.json:
+            used = labeller.methods
+            used.subtract(before)
+            row = {"id": rec.id, "time_s": round(time.perf_counter() - start, 6),
+                   "methods": {k: v for k, v in sorted(used.items()) if v > 0}, **info}
+            sys.stdout.write(json.dumps(row) + "\n")
+        names = list(rec.tasks) + [t for t in labeller.task_names if t not in rec.tasks]
+        out.append(dataclasses.replace(rec, labels=labels, tasks=names,
                                        source="model-based"))
     write_dataset(Path(args.out), out)
     return 0

@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from explicable.console import progress
 from explicable.errors import InputError
 
 
@@ -18,6 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true",
                    help='one JSON object per record: {"id", "predicted", "theta", "beta", '
                         '"theta_true", "beta_true"}')
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
@@ -30,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     records, lines = load_records(args.data)
     out = sys.stdout
     rows = []
-    for r in records:
+    for r in progress(records, len(records), "scoring", args.quiet, unit="plan"):
         try:
             model.check_tasks(r)
             pred = model.predict(r)

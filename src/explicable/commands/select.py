@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from explicable.console import progress
 from explicable.errors import InputError
 
 
@@ -24,6 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true",
                    help='one JSON object per group: {"group", "chosen", "index", "by", '
                         '"value", "candidates"} (+ "value_true" when labelled)')
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
@@ -37,7 +39,9 @@ def run(args: argparse.Namespace) -> int:
     if not records:
         raise InputError("no records (the dataset is empty)", args.data)
     out = sys.stdout
-    for name, members in group_by_problem(records, args.group):
+    groups = group_by_problem(records, args.group)
+    for name, members in progress(groups, len(groups), "selecting", args.quiet,
+                                  unit="group"):
         try:
             for r in members:
                 model.check_tasks(r)

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from explicable.console import busy
 from explicable.errors import InputError
 from explicable.labels.records import Record, iter_dataset_lines
 
@@ -31,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="worker processes for feature extraction and cross-validation "
                         "(default 1; the model does not depend on it)")
-    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.add_argument("--quiet", action="store_true",
+                   help="print nothing on success (and no progress line)")
     p.set_defaults(func=run)
 
 
@@ -82,7 +84,8 @@ def run(args: argparse.Namespace) -> int:
                        seed=args.seed)
     augment = tail_augmenter(config, copies=args.augment, seed=args.seed) if args.augment else None
     try:
-        model.fit(records, augment=augment)
+        with busy(f"training on {len(records)} plans", args.quiet):
+            model.fit(records, augment=augment)
     except InputError as exc:
         raise blame(exc, args.data, lines) from None
     model.save(args.out)

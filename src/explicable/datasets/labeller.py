@@ -25,18 +25,18 @@ labeller on ``human_domain.pddl``.
 from __future__ import annotations
 
 import re
+from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from explicable.errors import InputError
-from explicable.heuristics.exact import UNSOLVABLE, ExactDistances
 from explicable.heuristics.layers import RelaxedLayers
-from explicable.heuristics.relaxed import INF, Relaxation
+from explicable.heuristics.relaxed import INF
 from explicable.labels.pairs import START, LabelPair, pair, valid_task_name
-from explicable.model.ground import ground_texts
+from explicable.model.ground import ground_texts, sas_text
 from explicable.model.simulate import validate
 from explicable.model.task import Task, iter_bits, normalize_atom
-from explicable.search import astar
+from explicable.search.optimal import OptimalDistances
 
 #: how the current label treats several tasks whose distance fell at once
 TIES = ("all", "none")
@@ -122,31 +122,32 @@ def _resolve(task: Task, specs: Sequence[TaskSpec]) -> tuple[TaskPart, ...]:
     return tuple(out)
 
 
-class _Distances:
-    """Exact distances to one goal, memoized per state: the projected tables of
-    :class:`ExactDistances` where their search fits, else A*."""
+#: the observer models: ``exact`` optimal distances, ``bounded`` FF's relaxed plans
+HUMANS = ("exact", "bounded")
 
-    def __init__(self, task: Task, unit: bool):
-        self.task = task
-        self.unit = unit
+#: the method the bounded human's distances come from
+BOUNDED_METHOD = "h^FF"
+
+
+class _Bounded:
+    """The bounded human's distance to one goal: the length of FF's relaxed plan in the
+    human's model (``h^FF``, unit costs), memoized per state."""
+
+    def __init__(self, task: Task, goal: int):
+        self._layers = RelaxedLayers(task, goal)
         self._memo: dict[int, float] = {}
-        self._table = ExactDistances(task, task.goal, RelaxedLayers(task, task.goal)) \
-            if unit else None
-        self._relaxation: Relaxation | None = None
+        self.methods: Counter[str] = Counter()
 
-    def __call__(self, state: int) -> float:
+    def with_method(self, state: int) -> tuple[float, str]:
         d = self._memo.get(state)
         if d is None:
-            got = self._table(state) if self._table is not None else None
-            if got is not None:
-                d = INF if got >= UNSOLVABLE else float(got)
-            else:
-                if self._relaxation is None:
-                    self._relaxation = Relaxation(self.task, unit=self.unit)
-                d = astar.distance(self.task, state, unit=self.unit,
-                                   relaxation=self._relaxation)
-            self._memo[state] = d
-        return d
+            plan = self._layers.explore(state).plan
+            d = self._memo[state] = INF if plan is None else float(len(plan))
+        self.methods[BOUNDED_METHOD] += 1
+        return d, BOUNDED_METHOD
+
+    def __call__(self, state: int) -> float:
+        return self.with_method(state)[0]
 
 
 class ModelBasedLabeller:
@@ -157,14 +158,19 @@ class ModelBasedLabeller:
     name (it names the whole public goal) or several :class:`TaskSpec` (or their text,
     ``PREDICATE=TASK``), each naming a part of the public goal. ``ties`` is ``"all"``
     (the current label is every task whose distance fell) or ``"none"`` (``∅`` when more
-    than one fell).
+    than one fell). ``human`` is ``"exact"`` (optimal distances,
+    :class:`explicable.search.optimal.OptimalDistances`: decomposed, symmetry-reduced
+    tables of at most ``max_states`` states, Fast Downward for what no table covers) or
+    ``"bounded"``: a different observer, who judges progress by the length of FF's relaxed
+    plan (``h^FF``) in the human's model instead of the optimal distance, as people
+    do not compute optimal distances either.
     """
 
     def __init__(self, human_domain_text: str, problem_text: str,
                  tasks: str | TaskSpec | Sequence[str | TaskSpec], *,
                  goal_atoms: Iterable[str] | None = None, unit: bool = True,
-                 ties: str = "all", domain_name: str = "human domain",
-                 problem_name: str = "problem"):
+                 ties: str = "all", human: str = "exact", max_states: int = 200_000,
+                 domain_name: str = "human domain", problem_name: str = "problem"):
         if isinstance(tasks, str | TaskSpec):
             tasks = [tasks]
         specs = [t if isinstance(t, TaskSpec) else TaskSpec.parse(t) for t in tasks]
@@ -185,9 +191,23 @@ class ModelBasedLabeller:
         self.unit = unit
         self.ties = ties
         self._where = problem_name
-        self._full = _Distances(task, unit)
-        self._part_dist = [self._full if p.goal == task.goal
-                           else _Distances(task.replace(goal=p.goal), unit)
+        if human not in HUMANS:
+            raise InputError(f"unknown human {human!r} (choose from {', '.join(HUMANS)})")
+        if human == "bounded" and not unit:
+            raise InputError("the bounded human counts actions (unit costs only)")
+        self.human = human
+
+        def sas() -> str:
+            return sas_text(human_domain_text, problem_text, domain_name=domain_name,
+                            problem_name=problem_name)
+
+        def distances(goal: int) -> OptimalDistances | _Bounded:
+            if human == "bounded":
+                return _Bounded(task, goal)
+            return OptimalDistances(task, goal, unit=unit, sas=sas, max_states=max_states)
+
+        self._full = distances(task.goal)
+        self._part_dist = [self._full if p.goal == task.goal else distances(p.goal)
                            for p in self.parts]
 
     def distance(self, state: int) -> float:
@@ -224,7 +244,33 @@ class ModelBasedLabeller:
 
     def label(self, plan: Sequence[str]) -> list[LabelPair]:
         """The ``N + 1`` label pairs of ``plan`` (``labels[0]`` is ``a_0``)."""
+        return self._label(self.states(plan))
+
+    def label_with_info(self, plan: Sequence[str]) -> tuple[list[LabelPair], dict]:
+        """The label pairs and, per state ``s_0 .. s_N``, the distance ``d`` to the public
+        goal, the method that gave it, and each task's ``d_j`` (``None``: unreachable)."""
         states = self.states(plan)
+        labels = self._label(states)
+
+        def num(d: float) -> float | None:
+            return None if d == INF else d
+
+        info = {"human": self.human,
+                "distance": [num(self._full(s)) for s in states],
+                "method": [self._full.with_method(s)[1] for s in states],
+                "tasks": {p.name: [num(self.part_distance(j, s)) for s in states]
+                          for j, p in enumerate(self.parts)}}
+        return labels, info
+
+    @property
+    def methods(self) -> Counter[str]:
+        """How many distance look-ups each method answered (all tasks' parts)."""
+        out: Counter[str] = Counter()
+        for d in {id(x): x for x in [self._full, *self._part_dist]}.values():
+            out.update(d.methods)
+        return out
+
+    def _label(self, states: list[int]) -> list[LabelPair]:
         parts = range(len(self.parts))
         before = self.distance(states[0])
         dj = [self.part_distance(j, states[0]) for j in parts]

@@ -1,7 +1,7 @@
 """Gripper-like and logistics-like transport problems, written for the project.
 
 Two classic shapes of users' domains, for the tests and benchmarks of the model-based human
-(:mod:`explicable.humans`): a robot with two grippers carrying balls between two rooms, and
+(:mod:`explicable.datasets.labeller`): a robot with two grippers carrying balls between two rooms, and
 packages moved by trucks within cities and by airplanes between the cities' airports. The
 domain texts and the seeded problem generators are the project's own (no benchmark file is
 copied); every action costs 1. Each generator returns the problem text (the agent's goal:
