@@ -72,3 +72,84 @@ def test_bad_tasks_are_one_error_line(tmp_path):
     proc = run("label", "model", data, "--human-domain", dom, "--out", str(out))
     assert proc.returncode == 2 and "'task_goals' of 'A'" in proc.stderr
     assert not out.exists()
+
+
+def test_json_reports_the_method_and_bounded_human(tmp_path):
+    data, dom = setup(tmp_path)
+    out = tmp_path / "out.jsonl"
+    proc = run("label", "model", data, "--human-domain", dom, "--task", "VISIT", "--json",
+               "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    row = json.loads(proc.stdout)
+    assert row["id"] == "r0" and row["human"] == "exact"
+    assert row["distance"] == [5, 4, 3, 2, 1, 0] and set(row["method"]) == {"table", "goal"}
+    assert row["methods"] == {"goal": 1, "table": 5} and row["time_s"] >= 0
+    proc = run("label", "model", data, "--human-domain", dom, "--task", "VISIT", "--json",
+               "--human", "bounded", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["distance"] == [4, 4, 3, 2, 1, 0]
+    assert keys(out)[1] == "-/-"
+
+
+def test_progress_on_a_terminal_and_ctrl_c(tmp_path):
+    """On a terminal a bar appears within 2 s; Ctrl-C ends the command with one error
+    line and exit code 130, and no output file is left."""
+    import fcntl
+    import os
+    import pty
+    import select
+    import signal
+    import struct
+    import termios
+    import time
+
+    from explicable.domains.transport import LOGISTICS_DOMAIN, logistics_problem
+
+    g = logistics_problem(3, seed=1)
+    (tmp_path / "log.pddl").write_text(LOGISTICS_DOMAIN)
+    # plans whose states no table covers (--max-states 1): Fast Downward state by state
+    from explicable.model.ground import ground_texts
+    from explicable.search import ff
+
+    plan = ff.solve(ground_texts(LOGISTICS_DOMAIN, g.problem)).names
+    recs = [Record(id=f"r{i}", domain="log.pddl", plan=plan[:len(plan) - i], tasks=["DELIVER"],
+                   problem=g.problem + f"\n; variant {i}", public_goal=g.public_goal)
+            for i in range(20)]
+    write_dataset(tmp_path / "in.jsonl", recs)
+    out = tmp_path / "out.jsonl"
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    proc = subprocess.Popen([EXE, "label", "model", str(tmp_path / "in.jsonl"),
+                             "--human-domain", str(tmp_path / "log.pddl"), "--max-states", "1",
+                             "--out", str(out)], stderr=slave, stdout=subprocess.DEVNULL)
+    os.close(slave)
+    seen = b""
+    start = time.monotonic()
+    while b"labelling" not in seen and time.monotonic() - start < 20:
+        ready, _, _ = select.select([master], [], [], 0.5)
+        if ready:
+            seen += os.read(master, 4096)
+    assert proc.poll() is None, seen
+    assert b"labelling" in seen and b"plan" in seen
+    assert time.monotonic() - start < 10
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=30) == 130
+    rest = b""
+    while True:
+        ready, _, _ = select.select([master], [], [], 0.5)
+        if not ready:
+            break
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        rest += chunk
+    os.close(master)
+    text = (seen + rest).decode(errors="replace")
+    lines = [ln for ln in text.replace("\r", "\n").splitlines() if "error" in ln]
+    assert lines == ["error: interrupted"], text
+    assert not out.exists()
+    assert not list(tmp_path.glob("*.tmp*"))

@@ -147,3 +147,40 @@ def test_bad_task_specs_are_input_errors():
             ModelBasedLabeller(DOMAIN, text, bad)
     with pytest.raises(InputError, match="tie rule"):
         ModelBasedLabeller(DOMAIN, text, "GO", ties="some")
+
+
+# -- the bounded human ----------------------------------------------------------------
+
+def test_bounded_human_judges_by_relaxed_plans():
+    # visit l0 and l4 from l1: h* = 1 + 4 = 5, but FF's relaxed plan (no deletes: the
+    # robot is everywhere it was) has 1 + 3 = 4 moves
+    text = problem("l1", "(and (visited l0) (visited l4))", jump=False)
+    plan = ["(move l1 l0)", "(move l0 l1)", "(move l1 l2)", "(move l2 l3)", "(move l3 l4)"]
+    exact = ModelBasedLabeller(DOMAIN, text, "VISIT")
+    bounded = ModelBasedLabeller(DOMAIN, text, "VISIT", human="bounded")
+    states = exact.states(plan)
+    assert [exact.distance(s) for s in states] == [5, 4, 3, 2, 1, 0]
+    # at l0 the relaxed plan still needs 4 moves to l4: the first move is no progress
+    assert [bounded.distance(s) for s in states] == [4, 4, 3, 2, 1, 0]
+    assert keys(exact.label(plan)) == ["START/VISIT"] + ["VISIT/VISIT"] * 4 + ["VISIT/-"]
+    assert keys(bounded.label(plan)) == ["START/VISIT", "-/-"] + ["VISIT/VISIT"] * 3 \
+        + ["VISIT/-"]
+    labels, info = bounded.label_with_info(plan)
+    assert info["method"] == ["h^FF"] * 6 and info["human"] == "bounded"
+    with pytest.raises(InputError, match="unknown human"):
+        ModelBasedLabeller(DOMAIN, text, "VISIT", human="lazy")
+
+
+def test_label_info_names_the_method_of_each_distance():
+    text = problem("l1", "(and (visited l0) (visited l4))", jump=False)
+    lab = ModelBasedLabeller(DOMAIN, text, ["(visited l0)=LEFT", "(visited l4)=RIGHT"])
+    labels, info = lab.label_with_info(["(move l1 l0)"])
+    assert info["distance"] == [5, 4]
+    assert info["tasks"] == {"LEFT": [1, 0], "RIGHT": [3, 4]}
+    assert info["method"] == ["table", "table"]
+    # with no room for a table, Fast Downward answers, with the same distances
+    small = ModelBasedLabeller(DOMAIN, text, ["(visited l0)=LEFT", "(visited l4)=RIGHT"],
+                               max_states=1)
+    labels2, info2 = small.label_with_info(["(move l1 l0)"])
+    assert labels2 == labels and info2["distance"] == [5, 4]
+    assert info2["method"] == ["fast-downward", "fast-downward"]

@@ -216,6 +216,7 @@ def _record_tasks(rec, where: str, line: int) -> list:
 def run_model(args: argparse.Namespace) -> int:
     import dataclasses
     import time
+    from collections import Counter
     from pathlib import Path
 
     from explicable.console import progress
@@ -246,17 +247,15 @@ def run_model(args: argparse.Namespace) -> int:
                     human, rec.problem, tasks, goal_atoms=rec.public_goal or None,
                     ties=args.ties, human=args.human, max_states=args.max_states,
                     domain_name=args.human_domain, problem_name=f"{args.data}:{n}")
-            before = labeller.methods
             labels, info = labeller.label_with_info(rec.plan)
         except InputError as exc:
             raise InputError(f"record {rec.id!r}: {exc.message}", args.data, n) from None
         except RuntimeError as exc:  # Fast Downward could not answer within its limit
             raise InputError(f"record {rec.id!r}: {exc}", args.data, n) from None
         if args.json:
-            used = labeller.methods
-            used.subtract(before)
+            used = Counter(info["method"])
             row = {"id": rec.id, "time_s": round(time.perf_counter() - start, 6),
-                   "methods": {k: v for k, v in sorted(used.items()) if v > 0}, **info}
+                   "methods": dict(sorted(used.items())), **info}
             sys.stdout.write(json.dumps(row) + "\n")
         names = list(rec.tasks) + [t for t in labeller.task_names if t not in rec.tasks]
         out.append(dataclasses.replace(rec, labels=labels, tasks=names,
