@@ -183,4 +183,5 @@ def test_label_info_names_the_method_of_each_distance():
                                max_states=1)
     labels2, info2 = small.label_with_info(["(move l1 l0)"])
     assert labels2 == labels and info2["distance"] == [5, 4]
-    assert info2["method"] == ["fast-downward", "fast-downward"]
+    # s_1 lies on Fast Downward's optimal plan from s_0: no second call
+    assert info2["method"] == ["fast-downward", "fast-downward-plan"]

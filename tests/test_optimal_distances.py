@@ -19,6 +19,7 @@ from explicable.model.simulate import trajectory
 from explicable.search import fast_downward, ff
 from explicable.search.optimal import (
     FAST_DOWNWARD,
+    FAST_DOWNWARD_PLAN,
     SYMMETRY,
     TABLE,
     OptimalDistances,
@@ -121,11 +122,11 @@ def test_fast_downward_fallback_when_no_table_fits():
     sas = sas_text(LOGISTICS_DOMAIN, g.problem)
     small = OptimalDistances(task, goal, sas=sas, max_states=50)
     table = OptimalDistances(task, goal, sas=sas)
-    for s in sampled_states(task, 3, 2):
+    for s in trajectory(task, ff.solve(task).plan):  # every state, in plan order
         d, method = small.with_method(s)
-        assert method in (FAST_DOWNWARD, "goal")
+        assert method in (FAST_DOWNWARD, FAST_DOWNWARD_PLAN, "goal")
         assert d == table(s) == fd_distance(LOGISTICS_DOMAIN, task, s, g.public_goal)
-    assert small.methods[FAST_DOWNWARD] >= 2
+    assert small.methods[FAST_DOWNWARD] >= 1
 
 
 @pytest.mark.slow

@@ -71,9 +71,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="exact: optimal distances in the human's model (default); bounded: "
                         "a different observer who judges progress by the length of FF's "
                         "relaxed plan (h^FF) there")
-    m.add_argument("--max-states", type=int, default=200_000, metavar="N",
+    m.add_argument("--max-states", type=int, default=50_000, metavar="N",
                    help="largest exact table per goal part before Fast Downward answers "
-                        "state by state (default 200000)")
+                        "state by state (default 50000)")
     m.add_argument("--json", action="store_true",
                    help="print one JSON object per record: {\"id\", \"time_s\", "
                         "\"methods\", \"distance\", \"method\", \"tasks\"} (which method "

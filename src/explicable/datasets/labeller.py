@@ -169,7 +169,7 @@ class ModelBasedLabeller:
     def __init__(self, human_domain_text: str, problem_text: str,
                  tasks: str | TaskSpec | Sequence[str | TaskSpec], *,
                  goal_atoms: Iterable[str] | None = None, unit: bool = True,
-                 ties: str = "all", human: str = "exact", max_states: int = 200_000,
+                 ties: str = "all", human: str = "exact", max_states: int = 50_000,
                  domain_name: str = "human domain", problem_name: str = "problem"):
         if isinstance(tasks, str | TaskSpec):
             tasks = [tasks]

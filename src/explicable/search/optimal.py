@@ -25,7 +25,9 @@ each distance (:attr:`OptimalDistances.methods`):
    :class:`explicable.heuristics.exact.ExactDistances`. Both explore forwards from the root
    and sweep backwards from the goal states, so one search gives every state's distance.
 3. **Fast Downward** (A* with LM-cut, the blind heuristic with axioms) for each state no
-   table covers (the table's search exceeded ``max_states``), one call a state, memoized.
+   table covers (the table's search exceeded ``max_states``), one call a state, memoized;
+   the states along the optimal plan it returns get their distances too (every suffix of
+   an optimal plan is optimal), so a later plan state on that plan needs no call.
 """
 
 from __future__ import annotations
@@ -44,6 +46,8 @@ INF = float("inf")
 
 #: method names, as reported
 SYMMETRY, TABLE, FAST_DOWNWARD, GOAL = "symmetry-table", "table", "fast-downward", "goal"
+#: a state on an optimal plan Fast Downward found for an earlier state
+FAST_DOWNWARD_PLAN = "fast-downward-plan"
 
 
 def achiever_closure(task: Task, goal: int) -> tuple[int, list[int]]:
@@ -416,7 +420,8 @@ class _FastDownward:
         v = self.task.fact_var[f]
         return (1 << f).bit_length() - self._offsets[v].bit_length()
 
-    def __call__(self, state: int) -> float | None:
+    def __call__(self, state: int) -> tuple[float, list[str]] | None:
+        """The optimal cost from ``state`` and an optimal plan; None at the time limit."""
         task = self.task
         values = []
         for v, m in enumerate(task.var_masks):
@@ -429,9 +434,9 @@ class _FastDownward:
             + self._goal + self._tail
         result = fast_downward.solve_sas(sas, self._search, self.time_limit)
         if result.cost is not None:
-            return float(result.cost)
+            return float(result.cost), result.plan or []
         if result.solvable is False:
-            return INF
+            return INF, []
         return None
 
 
@@ -446,14 +451,14 @@ class OptimalDistances:
 
     def __init__(self, task: Task, goal: int, *, unit: bool = True,
                  sas: str | Callable[[], str] | None = None,
-                 max_states: int = 200_000, fd_time_limit: float | None = 300.0,
+                 max_states: int = 50_000, fd_time_limit: float | None = 300.0,
                  symmetry: bool = True, decompose: bool = True):
         self.task, self.goal, self.unit = task, goal, unit
         self.parts = components(task, goal) if decompose else ([goal] if goal else [])
         self.methods: Counter[str] = Counter()
         self._tables: list = []
         self._fd: list[_FastDownward | None] = []
-        self._fd_memo: list[dict[int, float]] = []
+        self._fd_memo: list[dict[int, tuple[float, str]]] = []
         self._relevant: list[int] = []
         for part in self.parts:
             classes = symmetric_classes(task, part) if symmetry else []
@@ -495,10 +500,11 @@ class OptimalDistances:
                 if isinstance(table, ExactDistances):
                     return (INF if d >= UNSOLVABLE else float(d)), TABLE
                 return float(d), SYMMETRY
-        key = state & self._relevant[k]
+        rel = self._relevant[k]
+        key = state & rel
         memo = self._fd_memo[k]
-        d = memo.get(key)
-        if d is None:
+        got = memo.get(key)
+        if got is None:
             fd = self._fd[k]
             if fd is None:
                 if self._sas is None:
@@ -508,11 +514,22 @@ class OptimalDistances:
                     self._sas = self._sas()
                 fd = self._fd[k] = _FastDownward(self.task, part, self._sas, self.unit,
                                                  self._fd_time_limit)
-            got = fd(state)
-            if got is None:
+            answer = fd(state)
+            if answer is None:
                 raise RuntimeError("Fast Downward hit its time limit on a state")
-            d = memo[key] = got
-        return d, FAST_DOWNWARD
+            d, plan = answer
+            got = memo[key] = (d, FAST_DOWNWARD)
+            # every suffix of an optimal plan is optimal: the states along FD's plan are
+            # at its remaining cost (reused when another plan passes through them)
+            task, s = self.task, state
+            for name in plan:
+                op = task.operator(name)
+                if op is None or s & op.pre != op.pre:
+                    break
+                d -= 1 if self.unit else op.cost
+                s = task.apply(s, op)
+                memo.setdefault(s & rel, (d, FAST_DOWNWARD_PLAN))
+        return got
 
     def with_method(self, state: int) -> tuple[float, str]:
         """``(h*(state), method)``; the method is the part's (``+``-joined when parts used
