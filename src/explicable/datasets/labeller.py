@@ -160,7 +160,8 @@ class ModelBasedLabeller:
     (the current label is every task whose distance fell) or ``"none"`` (``∅`` when more
     than one fell). ``human`` is ``"exact"`` (optimal distances,
     :class:`explicable.search.optimal.OptimalDistances`: decomposed, symmetry-reduced
-    tables of at most ``max_states`` states, Fast Downward for what no table covers) or
+    tables of at most ``max_states`` states, Fast Downward for what no table covers, each
+    call limited to ``fd_time_limit`` seconds, :class:`RuntimeError` past it) or
     ``"bounded"``: a different observer, who judges progress by the length of FF's relaxed
     plan (``h^FF``) in the human's model instead of the optimal distance, as people
     do not compute optimal distances either.
@@ -170,6 +171,7 @@ class ModelBasedLabeller:
                  tasks: str | TaskSpec | Sequence[str | TaskSpec], *,
                  goal_atoms: Iterable[str] | None = None, unit: bool = True,
                  ties: str = "all", human: str = "exact", max_states: int = 50_000,
+                 fd_time_limit: float | None = 300.0,
                  domain_name: str = "human domain", problem_name: str = "problem"):
         if isinstance(tasks, str | TaskSpec):
             tasks = [tasks]
@@ -204,7 +206,8 @@ class ModelBasedLabeller:
         def distances(goal: int) -> OptimalDistances | _Bounded:
             if human == "bounded":
                 return _Bounded(task, goal)
-            return OptimalDistances(task, goal, unit=unit, sas=sas, max_states=max_states)
+            return OptimalDistances(task, goal, unit=unit, sas=sas, max_states=max_states,
+                                    fd_time_limit=fd_time_limit)
 
         self._full = distances(task.goal)
         self._part_dist = [self._full if p.goal == task.goal else distances(p.goal)

@@ -36,6 +36,7 @@ import heapq
 import re
 from collections import Counter
 from collections.abc import Callable, Sequence
+from functools import lru_cache
 
 from explicable.heuristics.exact import UNSOLVABLE, ExactDistances
 from explicable.heuristics.layers import RelaxedLayers
@@ -149,61 +150,93 @@ def _swap_name(name: str, a: str, b: str) -> str:
     return _ATOM.sub(sub, name)
 
 
-class _Transposition:
-    """The exchange of two objects as a map of facts (``None`` when it is not an
-    automorphism of ``task`` with ``goal`` restricted to the facts ``within``)."""
+class _Objects:
+    """Per-task index for the symmetry analysis: each fact's arguments, the facts and
+    operators that name each object, the operators by fact (precondition or effect), each
+    variable's "none of those" fact."""
 
-    @staticmethod
-    def facts(task: Task, a: str, b: str, index: dict[str, int],
-              var_of_none: dict[int, int]) -> list[int] | None:
-        n = len(task.facts)
-        image = list(range(n))
-        fv = task.fact_var
-        for f, name in enumerate(task.facts):
-            if name.startswith("(none-of "):
-                continue
-            args = _fact_objects(name)
-            if a in args or b in args:
-                g = index.get(_swap_name(name, a, b))
-                if g is None:
-                    return None
+    def __init__(self, task: Task):
+        self.index = {name: f for f, name in enumerate(task.facts)}
+        self.args = [_fact_objects(name) for name in task.facts]
+        self.none_of = {task.fact_var[f]: f for f, name in enumerate(task.facts)
+                        if name.startswith("(none-of ")}
+        self.facts_of: dict[str, list[int]] = {}
+        for f, args in enumerate(self.args):
+            for o in set(args):
+                self.facts_of.setdefault(o, []).append(f)
+        self.ops_of: dict[str, list[int]] = {}
+        self.ops_with: dict[int, list[int]] = {}
+        for op in task.operators:
+            for o in set(op.args):
+                self.ops_of.setdefault(o, []).append(op.index)
+            for f in set(op.pre_facts) | set(op.add_facts):
+                self.ops_with.setdefault(f, []).append(op.index)
+
+    def signature(self, task: Task, obj: str, goal: int) -> tuple:
+        """A necessary condition for two objects to be exchangeable: the same predicates
+        of their facts, schemas of their operators and goal facts."""
+        facts = self.facts_of.get(obj, [])
+        return (task.objects.get(obj),
+                sorted(task.facts[f].split(" ", 1)[0] for f in facts),
+                sorted(task.operators[a].schema for a in self.ops_of.get(obj, [])),
+                sum(goal >> f & 1 for f in facts))
+
+    def transposition(self, task: Task, a: str, b: str) -> dict[int, int] | None:
+        """The exchange of ``a`` and ``b`` as a map of the facts it moves, or None when
+        it does not map facts onto facts and variables onto variables."""
+        image: dict[int, int] = {}
+        for f in set(self.facts_of.get(a, [])) | set(self.facts_of.get(b, [])):
+            g = self.index.get(_swap_name(task.facts[f], a, b))
+            if g is None:
+                return None
+            if g != f:
                 image[f] = g
-        # a variable must map onto a variable; its "none of those" value onto the image's
-        for v, mask in enumerate(task.var_masks):
-            targets = {fv[image[f]] for f in iter_bits(mask)
-                       if not task.facts[f].startswith("(none-of ")}
+        fv, vm = task.fact_var, task.var_masks
+        for v in {fv[f] for f in image}:
+            targets = {fv[image.get(f, f)] for f in iter_bits(vm[v])
+                       if f != self.none_of.get(v)}
             if len(targets) > 1:
                 return None
-            none = var_of_none.get(v)
-            if none is not None and targets:
-                w = targets.pop()
-                if w != v:
-                    other = var_of_none.get(w)
-                    if other is None:
-                        return None
-                    image[none] = other
+            w = targets.pop()
+            none = self.none_of.get(v)
+            if w != v and none is not None:
+                other = self.none_of.get(w)
+                if other is None:
+                    return None
+                image[none] = other
         return image
 
+    def is_automorphism(self, task: Task, goal: int, image: dict[int, int], a: str,
+                        b: str) -> bool:
+        """Whether the exchange (``image``) maps ``goal`` and the operators with their
+        costs onto themselves."""
+        if _map_bits(goal, image) != goal:
+            return False
+        ops = set(self.ops_of.get(a, [])) | set(self.ops_of.get(b, []))
+        for f in image:
+            ops.update(self.ops_with.get(f, ()))
+        for k in ops:
+            op = task.operators[k]
+            args = op.args
+            other = op if a not in args and b not in args else \
+                task.operator(_swap_name(op.name, a, b))
+            if other is None or other.cost != op.cost or _map_bits(op.pre, image) != other.pre \
+                    or _map_bits(op.add, image) != other.add \
+                    or _map_bits(op.clear, image) != other.clear:
+                return False
+        return True
 
-def _map_bits(bits: int, image: list[int]) -> int:
+
+@lru_cache(maxsize=8)
+def _objects(task: Task) -> _Objects:
+    return _Objects(task)
+
+
+def _map_bits(bits: int, image: dict[int, int]) -> int:
     out = 0
     for f in iter_bits(bits):
-        out |= 1 << image[f]
+        out |= 1 << image.get(f, f)
     return out
-
-
-def _is_automorphism(task: Task, goal: int, image: list[int], a: str, b: str) -> bool:
-    if _map_bits(goal, image) != goal:
-        return False
-    for op in task.operators:
-        args = op.args
-        other = op if a not in args and b not in args else \
-            task.operator(_swap_name(op.name, a, b))
-        if other is None or other.cost != op.cost or _map_bits(op.pre, image) != other.pre \
-                or _map_bits(op.add, image) != other.add \
-                or _map_bits(op.clear, image) != other.clear:
-            return False
-    return True
 
 
 def symmetric_classes(task: Task, goal: int) -> list[list[str]]:
@@ -212,25 +245,23 @@ def symmetric_classes(task: Task, goal: int) -> list[list[str]]:
     any permutation within a class is; none with axioms."""
     if task.axioms or not task.objects:
         return []
-    index = {name: f for f, name in enumerate(task.facts)}
-    var_of_none = {task.fact_var[f]: f for f, name in enumerate(task.facts)
-                   if name.startswith("(none-of ")}
-    by_type: dict[str, list[str]] = {}
-    for obj, typ in sorted(task.objects.items()):
-        by_type.setdefault(typ, []).append(obj)
+    idx = _objects(task)
+    by_sig: dict[tuple, list[str]] = {}
+    for obj in sorted(task.objects):
+        by_sig.setdefault(repr(idx.signature(task, obj, goal)), []).append(obj)
     out: list[list[str]] = []
-    for objs in by_type.values():
+    for objs in by_sig.values():
         classes: list[list[str]] = []
         for o in objs:
             for cls in classes:
-                image = _Transposition.facts(task, cls[0], o, index, var_of_none)
-                if image is not None and _is_automorphism(task, goal, image, cls[0], o):
+                image = idx.transposition(task, cls[0], o)
+                if image is not None and idx.is_automorphism(task, goal, image, cls[0], o):
                     cls.append(o)
                     break
             else:
                 classes.append([o])
         out += [c for c in classes if len(c) > 1]
-    return out
+    return sorted(out, key=lambda c: (-len(c), c))
 
 
 class _SymmetricTable:
@@ -245,14 +276,13 @@ class _SymmetricTable:
         self.task, self.goal, self.unit, self.max_states = task, goal, unit, max_states
         relevant, ops = achiever_closure(task, goal)
         self.relevant = relevant
-        index = {name: f for f, name in enumerate(task.facts)}
-        var_of_none = {task.fact_var[f]: f for f, name in enumerate(task.facts)
-                       if name.startswith("(none-of ")}
+        idx = _objects(task)
+        var_of_none = idx.none_of
         chosen: list[list[str]] = []
         taken: set[str] = set()
         for cls in sorted(classes, key=len, reverse=True):
             objs = set(cls) | taken
-            if all(sum(a in objs for a in _fact_objects(task.facts[f])) <= 1
+            if all(sum(a in objs for a in idx.args[f]) <= 1
                    for f in iter_bits(relevant)):
                 chosen.append(cls)
                 taken |= set(cls)
@@ -262,17 +292,17 @@ class _SymmetricTable:
         owned = 0
         for ci, cls in enumerate(chosen):
             first = cls[0]
-            own = [f for f in iter_bits(relevant) if first in _fact_objects(task.facts[f])]
+            own = [f for f in iter_bits(relevant) if first in idx.args[f]]
             nones = [var_of_none[v] for v in {task.fact_var[f] for f in own}
                      if v in var_of_none and all(
-                         first in _fact_objects(task.facts[g])
+                         first in idx.args[g]
                          for g in iter_bits(task.var_masks[v]) if g != var_of_none[v])]
             own += [f for f in nones if relevant >> f & 1]
             members = [tuple(own)]
             for o in cls[1:]:
-                image = _Transposition.facts(task, first, o, index, var_of_none)
+                image = idx.transposition(task, first, o)
                 assert image is not None
-                members.append(tuple(image[f] for f in own))
+                members.append(tuple(image.get(f, f) for f in own))
             for mi, o in enumerate(cls):
                 member_of_obj[o] = (ci, mi)
                 for f in members[mi]:
