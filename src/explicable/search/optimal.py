@@ -24,6 +24,9 @@ each distance (:attr:`OptimalDistances.methods`):
    distances exact because an automorphism preserves them; without, the projected tables of
    :class:`explicable.heuristics.exact.ExactDistances`. Both explore forwards from the root
    and sweep backwards from the goal states, so one search gives every state's distance.
+   Tasks with axioms (e.g. the blocks world's derived tower goal) or with action costs and
+   no symmetry get no table: the in-process A* (h^max, at most ``max_states`` expansions)
+   answers each state, memoized, as it is cheaper there than a table's whole space.
 3. **Fast Downward** (A* with LM-cut, the blind heuristic with axioms) for each state no
    table covers (the table's search exceeded ``max_states``), one call a state, memoized;
    the states along the optimal plan it returns get their distances too (every suffix of
@@ -40,24 +43,33 @@ from functools import lru_cache
 
 from explicable.heuristics.exact import UNSOLVABLE, ExactDistances
 from explicable.heuristics.layers import RelaxedLayers
+from explicable.heuristics.relaxed import Relaxation
 from explicable.model.task import Task, iter_bits
-from explicable.search import fast_downward
+from explicable.search import astar, fast_downward
 
 INF = float("inf")
 
 #: method names, as reported
 SYMMETRY, TABLE, FAST_DOWNWARD, GOAL = "symmetry-table", "table", "fast-downward", "goal"
+#: the in-process A* (h^max), for tasks with axioms or costs, where no table is built
+ASTAR = "astar"
 #: a state on an optimal plan Fast Downward found for an earlier state
 FAST_DOWNWARD_PLAN = "fast-downward-plan"
 
 
 def achiever_closure(task: Task, goal: int) -> tuple[int, list[int]]:
     """The facts relevant for ``goal`` (the goal's, and backwards the preconditions of
-    every operator that adds a relevant fact) and those operators' indices."""
+    every operator and the conditions of every axiom that adds a relevant fact) and those
+    operators' indices."""
+    n = len(task.operators)
     adders: dict[int, list[int]] = {}
+    conditions: list[tuple[int, ...]] = [op.pre_facts for op in task.operators]
     for op in task.operators:
         for f in op.add_facts:
             adders.setdefault(f, []).append(op.index)
+    for k, ax in enumerate(task.axioms):  # an axiom's conditions are relevant too
+        adders.setdefault(ax.effect.bit_length() - 1, []).append(n + k)
+        conditions.append(ax.condition_facts)
     relevant = goal
     stack = list(iter_bits(goal))
     ops: set[int] = set()
@@ -67,11 +79,11 @@ def achiever_closure(task: Task, goal: int) -> tuple[int, list[int]]:
             if a in ops:
                 continue
             ops.add(a)
-            for p in task.operators[a].pre_facts:
+            for p in conditions[a]:
                 if not relevant >> p & 1:
                     relevant |= 1 << p
                     stack.append(p)
-    return relevant, sorted(ops)
+    return relevant, sorted(a for a in ops if a < n)
 
 
 def components(task: Task, goal: int) -> list[int]:
@@ -497,7 +509,7 @@ class OptimalDistances:
                 table = _SymmetricTable(task, part, classes, unit, max_states)
                 if not table.classes:
                     table = None
-            if table is None and unit:
+            if table is None and unit and not task.axioms:
                 table = ExactDistances(task, part, RelaxedLayers(task, part), max_states)
             self._tables.append(table)
             self._fd.append(None)
@@ -506,6 +518,8 @@ class OptimalDistances:
         self._memo: dict[int, tuple[float, str]] = {}
         self._sas = sas
         self._fd_time_limit = fd_time_limit
+        self._max_states = max_states
+        self._relaxation: Relaxation | None = None
 
     def describe(self) -> dict:
         """The parts, the symmetric classes and the kind of table of each part."""
@@ -534,6 +548,15 @@ class OptimalDistances:
         key = state & rel
         memo = self._fd_memo[k]
         got = memo.get(key)
+        if got is None and table is None:
+            # no table (axioms, or costs without symmetry): the in-process A* first
+            if self._relaxation is None:
+                self._relaxation = Relaxation(self.task, unit=self.unit)
+            result = astar.solve(self.task.replace(init=state, goal=part), unit=self.unit,
+                                 relaxation=self._relaxation, node_limit=self._max_states)
+            if result.solvable is not None:
+                d = INF if result.cost is None else float(result.cost)
+                got = memo[key] = (d, ASTAR)
         if got is None:
             fd = self._fd[k]
             if fd is None:
