@@ -14,7 +14,8 @@ agent's goal, cut to ``--steps`` actions. Per problem:
   first plan of the problem, tables built), then ``2nd`` (another plan of the same
   problem: FF's plan for the public goal alone), and the methods that gave the distances.
   With ``--fd-limit`` per Fast Downward call; ``limit`` when one was hit.
-* **bounded**: the same plan with ``--human bounded`` (h^FF), and its agreement with the
+* **bounded**: the same plan with ``--human bounded`` (h^FF; ``b.setup`` the labeller,
+  ``bounded`` the plan), and its agreement with the
   exact human where both exist: label pairs equal, ``θ_bounded/θ_exact`` and
   ``β_bounded/β_exact``.
 * **peer**: the labeller before issue 18 (A* with h^max per state, memoized) on the same
@@ -131,6 +132,8 @@ def problem_row(kind: str, size: int, args: argparse.Namespace) -> dict:
     t0 = time.perf_counter()
     bounded = ModelBasedLabeller(domain, gen.problem, "DELIVER", goal_atoms=gen.public_goal,
                                  human="bounded")
+    row["b_setup_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     b_labels = bounded.label(plan)
     row["bounded_s"] = time.perf_counter() - t0
 
@@ -173,15 +176,16 @@ def problem_row(kind: str, size: int, args: argparse.Namespace) -> dict:
 def print_rows(rows: list[dict], header: bool = True) -> None:
     if header:
             print(f"{'problem':14s} {'obj':>4s} {'pub':>4s} {'steps':>5s} {'ground':>7s} "
-              f"{'setup':>7s} {'label':>7s} {'2nd':>7s} {'bounded':>8s} {'old/new':>8s} "
+              f"{'setup':>7s} {'label':>7s} {'2nd':>7s} {'b.setup':>7s} {'bounded':>8s} "
+              f"{'old/new':>8s} "
               f"{'agree':>6s} {'θ b/e':>6s} {'β b/e':>6s} {'FD=':>7s}  methods")
     for r in rows:
         name = f"{r['kind']}-{r['size']}"
         head = (f"{name:14s} {r['objects']:4d} {r['public']:4d} {r['steps']:5d} "
                 f"{r['ground_s']:7.3f} {r['setup_s']:7.3f} ")
         if r.get("limit"):
-            print(head + f"{'limit':>7s} {'-':>7s} {r['bounded_s']:8.4f}   (a Fast Downward "
-                  "call hit its time limit: no exact distance)")
+            print(head + f"{'limit':>7s} {'-':>7s} {r['b_setup_s']:7.4f} {r['bounded_s']:8.4f}"
+                  "   (a Fast Downward call hit its time limit: no exact distance)")
             continue
         new = r["setup_s"] + r["label_s"]
         old = r.get("old_s")
@@ -189,7 +193,8 @@ def print_rows(rows: list[dict], header: bool = True) -> None:
         eq, n, to = r["check"]
         fmt = lambda x: "-" if x is None else f"{x:.3f}"  # noqa: E731
         methods = ", ".join(f"{k} {v}" for k, v in sorted(r["methods"].items()))
-        print(head + f"{r['label_s']:7.3f} {r['second_s']:7.3f} {r['bounded_s']:8.4f} "
+        print(head + f"{r['label_s']:7.3f} {r['second_s']:7.3f} {r['b_setup_s']:7.4f} "
+              f"{r['bounded_s']:8.4f} "
               f"{ratio:>8s} {r['agree']:6.3f} {fmt(r['theta_ratio']):>6s} "
               f"{fmt(r['beta_ratio']):>6s} {eq:>3d}/{n:<3d}"
               + (f" ({to} FD time-outs)" if to else "") + f"  {methods}")

@@ -74,6 +74,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--max-states", type=int, default=50_000, metavar="N",
                    help="largest exact table per goal part before Fast Downward answers "
                         "state by state (default 50000)")
+    m.add_argument("--fd-time-limit", type=float, default=300.0, metavar="S",
+                   help="seconds for each Fast Downward call (default 300); past it the "
+                        "command stops with an error rather than guess a distance")
     m.add_argument("--json", action="store_true",
                    help="print one JSON object per record: {\"id\", \"time_s\", "
                         "\"methods\", \"distance\", \"method\", \"tasks\"} (which method "
@@ -226,6 +229,8 @@ def run_model(args: argparse.Namespace) -> int:
 
     if args.max_states < 1:
         raise InputError(f"--max-states must be at least 1, not {args.max_states}")
+    if args.fd_time_limit <= 0:
+        raise InputError(f"--fd-time-limit must be positive, not {args.fd_time_limit}")
     human = read_text(args.human_domain, "human domain")
     specs = parse_tasks([*args.task, *args.tasks])
     records = read_dataset(args.data)
@@ -246,12 +251,14 @@ def run_model(args: argparse.Namespace) -> int:
                 labeller = labellers[key] = ModelBasedLabeller(
                     human, rec.problem, tasks, goal_atoms=rec.public_goal or None,
                     ties=args.ties, human=args.human, max_states=args.max_states,
+                    fd_time_limit=args.fd_time_limit,
                     domain_name=args.human_domain, problem_name=f"{args.data}:{n}")
             labels, info = labeller.label_with_info(rec.plan)
         except InputError as exc:
             raise InputError(f"record {rec.id!r}: {exc.message}", args.data, n) from None
         except RuntimeError as exc:  # Fast Downward could not answer within its limit
-            raise InputError(f"record {rec.id!r}: {exc}", args.data, n) from None
+            raise InputError(f"record {rec.id!r}: {exc} (no exact distance; a larger "
+                             "--fd-time-limit, or --human bounded)", args.data, n) from None
         if args.json:
             used = Counter(info["method"])
             row = {"id": rec.id, "time_s": round(time.perf_counter() - start, 6),
