@@ -79,7 +79,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "command stops with an error rather than guess a distance")
     m.add_argument("--json", action="store_true",
                    help="print one JSON object per record: {\"id\", \"time_s\", "
-                        "\"methods\", \"distance\", \"method\", \"tasks\"} (which method "
+                        "\"methods\", \"human\", \"model\", \"distance\", \"method\", "
+                        "\"tasks\"} (the goal's parts and symmetric objects, which method "
                         "gave each state's distance)")
     m.add_argument("--quiet", action="store_true", help="no progress bar")
     m.add_argument("--out", required=True, metavar="DATA", help="labelled dataset to write")

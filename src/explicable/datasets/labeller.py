@@ -251,7 +251,8 @@ class ModelBasedLabeller:
 
     def label_with_info(self, plan: Sequence[str]) -> tuple[list[LabelPair], dict]:
         """The label pairs and, per state ``s_0 .. s_N``, the distance ``d`` to the public
-        goal, the method that gave it, and each task's ``d_j`` (``None``: unreachable)."""
+        goal, the method that gave it, and each task's ``d_j`` (``None``: unreachable);
+        ``model`` says how the public goal was split and which objects are symmetric."""
         states = self.states(plan)
         labels = self._label(states)
 
@@ -259,6 +260,9 @@ class ModelBasedLabeller:
             return None if d == INF else d
 
         info = {"human": self.human,
+                "model": self._full.describe() if isinstance(self._full, OptimalDistances)
+                else {"parts": [{"goal": self.task.fact_names(self.task.goal),
+                                 "table": BOUNDED_METHOD}]},
                 "distance": [num(self._full(s)) for s in states],
                 "method": [self._full.with_method(s)[1] for s in states],
                 "tasks": {p.name: [num(self.part_distance(j, s)) for s in states]
