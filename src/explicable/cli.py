@@ -18,6 +18,7 @@ COMMANDS = (
     "train",
     "score",
     "select",
+    "candidates",
     "reproduce",
     "render",
     "label",

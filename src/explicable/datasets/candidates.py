@@ -1,0 +1,264 @@
+"""Candidate plans from the K* planner (``kstar-planner``): top-k and top-quality sets.
+
+:func:`top_plans` runs K* (A* with the admissible LM-cut heuristic and Eppstein's
+algorithm, Katz et al.) on a PDDL task and returns its plans cheapest first:
+
+* ``k=N``: the ``N`` cheapest plans (top-k);
+* ``quality=Q``: every plan whose cost is at most ``Q`` times the optimal cost (top-quality;
+  ``Q = 1`` is every optimal plan), at most ``max_plans`` of them, cheapest first;
+* ``unordered=True`` (with ``quality``): one plan per *set* of actions (plans that only
+  order the same actions differently count once).
+
+K* plans for the task as Fast Downward's translator leaves it, which drops the actions whose
+effects no goal or precondition needs (a rover's ``observe`` of a cell nobody asked about):
+plans that spend steps on such actions are not among the candidates.
+
+Two limits keep a call bounded and both are reported in the result, never hidden: the
+search's time limit (``time_limit`` seconds; :attr:`TopPlans.time_limit_hit`) and the cap on
+the number of plans (``max_plans``; :attr:`TopPlans.cap_hit`, meaning more plans within the
+bound may exist). The K* driver runs the search as a child process; its own overall limit is
+the search's plus :func:`driver_limit`'s slack, so the search stops by itself and writes
+its plans before the driver would kill it (``plan_topq`` of ``kstar-planner`` gives both
+the same limit, which can kill a search while it writes).
+
+:func:`candidate_records` turns the plans into dataset records (``source: "kstar"``) for
+``explicable score`` and ``explicable select``. Results are cached per task and settings
+within a process, so the experiments' variants of one problem share one K* call.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from explicable.errors import InputError, NoPlanError
+from explicable.labels.records import Record
+from explicable.model.ground import ground_texts
+from explicable.model.simulate import validate
+from explicable.model.task import normalize_action
+
+#: the ``source`` of the records written by :func:`candidate_records`
+SOURCE = "kstar"
+#: the default cap on the number of plans and the default search time limit (seconds)
+DEFAULT_MAX_PLANS = 1000
+DEFAULT_TIME_LIMIT = 60.0
+#: K*'s search configuration: the settings of ``kstar-planner``'s own ``plan_topq`` /
+#: ``plan_unordered_topq`` (LM-cut, structural symmetries; stubborn sets when unordered)
+_SYMMETRIES = ("sym=structural_symmetries(time_bound=0,search_symmetries=oss,"
+               "stabilize_initial_state=false,keep_operator_symmetries=true)")
+_HEURISTIC = "lmcut(transform=undo_to_origin())"
+_UNORDERED_PRUNING = ("pruning=limited_pruning(pruning=atom_centric_stubborn_sets("
+                      "use_sibling_shortcut=true, atom_selection_strategy=quick_skip))")
+
+
+@dataclass(frozen=True)
+class TopPlans:
+    """K*'s plans for one task, cheapest first, and how the search ended.
+
+    ``plans`` are tuples of ground actions in the plan format (``(navigate l0 l1)``);
+    ``costs`` their costs. ``time_limit_hit``: the search stopped at its time limit (the
+    plans are the cheapest it had found). ``cap_hit``: it stopped at the cap on the number
+    of plans (``max_plans``, or ``k``), so more plans within the bound may exist.
+    ``complete``: neither, so these are all the plans within the bound.
+    """
+
+    plans: tuple[tuple[str, ...], ...]
+    costs: tuple[int, ...]
+    mode: str
+    bound: float
+    max_plans: int
+    time_limit: float
+    time_limit_hit: bool
+    cap_hit: bool
+    time_s: float
+
+    @property
+    def complete(self) -> bool:
+        return not (self.time_limit_hit or self.cap_hit)
+
+    @property
+    def optimal_cost(self) -> int | None:
+        """The cost of the cheapest plan (optimal: K*'s first plan is A*'s), or None."""
+        return self.costs[0] if self.costs else None
+
+    def summary(self) -> str:
+        """One line: how many plans, their costs and which limit (if any) stopped K*."""
+        if not self.plans:
+            return "no plans"
+        lo, hi = self.costs[0], self.costs[-1]
+        span = f"cost {lo}" if lo == hi else f"costs {lo}-{hi}"
+        why = []
+        if self.cap_hit:
+            why.append(f"stopped at the cap of {self.max_plans} plans (more may exist)")
+        if self.time_limit_hit:
+            why.append(f"stopped at the time limit of {self.time_limit:g} s "
+                       "(the cheapest plans found so far)")
+        tail = "; ".join(why) if why else "complete (every plan within the bound)"
+        return f"{len(self.plans)} plans ({span}) in {self.time_s:.2f} s; {tail}"
+
+
+def driver_limit(time_limit: float) -> int:
+    """The K* driver's overall limit (whole seconds) for a search limit of ``time_limit``
+    seconds: the search's limit plus slack for translation, preprocessing and writing the
+    plans (10 s plus half the search's limit), so the search always ends first."""
+    return int(math.ceil(time_limit + 10.0 + 0.5 * time_limit))
+
+
+def _check_settings(k: int | None, quality: float | None, unordered: bool,
+                    time_limit: float, max_plans: int) -> None:
+    if (k is None) == (quality is None):
+        raise InputError("give exactly one of --k N (top-k) and --quality Q (top-quality)")
+    if k is not None and (isinstance(k, bool) or not isinstance(k, int) or k < 1):
+        raise InputError(f"--k must be a whole number >= 1, not {k!r}")
+    if quality is not None and not (math.isfinite(quality) and quality >= 1.0):
+        raise InputError(f"--quality must be a number >= 1 (a multiple of the optimal "
+                         f"cost), not {quality!r}")
+    if unordered and quality is None:
+        raise InputError("--unordered needs --quality Q (K*'s unordered planner is "
+                         "top-quality only)")
+    if not (math.isfinite(time_limit) and time_limit > 0):
+        raise InputError(f"--time-limit must be a positive number of seconds, not "
+                         f"{time_limit!r}")
+    if isinstance(max_plans, bool) or not isinstance(max_plans, int) or max_plans < 1:
+        raise InputError(f"--max-plans must be a whole number >= 1, not {max_plans!r}")
+
+
+def _search_config(k: int | None, quality: float | None, unordered: bool,
+                   time_limit: float, max_plans: int) -> str:
+    cap = max_plans if k is None else min(k, max_plans)
+    stop = [f"k={cap}"]
+    if quality is not None:
+        stop.insert(0, f"q={quality!r}")
+    stop.append(f"max_time={time_limit!r}")
+    extra = f", {_UNORDERED_PRUNING}" if unordered else ""
+    return (f"kstar({_HEURISTIC}, {', '.join(stop)}, "
+            f"find_unordered_plans={'true' if unordered else 'false'}, "
+            "dump_plan_files=false, json_file_to_dump=plans.json, symmetries=sym"
+            f"{extra})")
+
+
+def _run_kstar(domain_text: str, problem_text: str, config: str, time_limit: float
+               ) -> tuple[int | None, str, str, list[dict[str, Any]] | None]:
+    """Run K*'s driver in a fresh folder (it writes its intermediate files into the
+    current one): ``(exit code or None when killed, stdout, stderr, plans or None when its
+    plan file is missing or cut short)``."""
+    from kstar_planner.planners import default_build_args
+
+    limit = driver_limit(time_limit)
+    with tempfile.TemporaryDirectory(prefix="explicable-kstar-") as tmp:
+        folder = Path(tmp)
+        (folder / "domain.pddl").write_text(domain_text, encoding="utf-8")
+        (folder / "problem.pddl").write_text(problem_text, encoding="utf-8")
+        cmd = [sys.executable, "-B", "-m", "kstar_planner.driver.main", *default_build_args,
+               "--overall-time-limit", f"{limit}s", "domain.pddl", "problem.pddl",
+               "--symmetries", _SYMMETRIES, "--search", config]
+        try:
+            proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True,
+                                  timeout=limit + 10)
+            code, out, err = proc.returncode, proc.stdout, proc.stderr
+        except subprocess.TimeoutExpired as exc:
+            code = None
+            out = exc.stdout.decode(errors="replace") if isinstance(exc.stdout, bytes) else ""
+            err = ""
+        plans = None
+        path = folder / "plans.json"
+        if path.is_file():
+            try:
+                plans = json.loads(path.read_text(encoding="utf-8"))["plans"]
+            except (json.JSONDecodeError, KeyError, TypeError):
+                plans = None
+    return code, out, err, plans
+
+
+def _first_error_line(err: str, out: str) -> str:
+    for text in (err, out):
+        for line in text.splitlines():
+            line = line.strip()
+            if line and ("error" in line.lower() or "reason" in line.lower()):
+                return line
+    return (err.strip().splitlines() or ["(no message)"])[-1]
+
+
+def top_plans(domain_text: str, problem_text: str, *, k: int | None = None,
+              quality: float | None = None, unordered: bool = False,
+              time_limit: float = DEFAULT_TIME_LIMIT, max_plans: int = DEFAULT_MAX_PLANS,
+              domain_name: str = "domain", problem_name: str = "problem") -> TopPlans:
+    """K*'s plans for a PDDL task (see the module's description), cheapest first.
+
+    The task is parsed and grounded by the project's translator first, so a bad file gets
+    an :class:`InputError` naming it; every plan K* returns is validated on that task.
+    Raises :class:`NoPlanError` when K* finds no plan: the task is unsolvable (K*'s A*
+    search with an admissible heuristic exhausted it) or the time limit came first.
+    """
+    _check_settings(k, quality, unordered, time_limit, max_plans)
+    return _top_plans(domain_text, problem_text, k, quality, unordered, float(time_limit),
+                      int(max_plans), domain_name, problem_name)
+
+
+@lru_cache(maxsize=32)
+def _top_plans(domain_text: str, problem_text: str, k: int | None, quality: float | None,
+               unordered: bool, time_limit: float, max_plans: int, domain_name: str,
+               problem_name: str) -> TopPlans:
+    task = ground_texts(domain_text, problem_text, domain_name=domain_name,
+                        problem_name=problem_name)
+    config = _search_config(k, quality, unordered, time_limit, max_plans)
+    t0 = time.perf_counter()
+    code, out, err, raw = _run_kstar(domain_text, problem_text, config, time_limit)
+    elapsed = time.perf_counter() - t0
+    timed_out = (code is None or "search::time limit" in out
+                 or code in (2, 3, 21, 23, 24))
+    if raw is None or not raw:
+        if timed_out:
+            raise NoPlanError(f"{problem_name}: no plan found: K* reached its time limit "
+                              f"of {time_limit:g} s")
+        if code in (0, 11, 12) and "Search stopped without finding a solution" in out:
+            raise NoPlanError(f"{problem_name}: no plan found: the task is unsolvable "
+                              "(K*'s complete A* search found none)")
+        if code == 10:
+            raise NoPlanError(f"{problem_name}: no plan found: the task is unsolvable "
+                              "(proved by the translator)")
+        raise InputError(f"K* failed (exit code {code}): {_first_error_line(err, out)}",
+                         problem_name)
+    pairs = []
+    for item in raw:
+        actions = tuple(normalize_action(a) for a in item["actions"])
+        check = validate(task, actions)
+        if not check.valid:  # a bug of K* or of the translators, never the user's
+            raise RuntimeError(f"K* returned an invalid plan for {problem_name}: "
+                               f"{check.reason}")
+        if check.cost != int(item["cost"]):
+            raise RuntimeError(f"K* gives a plan for {problem_name} cost {item['cost']}, "
+                               f"the task {check.cost}")
+        pairs.append((int(check.cost), actions))
+    pairs.sort(key=lambda p: p[0])  # stable: K*'s own order among equal costs
+    cap = max_plans if k is None else min(k, max_plans)
+    mode = "topk" if k is not None else ("unordered-topq" if unordered else "topq")
+    bound = float(k) if k is not None else float(quality)  # type: ignore[arg-type]
+    return TopPlans(plans=tuple(p for _, p in pairs), costs=tuple(c for c, _ in pairs),
+                    mode=mode, bound=bound, max_plans=cap, time_limit=time_limit,
+                    time_limit_hit=bool(timed_out), cap_hit=len(pairs) >= cap,
+                    time_s=elapsed)
+
+
+def candidate_records(result: TopPlans, *, domain: str, problem_text: str,
+                      tasks: Sequence[str], public_goal: Sequence[str], id_prefix: str,
+                      scenario: dict[str, Any] | None = None) -> list[Record]:
+    """The plans of ``result`` as unlabelled dataset records (``source: "kstar"``), one a
+    plan in ``result``'s order; each keeps its ``cost`` and ``rank`` (0 = cheapest) as
+    extra keys. ``domain`` is the record's domain (a built-in name or a path relative to
+    the dataset file)."""
+    width = max(3, len(str(len(result.plans) - 1)))
+    return [Record(id=f"{id_prefix}-{i:0{width}d}", domain=domain, plan=list(plan),
+                   tasks=list(tasks), problem=problem_text, scenario=scenario,
+                   public_goal=list(public_goal), labels=None, source=SOURCE,
+                   extra={"cost": cost, "rank": i})
+            for i, (plan, cost) in enumerate(zip(result.plans, result.costs, strict=True))]
