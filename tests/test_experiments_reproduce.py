@@ -50,11 +50,28 @@ def test_tiny_e3_run(tmp_path, capsys):
     for line in problems[1:]:
         r = dict(zip(head, line.split(","), strict=True))
         assert int(r["ff_steps"]) >= int(r["optimal_steps"])
+        # the oracle ladder: the random optimal plans are some of all optimal plans (K*
+        # finds them all here, as many as the rover's exact count), which are some of the
+        # plans within 1.25x; top-k + EXPD-SELECT chooses among those plans
+        assert r["oracle_all_capped"] == "False" and r["kstar_time_limit_hit"] == "False"
+        assert int(r["kstar_optimal_cost"]) == int(r["optimal_steps"])
+        for m in ("theta", "beta"):
+            assert float(r[f"oracle_{m}"]) <= float(r[f"oracle_all_{m}"]) + 1e-12
+            assert float(r[f"oracle_all_{m}"]) <= float(r[f"oracle_q125_{m}"]) + 1e-12
+            assert float(r[f"topk_e3_{m}"]) <= float(r[f"oracle_q125_{m}"]) + 1e-12
+            assert 1.0 <= float(r[f"oracle_q125_{m}_cost_ratio"]) <= 1.25
+        assert 1.0 <= float(r["topk_e3_cost_ratio"]) <= 1.25
+        assert int(r["topk_candidates"]) == 20 and float(r["topk_time_s"]) > 0
+    assert row["oracle_all_theta"] >= row["oracle_theta"] - 1e-9
+    assert row["oracle_q125_theta"] >= row["oracle_all_theta"] - 1e-9
+    assert row["oracle_all_capped"] == 0 and row["oracle_all_plans"] >= 1
+    assert 0.0 <= row["p_topk_theta"] <= 1.0 and row["topk_time_s"] > 0
     for name in ("report.md", "e3.png", "e3.csv", "e3_e4_problems.csv"):
         assert (out / name).stat().st_size > 0, name
     assert (out / "e3.png").read_bytes()[:8] == PNG
     report = (out / "report.md").read_text()
     assert "## E3" in report and "![E3](e3.png)" in report and "## E1" not in report
+    assert "Oracle ladder" in report and "top-k + EXPD-SELECT vs FF-EXPD" in report
     assert capsys.readouterr().err == ""  # --quiet
 
 

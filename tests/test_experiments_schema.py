@@ -17,7 +17,12 @@ EXAMPLE = {
     "E3": [{"trial": 1, "n": 40, "ff_theta": 0.8, "expd_theta": 0.95, "p_theta": 0.001,
             "ff_beta": 0.7, "expd_beta": 0.8, "p_beta": 0.01, "ff_steps": 22.0,
             "expd_steps": 24.0, "ff_time_s": 0.01, "expd_time_s": 0.05, "oracle_theta": 0.85,
-            "oracle_beta": 0.8}],
+            "oracle_beta": 0.8, "oracle_all_theta": 0.86, "oracle_all_beta": 0.81,
+            "oracle_all_plans": 24.5, "oracle_all_capped": 0, "oracle_q125_theta": 0.88,
+            "oracle_q125_beta": 0.83, "oracle_q125_cost_ratio": 1.04,
+            "oracle_q125_plans": 200.0, "expd_cost_ratio": 1.02, "topk_theta": 0.87,
+            "topk_beta": 0.75, "p_topk_theta": 0.01, "p_topk_beta": 0.001, "topk_steps": 23.0,
+            "topk_cost_ratio": 1.01, "topk_time_s": 0.9}],
     "E6": {"n_problems": 8, "opt_explicable_share": 0.78, "expd_explicable_share": 0.97,
            "opt_theta": 0.78, "expd_theta": 0.98, "p_theta": 0.001, "opt_cost": 5.0,
            "expd_cost": 6.0},
@@ -79,5 +84,12 @@ def test_report_renders_targets_and_empty_trials():
     assert "at most 5× FF's in every trial: **not met**" in e3  # 0.06 > 5 * 0.01
     assert "θ at or above the oracle's on average (0.9500 vs 0.8500 over the 40 kept " \
         "problems): met" in e3
+    # the oracle ladder: E3 against the targets, E4 reported
+    assert "FF-EXPD θ at or above the best of all optimal plans on average (0.9500 vs " \
+        "0.8600; 0 problem(s) capped): met" in e3
+    assert "best within 1.25× the optimal cost (0.9500 vs 0.8800) with mean cost at most " \
+        "1.25× optimal (1.020): met" in e3
+    assert "top-k + EXPD-SELECT vs FF-EXPD: θ 0.8700 vs 0.9500" in e3
+    assert "capped): reported" in e4
     e5 = text.split("## E5")[1].split("## E6")[0]
     assert "9.1 % longer" in e5 and "at most 10 % longer: met" in e5  # 24 / 22 - 1

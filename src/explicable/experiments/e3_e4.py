@@ -12,17 +12,39 @@ The oracle reference is the best ground-truth ``θ`` (and, separately, ``β``) a
 ``oracle_plans`` uniformly random optimal plans for ``G'``. When FF-EXPD finds no plan
 within its limits (expansions, seconds), FF's plan stands in for it (counted as a fallback, so a failure
 never helps FF-EXPD).
+
+The oracle ladder (:func:`kstar_plans`, :func:`ladder_task`) adds two rungs from one K* call per kept problem
+(:mod:`explicable.datasets.candidates`: every plan of cost at most ``kstar_quality`` ×
+optimal, cheapest first, at most ``kstar_max_plans``): the best of *all* optimal plans
+(capped when K* stopped while its plans were still optimal) and the best within
+``kstar_quality`` × the optimal cost, over the cheapest ``kstar_candidates`` plans and
+every optimal one (a lower bound of the true best when more plans lie within the bound).
+The same cheapest ``kstar_candidates`` plans are the candidates of the second synthesis
+method, *top-k + EXPD-SELECT*: the candidate of highest predicted ``θ`` (E3) or ``β`` (E4),
+its time K*'s plus the model's labelling of the candidates.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import random
+import time
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from explicable.domains.rover.scenario import generate_scenario, public_goal
+from explicable.datasets.candidates import TopPlans, candidate_records, top_plans
+from explicable.domains import BUILTIN
+from explicable.domains.rover.scenario import (
+    TASKS,
+    Scenario,
+    generate_scenario,
+    problem_pddl,
+    public_goal,
+)
 from explicable.domains.rover.solver import random_optimal_plans
+from explicable.errors import NoPlanError
 from explicable.experiments import plots
 from explicable.experiments.common import (
     ModelRef,
@@ -40,10 +62,17 @@ from explicable.experiments.common import (
 from explicable.experiments.plots import PAPER_E5_EXPD, PAPER_E5_FF
 from explicable.experiments.protocol import Context, Outcome, Row, Section
 from explicable.experiments.report import check, fmt, fmt_p, pct, table
-from explicable.experiments.runner import Executor, Sizes
+from explicable.experiments.runner import Executor, Sizes, progress
 from explicable.experiments.schema import E3_KEYS
 from explicable.experiments.stats import mean, paired_t
+from explicable.labels.records import Record
+from explicable.synthesis import select
 
+#: the per-problem key that carries a kept problem's scenario from the first pass to K*
+SCENARIO = "scenario_json"
+#: K* runs at most this many at once (its searches wait on system calls far more than they
+#: compute: four at once take about the time of one)
+KSTAR_THREADS = 4
 #: the paper's results (spec section 7)
 PAPER = {
     "E3": "θ significantly higher in every trial; β higher, less significant "
@@ -92,6 +121,7 @@ def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
     row["oracle_theta"] = max(t for t, _ in oracle)
     row["oracle_beta"] = max(b for _, b in oracle)
     row["optimal_steps"] = len(optimal[0])
+    row[SCENARIO] = scn.to_json()  # for the ladder's second pass (run pops it)
     goal = public_goal(scn)
     for name in variants:
         res = expd_plan(task, model, goal, weights[name], sizes.expd_time_limit,
@@ -104,7 +134,95 @@ def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
         row[f"{pre}_theta"], row[f"{pre}_beta"] = rover_truth(scn, p)
         row[f"{pre}_steps"], row[f"{pre}_time_s"] = len(p), res.time_s
         row[f"{pre}_expanded"] = res.expanded
+        row[f"{pre}_cost_ratio"] = len(p) / row["optimal_steps"]
     return row
+
+
+class _Predictions:
+    """A model whose ``predict_measures`` runs once per record id (EXPD-SELECT by θ̂ and by
+    β̂ over the same candidates), timing the model's work."""
+
+    def __init__(self, model: Any):
+        self.model = model
+        self.cache: dict[str, tuple[float, float]] = {}
+        self.time_s = 0.0
+
+    def predict_measures(self, record: Record) -> tuple[float, float]:
+        if record.id not in self.cache:
+            t0 = time.perf_counter()
+            self.cache[record.id] = predicted(self.model, record)
+            self.time_s += time.perf_counter() - t0
+        return self.cache[record.id]
+
+
+def kstar_plans(scenario: dict[str, Any], sizes: Sizes, rid: str) -> TopPlans | None:
+    """K*'s plans of cost at most ``kstar_quality`` × optimal for a rover scenario (JSON),
+    cheapest first (None when its time limit came before its first plan)."""
+    text = problem_pddl(Scenario.from_json(scenario))
+    try:
+        return top_plans(BUILTIN["rover"].read_text(), text, quality=sizes.kstar_quality,
+                         max_plans=sizes.kstar_max_plans, time_limit=sizes.kstar_time_limit,
+                         domain_name="rover", problem_name=rid)
+    except NoPlanError:
+        return None
+
+
+def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, str],
+                seed: int) -> dict[str, Any]:
+    """One kept problem's oracle ladder above the random optimal plans and top-k +
+    EXPD-SELECT from K*'s plans ``res`` (see the module's description): the per-problem
+    columns ``oracle_all_*``, ``oracle_q125_*``, ``kstar_*`` and ``topk_*`` (the θ-chosen
+    candidate's as ``topk_e3_*``, the β-chosen one's as ``topk_e4_*``)."""
+    scenario, res, sizes, ref, rid = item
+    if res is None:  # K*'s time limit before its first plan: the problem has no ladder
+        return {"kstar_plans": 0, "kstar_time_limit_hit": True}
+    model = ref.get()
+    scn = Scenario.from_json(scenario)
+    text = problem_pddl(scn)
+    best = res.costs[0]
+    n_opt = sum(1 for c in res.costs if c == best)
+    truth: dict[int, tuple[float, float]] = {}
+
+    def measured(i: int) -> tuple[float, float]:
+        if i not in truth:
+            truth[i] = rover_truth(scn, res.plans[i])
+        return truth[i]
+
+    def best_of(indices: range | list[int], m: int) -> int:  # ties: the cheapest
+        return max(indices, key=lambda i: (measured(i)[m], -i))
+
+    out: dict[str, Any] = {"kstar_plans": len(res.plans), "kstar_time_s": res.time_s,
+                           "kstar_time_limit_hit": res.time_limit_hit,
+                           "kstar_cap_hit": res.cap_hit, "kstar_optimal_cost": best}
+    every = range(n_opt)
+    out["oracle_all_plans"] = n_opt
+    out["oracle_all_capped"] = n_opt == len(res.plans) and not res.complete
+    out["oracle_all_theta"] = measured(best_of(every, 0))[0]
+    out["oracle_all_beta"] = measured(best_of(every, 1))[1]
+    near = range(max(n_opt, min(sizes.kstar_candidates, len(res.plans))))
+    out["oracle_q125_plans"] = len(near)
+    out["oracle_q125_capped"] = len(near) < len(res.plans) or not res.complete
+    for m, name in ((0, "theta"), (1, "beta")):
+        i = best_of(near, m)
+        out[f"oracle_q125_{name}"] = measured(i)[m]
+        out[f"oracle_q125_{name}_cost_ratio"] = res.costs[i] / best
+    # top-k + EXPD-SELECT over the cheapest candidates, by predicted θ (E3) and β (E4)
+    k = min(sizes.kstar_candidates, len(res.plans))
+    sub = dataclasses.replace(res, plans=res.plans[:k], costs=res.costs[:k])
+    records = candidate_records(sub, domain="rover", problem_text=text, tasks=TASKS,
+                                public_goal=public_goal(scn), id_prefix=rid,
+                                scenario=scn.to_json())
+    memo = _Predictions(model)
+    out["topk_candidates"] = k
+    for variant, by in (("e3", "theta"), ("e4", "beta")):
+        i = select.expd_select(memo, records, by).index
+        t, b = measured(i)
+        out[f"topk_{variant}_theta"], out[f"topk_{variant}_beta"] = t, b
+        out[f"topk_{variant}_steps"] = len(res.plans[i])
+        out[f"topk_{variant}_cost_ratio"] = res.costs[i] / best
+    out["topk_select_time_s"] = memo.time_s
+    out["topk_time_s"] = res.time_s + memo.time_s
+    return out
 
 
 def _trial_row(trial: int, rows: list[dict[str, Any]], pre: str) -> dict[str, Any]:
@@ -122,6 +240,24 @@ def _trial_row(trial: int, rows: list[dict[str, Any]], pre: str) -> dict[str, An
     out["expd_time_s"] = rounded(mean([r[f"{pre}_time_s"] for r in kept]), 5)
     out["oracle_theta"] = rounded(mean([r["oracle_theta"] for r in kept]))
     out["oracle_beta"] = rounded(mean([r["oracle_beta"] for r in kept]))
+    out["expd_cost_ratio"] = rounded(mean([r[f"{pre}_cost_ratio"] for r in kept]))
+    # the oracle ladder (K*) and top-k + EXPD-SELECT against FF-EXPD, over the kept
+    # problems K* planned for (all of them unless its time limit came before a plan)
+    own = "beta" if pre == "e4" else "theta"
+    kept = [r for r in kept if r.get("kstar_plans")]
+    for key in ("oracle_all_theta", "oracle_all_beta", "oracle_all_plans",
+                "oracle_q125_theta", "oracle_q125_beta", "oracle_q125_plans"):
+        out[key] = rounded(mean([r[key] for r in kept]))
+    out["oracle_all_capped"] = sum(1 for r in kept if r["oracle_all_capped"])
+    out["oracle_q125_cost_ratio"] = rounded(mean(
+        [r[f"oracle_q125_{own}_cost_ratio"] for r in kept]))
+    for m in ("theta", "beta"):
+        tk = [r[f"topk_{pre}_{m}"] for r in kept]
+        out[f"topk_{m}"] = rounded(mean(tk))
+        out[f"p_topk_{m}"] = significant(paired_t(tk, [r[f"{pre}_{m}"] for r in kept]).p)
+    out["topk_steps"] = rounded(mean([r[f"topk_{pre}_steps"] for r in kept]), 4)
+    out["topk_cost_ratio"] = rounded(mean([r[f"topk_{pre}_cost_ratio"] for r in kept]))
+    out["topk_time_s"] = rounded(mean([r["topk_time_s"] for r in kept]), 5)
     return out
 
 
@@ -135,6 +271,18 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, variants: tuple[str, ...],
         items = [(trial, i, variants, sizes, ref, weights) for i in range(sizes.e3_problems)]
         rows = ex.map(problem_task, items, f"E3E4-t{trial}",
                       f"{'/'.join(variants)} trial {trial}")
+        kept = [r for r in rows if r["kept"]]
+        rids = [f"e3-t{trial}-p{r['problem']:03d}" for r in kept]
+        with ThreadPoolExecutor(max_workers=KSTAR_THREADS) as pool:
+            found = list(progress(pool.map(kstar_plans, [r[SCENARIO] for r in kept],
+                                           [sizes] * len(kept), rids),
+                                  len(kept), f"K* trial {trial}", ex.enabled))
+        ladders = ex.map(ladder_task, [(r[SCENARIO], res, sizes, ref, rid) for r, res, rid
+                                       in zip(kept, found, rids, strict=True)],
+                         f"E3E4-ladder-t{trial}", f"oracle ladder trial {trial}")
+        for r, ladder in zip(kept, ladders, strict=True):
+            r.update(ladder)
+            del r[SCENARIO]
         per_problem += rows
         for v in variants:
             results[v].append(_trial_row(trial, rows, v.lower()))
@@ -176,6 +324,57 @@ def trial_lines(rows: Sequence[Row], beta_target: bool) -> list[str]:
                + check(None if not n else ex_mean >= or_mean - 1e-9))
     out.append("* FF-EXPD search time at most 5× FF's in every trial: " + check(every(
         lambda r: r["expd_time_s"] <= 5 * r["ff_time_s"])))
+    if ok and all("oracle_all_theta" in r for r in ok):
+        out += [""] + ladder_lines(ok, m, sym, targets=not beta_target)
+    return out
+
+
+def _pooled(rows: Sequence[dict], key: str) -> float | None:
+    """The mean of ``key`` over the problems of ``rows`` (trial means weighted by kept)."""
+    pairs = [(r[key], r["n"]) for r in rows if r["n"] and r.get(key) is not None]
+    n = sum(w for _, w in pairs)
+    return sum(v * w for v, w in pairs) / n if n else None
+
+
+def ladder_lines(rows: list[dict], m: str, sym: str, targets: bool) -> list[str]:
+    """The oracle ladder and top-k + EXPD-SELECT beside FF and FF-EXPD (issue 15); the
+    issue's targets are on θ (E3), E4's β is compared the same way without them."""
+    out = ["Oracle ladder (K*, `explicable candidates`) and top-k + EXPD-SELECT (the "
+           "cheapest K* plans within 1.25× the optimal cost, chosen by predicted "
+           f"{sym}), {sym}" + (" (targets: issue 15)" if targets else "") + ":", ""]
+    out += table(["trial", f"{sym} FF", f"{sym} FF-EXPD", f"{sym} top-k + select",
+                   "p (top-k vs FF-EXPD)", "best of random optimal", "best of all optimal",
+                   "optimal plans (capped)", "best within 1.25×", "cost ratio FF-EXPD",
+                   "top-k", "1.25× oracle", "time FF-EXPD (s)", "time top-k (s)"],
+                  [[str(r["trial"]), fmt(r[f"ff_{m}"]), fmt(r[f"expd_{m}"]),
+                    fmt(r[f"topk_{m}"]), fmt_p(r[f"p_topk_{m}"]), fmt(r[f"oracle_{m}"]),
+                    fmt(r[f"oracle_all_{m}"]),
+                    f"{fmt(r['oracle_all_plans'], 1)} ({r['oracle_all_capped']})",
+                    fmt(r[f"oracle_q125_{m}"]), fmt(r["expd_cost_ratio"]),
+                    fmt(r["topk_cost_ratio"]), fmt(r["oracle_q125_cost_ratio"]),
+                    fmt(r["expd_time_s"], 4), fmt(r["topk_time_s"], 4)] for r in rows])
+    ex, tk = _pooled(rows, f"expd_{m}"), _pooled(rows, f"topk_{m}")
+    allopt, near = _pooled(rows, f"oracle_all_{m}"), _pooled(rows, f"oracle_q125_{m}")
+    cost = _pooled(rows, "expd_cost_ratio")
+    capped = sum(r["oracle_all_capped"] for r in rows)
+    out += ["", "The column of optimal plans is their mean number a problem (in "
+            "brackets: problems where K*'s cap or time limit cut them short); the 1.25× "
+            "rung is the best of the cheapest K* candidates and every optimal plan, a lower "
+            "bound of the best within the bound when more plans lie within it. Cost ratios "
+            "are plan cost / optimal cost (the 1.25× oracle's: of its best plan); top-k's "
+            "time is K*'s plus the model's labelling of its candidates.", "",
+            f"* FF-EXPD {sym} at or above the best of all optimal plans on average "
+            f"({fmt(ex, 4)} vs {fmt(allopt, 4)}; {capped} problem(s) capped): "
+            + (check(None if ex is None or allopt is None else ex >= allopt - 1e-9)
+               if targets else "reported"),
+            f"* FF-EXPD {sym} at or above the best within 1.25× the optimal cost "
+            f"({fmt(ex, 4)} vs {fmt(near, 4)}) with mean cost at most 1.25× optimal "
+            f"({fmt(cost, 3)}): " + (check(None if ex is None or near is None or cost is None
+                                          else ex >= near - 1e-9 and cost <= 1.25 + 1e-9)
+                                   if targets else "reported"),
+            f"* top-k + EXPD-SELECT vs FF-EXPD: {sym} {fmt(tk, 4)} vs {fmt(ex, 4)}; mean time "
+            f"{fmt(_pooled(rows, 'topk_time_s'), 4)} s vs {fmt(_pooled(rows, 'expd_time_s'), 4)} "
+            "s a problem (reported, no target)"]
     return out
 
 

@@ -24,7 +24,7 @@ PAPER_E5_FF = (21.9, 24.0, 24.1, 23.9, 22.1, 22.4)
 PAPER_E5_EXPD = (23.5, 26.3, 25.2, 24.0, 23.4, 25.0)
 
 _COLORS = {"ff": "#7f7f7f", "opt": "#7f7f7f", "expd": "#1f77b4", "rand": "#ff7f0e",
-           "oracle": "#2ca02c", "theta": "#1f77b4", "beta": "#d62728"}
+           "oracle": "#2ca02c", "topk": "#9467bd", "theta": "#1f77b4", "beta": "#d62728"}
 
 
 def _save(fig: Figure, path: Path) -> None:
@@ -84,30 +84,40 @@ def plot_e2(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
 
 
 def plot_trials(rows: Sequence[Mapping[str, Any]], path: Path, title: str) -> None:
-    """E3 / E4: per trial, mean ground-truth θ (left) and β (right) of FF and FF-EXPD plans,
-    with the oracle reference as a marker and stars for the paired tests."""
-    fig = Figure(figsize=(10, 4))
+    """E3 / E4: per trial, mean ground-truth θ (left) and β (right) of FF, FF-EXPD and
+    top-k + EXPD-SELECT plans, with the oracle ladder (best of random optimal plans, of all
+    optimal plans, within the quality bound) as markers and stars for FF-EXPD's paired
+    tests against FF."""
+    fig = Figure(figsize=(11, 4.2))
     trials = [r["trial"] for r in rows]
-    w = 0.38
+    w = 0.27
+    ladder = (("oracle", "D", "best of random optimal plans"),
+              ("oracle_all", "^", "best of all optimal plans"),
+              ("oracle_q125", "v", "best within 1.25× optimal cost"))
     for i, m in enumerate(("theta", "beta")):
         ax = fig.add_subplot(1, 2, i + 1)
-        ax.bar([t - w / 2 for t in trials], [_v(r[f"ff_{m}"]) for r in rows], w,
+        ax.bar([t - w for t in trials], [_v(r[f"ff_{m}"]) for r in rows], w,
                label="FF", color=_COLORS["ff"])
-        ax.bar([t + w / 2 for t in trials], [_v(r[f"expd_{m}"]) for r in rows], w,
+        ax.bar(trials, [_v(r[f"expd_{m}"]) for r in rows], w,
                label="FF-EXPD", color=_COLORS["expd"])
-        ax.plot(trials, [_v(r[f"oracle_{m}"]) for r in rows], "D", color=_COLORS["oracle"],
-                label="oracle (best of random optimal plans)")
+        if all(f"topk_{m}" in r for r in rows):
+            ax.bar([t + w for t in trials], [_v(r[f"topk_{m}"]) for r in rows], w,
+                   label="top-k + EXPD-SELECT", color=_COLORS["topk"])
+        for key, marker, label in ladder:
+            if all(f"{key}_{m}" in r for r in rows):
+                ax.plot(trials, [_v(r[f"{key}_{m}"]) for r in rows], marker,
+                        color=_COLORS["oracle"], label=label, fillstyle="none")
         for r in rows:
             s = stars(r[f"p_{m}"])
             if s:
-                ax.annotate(s, (r["trial"] + w / 2, _v(r[f"expd_{m}"])),
+                ax.annotate(s, (r["trial"], _v(r[f"expd_{m}"])),
                             textcoords="offset points", xytext=(0, 3), ha="center",
                             fontsize=8)
-        ax.set_ylim(0, 1.3)
+        ax.set_ylim(0, 1.45)
         ax.set_xticks(trials)
         ax.set_xlabel("trial")
         ax.set_ylabel(f"mean ground-truth {'θ' if m == 'theta' else 'β'}")
-        ax.legend(loc="upper center", fontsize=7, ncol=3)
+        ax.legend(loc="upper center", fontsize=6, ncol=3)
     fig.suptitle(title)
     _save(fig, path)
 

@@ -62,6 +62,14 @@ class Sizes:
     e3_max_hidden: int = 6
     e3_keep_below: float = 0.85
     oracle_plans: int = 20
+    #: E3/E4's oracle ladder and top-k + EXPD-SELECT (K*, one call per kept problem): the
+    #: quality bound (plans of cost <= kstar_quality x optimal), K*'s cap on plans (the
+    #: all-optimal rung is complete below it), the cheapest plans the kstar_quality rung and
+    #: top-k + EXPD-SELECT use, and K*'s search time limit in seconds (the driver gets slack)
+    kstar_quality: float = 1.25
+    kstar_max_plans: int = 1000
+    kstar_candidates: int = 200
+    kstar_time_limit: float = 20.0
     #: limits per FF-EXPD call: expansions (deterministic, so the default) and seconds
     #: (a safety net; a run that hits it is no longer reproducible to the bit)
     expd_node_limit: int | None = 20_000
@@ -81,10 +89,11 @@ class Sizes:
 FULL = Sizes()
 QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_goals=10,
               e2_candidates=10, e3_trials=2, e3_problems=20, oracle_plans=10,
-              blocks_train=500)
+              kstar_candidates=100, blocks_train=500)
 TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, model_train=30,
              e2_goals=3, e2_candidates=3, e3_trials=1, e3_problems=4, e3_keep_below=1.01,
-             oracle_plans=3, expd_node_limit=5_000, blocks_train=30, e6_problems=2)
+             oracle_plans=3, kstar_max_plans=300, kstar_candidates=20, expd_node_limit=5_000,
+             blocks_train=30, e6_problems=2)
 PRESETS = {"full": FULL, "quick": QUICK, "tiny": TINY}
 
 

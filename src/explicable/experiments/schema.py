@@ -17,7 +17,12 @@ E2_KEYS = ("k", "n_goals", "expd_theta", "rand_theta", "oracle_theta", "p_theta"
            "expd_beta", "rand_beta", "oracle_beta", "p_beta")
 E3_KEYS = ("trial", "n", "ff_theta", "expd_theta", "p_theta", "ff_beta", "expd_beta",
            "p_beta", "ff_steps", "expd_steps", "ff_time_s", "expd_time_s", "oracle_theta",
-           "oracle_beta")
+           "oracle_beta",
+           # the oracle ladder (K*) and top-k + EXPD-SELECT (issue 15)
+           "oracle_all_theta", "oracle_all_beta", "oracle_all_plans", "oracle_all_capped",
+           "oracle_q125_theta", "oracle_q125_beta", "oracle_q125_cost_ratio",
+           "oracle_q125_plans", "expd_cost_ratio", "topk_theta", "topk_beta", "p_topk_theta",
+           "p_topk_beta", "topk_steps", "topk_cost_ratio", "topk_time_s")
 E6_KEYS = ("n_problems", "opt_explicable_share", "expd_explicable_share", "opt_theta",
            "expd_theta", "p_theta", "opt_cost", "expd_cost")
 
@@ -27,7 +32,7 @@ KEYS: dict[str, tuple[tuple[str, ...], bool]] = {
     "E4": (E3_KEYS, True), "E6": (E6_KEYS, False),
 }
 #: integer-valued keys (never null)
-INTEGER_KEYS = {"k", "n", "n_skipped", "n_goals", "trial", "n_problems"}
+INTEGER_KEYS = {"k", "n", "n_skipped", "n_goals", "trial", "n_problems", "oracle_all_capped"}
 
 
 def _is_number(v: Any) -> bool:
