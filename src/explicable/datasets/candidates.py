@@ -56,6 +56,12 @@ DEFAULT_TIME_LIMIT = 60.0
 _SYMMETRIES = ("sym=structural_symmetries(time_bound=0,search_symmetries=oss,"
                "stabilize_initial_state=false,keep_operator_symmetries=true)")
 _HEURISTIC = "lmcut(transform=undo_to_origin())"
+#: how far K*'s A* grows its explored part between two rounds of Eppstein's algorithm (in
+#: per cent of the part so far; K*'s defaults: 1 and 5). Larger steps mean far fewer
+#: rounds, each with a fixed overhead of timers and log lines: on rover problems whose next
+#: cost level lies far away, 4 rounds instead of ~770 and 0.6 s instead of 3 s. The plans
+#: are the same (the step size is an efficiency setting of K*, not part of its answer).
+_STEPS = "openlist_inc_percent_lb=100, openlist_inc_percent_ub=200"
 _UNORDERED_PRUNING = ("pruning=limited_pruning(pruning=atom_centric_stubborn_sets("
                       "use_sibling_shortcut=true, atom_selection_strategy=quick_skip))")
 
@@ -142,7 +148,7 @@ def _search_config(k: int | None, quality: float | None, unordered: bool,
     extra = f", {_UNORDERED_PRUNING}" if unordered else ""
     return (f"kstar({_HEURISTIC}, {', '.join(stop)}, "
             f"find_unordered_plans={'true' if unordered else 'false'}, "
-            "dump_plan_files=false, json_file_to_dump=plans.json, symmetries=sym"
+            f"{_STEPS}, dump_plan_files=false, json_file_to_dump=plans.json, symmetries=sym"
             f"{extra})")
 
 
