@@ -24,6 +24,8 @@ the same limit, which can kill a search while it writes).
 :func:`candidate_records` turns the plans into dataset records (``source: "kstar"``) for
 ``explicable score`` and ``explicable select``. Results are cached per task and settings
 within a process, so the experiments' variants of one problem share one K* call.
+:func:`top_plans` may be called from several threads at once: K*'s searches wait on
+system calls far more than they compute, so a few in parallel take about the time of one.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ import math
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -48,6 +51,9 @@ from explicable.model.task import normalize_action
 
 #: the ``source`` of the records written by :func:`candidate_records`
 SOURCE = "kstar"
+#: the project's translator redirects the process's output while it runs, so one thread at a
+#: time grounds (K* itself runs in child processes, as many at once as callers like)
+_GROUND_LOCK = threading.Lock()
 #: the default cap on the number of plans and the default search time limit (seconds)
 DEFAULT_MAX_PLANS = 1000
 DEFAULT_TIME_LIMIT = 60.0
@@ -214,8 +220,9 @@ def top_plans(domain_text: str, problem_text: str, *, k: int | None = None,
 def _top_plans(domain_text: str, problem_text: str, k: int | None, quality: float | None,
                unordered: bool, time_limit: float, max_plans: int, domain_name: str,
                problem_name: str) -> TopPlans:
-    task = ground_texts(domain_text, problem_text, domain_name=domain_name,
-                        problem_name=problem_name)
+    with _GROUND_LOCK:
+        task = ground_texts(domain_text, problem_text, domain_name=domain_name,
+                            problem_name=problem_name)
     config = _search_config(k, quality, unordered, time_limit, max_plans)
     t0 = time.perf_counter()
     code, out, err, raw = _run_kstar(domain_text, problem_text, config, time_limit)
