@@ -262,6 +262,11 @@ def _top_plans(domain_text: str, problem_text: str, k: int | None, quality: floa
                     time_s=elapsed)
 
 
+def clear_cache() -> None:
+    """Forget the cached results of :func:`top_plans` (for timing a fresh call)."""
+    _top_plans.cache_clear()
+
+
 def candidate_records(result: TopPlans, *, domain: str, problem_text: str,
                       tasks: Sequence[str], public_goal: Sequence[str], id_prefix: str,
                       scenario: dict[str, Any] | None = None) -> list[Record]:
