@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from explicable.model.task import Task
+from explicable.model.task import Task, iter_bits
 
 #: the most indexes kept (then all are forgotten)
 _MAX_KEPT = 256
@@ -37,7 +37,9 @@ def clear() -> None:
 
 class RelaxationIndex:
     """The delete relaxation's structure of a task, shared by every goal and every
-    heuristic: the relaxed actions (the operators, then the axioms as zero-cost actions),
+    heuristic: the relaxed actions (the operators, then the axioms and the negated axioms
+    of :func:`negated_axioms` as zero-cost actions; ``always``: the derived defaults
+    reached in every state),
     their preconditions ``pres`` and effects ``adds`` (fact indices), ``n_pre``, the
     achievers ``adders[f]`` and the users ``pre_of[f]`` of each fact, ``no_pre``, unit
     ``costs`` (1 per operator, 0 per axiom), each operator's schema and whether it is a
@@ -52,6 +54,11 @@ class RelaxationIndex:
         for ax in task.axioms:
             pres.append(ax.condition_facts)
             adds.append((ax.effect.bit_length() - 1,))
+            costs.append(0)
+        negated, self.always = negated_axioms(task)
+        for body, head in negated:
+            pres.append(body)
+            adds.append((head,))
             costs.append(0)
         self.pres, self.adds, self.costs = pres, adds, costs
         self.n_ops = len(task.operators)
@@ -132,3 +139,57 @@ class RelaxationIndex:
                         relevant |= 1 << p
                         stack.append(p)
         return relevant, acts
+
+
+def negated_axioms(task: Task, limit: int = 64
+                   ) -> tuple[list[tuple[tuple[int, ...], int]], int]:
+    """Relaxed rules for the derived facts' default values: ``(rules, always)``.
+
+    A derived variable takes its default value (e.g. ``(not (new-axiom@1 o1))``, which the
+    translator makes from ``forall``/``imply`` preconditions) when no axiom for the other
+    value fires, i.e. when every axiom body has a false condition. Each rule ``(body,
+    head)`` is one way of falsifying every body (one condition a body, replaced by another
+    value of its variable), so ``head`` is reached when ``body`` is. Where that is cyclic
+    (a body mentions a derived variable of the same layer) or needs more than ``limit``
+    rules, the default value is reached in every state instead (Fast Downward's
+    ``approximate_negative_cycles``): ``always`` is the bit set of those facts. Either way
+    the relaxation never calls a solvable state a dead end."""
+    defaults = task.derived_defaults
+    fact_var, var_masks, derived = task.fact_var, task.var_masks, task.derived_vars
+    bodies: dict[int, list[tuple[int, ...]]] = {}
+    layer_of: dict[int, int] = {}
+    for ax in task.axioms:
+        v = fact_var[ax.effect.bit_length() - 1]
+        bodies.setdefault(v, []).append(ax.condition_facts)
+        layer_of[v] = ax.layer
+    rules: list[tuple[tuple[int, ...], int]] = []
+    always = 0
+    for v in sorted(derived):
+        head_bits = defaults & var_masks[v]
+        if not head_bits:
+            continue
+        head = head_bits.bit_length() - 1
+        options: list[list[int]] = []
+        exact = True
+        for body in bodies.get(v, ()):
+            if any(fact_var[f] in derived and layer_of.get(fact_var[f]) == layer_of[v]
+                   for f in body):
+                exact = False
+                break
+            # the body is false when one of its conditions is: its variable has another value
+            options.append(sorted({g for f in body for g in iter_bits(var_masks[fact_var[f]])
+                                   if g != f}))
+        conj: set[frozenset[int]] = {frozenset()}
+        if exact:
+            for opts in options:
+                conj = {c | {g} for c in conj for g in opts
+                        if not any(fact_var[x] == fact_var[g] and x != g for x in c)}
+                conj = {c for c in conj if not any(o < c for o in conj)}  # minimal ones
+                if len(conj) > limit:
+                    exact = False
+                    break
+        if not exact:
+            always |= head_bits
+            continue
+        rules.extend((tuple(sorted(c)), head) for c in conj)
+    return rules, always

@@ -138,6 +138,7 @@ class RelaxedLayers:
         self.actions = actions = tuple(acts)
         self.pres = all_pres
         self.costs = idx.costs
+        self.always = idx.always
         #: no axioms: every achiever costs 1
         self.unit = not task.axioms
         n = len(all_pres)
@@ -271,6 +272,7 @@ class RelaxedLayers:
         """:meth:`explore`'s fields without building the object, the relaxed plan as an
         unsorted list of ``(layer, operator)`` (its length is ``h^FF``)."""
         goal = self.goal
+        state |= self.always  # derived defaults reached in every relaxed state
         pre_of, adds, costs = self._pre_of(state), self.adds, self.costs
         remaining = self.n_pre[:]
         if len(self.moves) == 1:
@@ -313,7 +315,7 @@ class RelaxedLayers:
                         fact_layer[g] = 0
                         current.append(g)
         if self.unit:  # no axioms: nothing joins the current layer
-            while current or layer < last:
+            while current or nxt or layer < last:
                 layer1 = layer + 1
                 for f in current:
                     for a in pre_of[f]:
@@ -330,7 +332,7 @@ class RelaxedLayers:
                 nxt = []
                 if layer in later:
                     current.extend(later[layer])
-        while current or layer < last:
+        while current or nxt or layer < last:
             i = 0
             while i < len(current):
                 f = current[i]

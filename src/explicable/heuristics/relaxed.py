@@ -1,6 +1,10 @@
 """Delete-relaxation heuristics: h^max, h^add and FF's relaxed plans (Hoffmann & Nebel 2001).
 
-Axioms count as zero-cost relaxed actions. :class:`Relaxation` uses the task's shared
+Axioms count as zero-cost relaxed actions. A derived fact's default value (e.g. a negated
+axiom head) is reached through the negated axioms of
+:func:`explicable.heuristics.index.negated_axioms`, or in every state where those would be
+cyclic or too many, so the heuristics never call a solvable state a dead end.
+:class:`Relaxation` uses the task's shared
 fact-to-action index (:func:`explicable.heuristics.index.relaxation_index`); each evaluation is a Dijkstra-style propagation
 that stops once every goal fact is reached.
 """
@@ -29,9 +33,10 @@ class Relaxation:
         pres = idx.pres
         self.pres = pres
         self.adds = idx.adds
-        costs = idx.costs if unit else [op.cost for op in task.operators] + [0] * len(task.axioms)
+        n_rules = len(pres) - len(task.operators)  # axioms and negated axioms
+        costs = idx.costs if unit else [op.cost for op in task.operators] + [0] * n_rules
         self.costs: list[int] = costs
-        self.ops: list[Operator | None] = [*task.operators, *([None] * len(task.axioms))]
+        self.ops: list[Operator | None] = [*task.operators, *([None] * n_rules)]
         self.n_pre = idx.n_pre
         self.pre_of = idx.pre_of
         self.no_pre = idx.no_pre
@@ -44,11 +49,14 @@ class Relaxation:
         #: facts that some precondition or the goal mentions; the others never matter
         self._relevant = relevant
         self._large_costs = max(costs, default=0) > 16 or any(c != int(c) for c in costs)
+        #: the derived defaults reached in every relaxed state
+        self._defaults = idx.always
 
     def _explore(self, state: int, goal_facts: tuple[int, ...], use_max: bool):
         """Fact costs and best supporters of the facts reached from ``state``; stops once
         every goal fact is reached. A bucket queue over the integer costs when action
         costs are small, a binary heap otherwise."""
+        state |= self._defaults
         if self._large_costs:
             return self._explore_heap(state, goal_facts, use_max)
         cost = self._inf[:]
@@ -212,6 +220,7 @@ class Relaxation:
         """Backchain from ``goal_facts`` through the supporters, adding to ``chosen``
         (action -> the h^add level at which it became applicable) and its cost ``total``."""
         chosen = {} if chosen is None else dict(chosen)
+        state |= self._defaults
         stack = [f for f in goal_facts if not state >> f & 1]
         seen: set[int] = set(stack)
         pres = self.pres

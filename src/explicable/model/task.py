@@ -151,6 +151,14 @@ class Task:
                         changed = True
         return state
 
+    @property
+    def derived_defaults(self) -> int:
+        """The bit set of the derived facts' default values (what holds unless an axiom
+        derives otherwise, e.g. ``(not (new-axiom@1 o1))``). Delete relaxations treat them
+        as reachable in every state: a negated derived fact can always become true again by
+        deleting what supports the axiom, which the relaxation cannot see."""
+        return self._derived_default
+
     def is_goal(self, state: int) -> bool:
         return state & self.goal == self.goal
 
