@@ -403,8 +403,8 @@ FEATURIZERS: Slot[dict[tuple[int, str], Featurizer]] = Slot("featurizers", lambd
 
 def _resolve(task: Task, record: Any) -> list[Operator]:
     ops = []
-    for i, name in enumerate(record.plan, 1):
-        op = task.operator(name)
+    for i, (name, op) in enumerate(zip(record.plan, task.plan_operators(record.plan),
+                                       strict=True), 1):
         if op is None:
             raise InputError(f"record {record.id!r}: step {i}: "
                              f"{task.why_not_applicable(name, task.init)}")

@@ -24,8 +24,7 @@ def resolve(task: Task, actions: Sequence[str], where: str = "plan",
             lines: Sequence[int] | None = None) -> list[Operator]:
     """The operators named by ``actions``; :class:`InputError` for an unknown one."""
     ops = []
-    for i, name in enumerate(actions):
-        op = task.operator(name)
+    for i, (name, op) in enumerate(zip(actions, task.plan_operators(actions), strict=True)):
         if op is None:
             line = lines[i] if lines is not None else None
             raise InputError(f"step {i + 1}: {task.why_not_applicable(name, task.init)}",
@@ -39,8 +38,7 @@ def trajectory(task: Task, plan: Sequence[Operator | str], where: str = "plan") 
 
     Raises :class:`InputError` at the first unknown or inapplicable action.
     """
-    ops = [task.operator(p) if isinstance(p, str) else p for p in plan]
-    result = validate(task, ops, require_goal=False)
+    result = validate(task, plan, require_goal=False)
     if not result.valid:
         raise InputError(f"step {result.failed_step}: {result.reason}", where)
     return list(result.states)
@@ -50,13 +48,15 @@ def validate(task: Task, plan: Sequence[Operator | str | None], require_goal: bo
              ) -> Validation:
     """Apply ``plan`` from the initial state; report the first failing step.
 
-    ``None`` entries (or unknown names) in ``plan`` are unknown actions.
+    ``None`` entries (or unknown names) in ``plan`` are unknown actions. A name shared by
+    several operators (an ``or`` precondition split by the translator) stands for the one
+    applicable in the step's state.
     """
     state = task.init
     states = [state]
     cost = 0
     for i, item in enumerate(plan, 1):
-        op = task.operator(item) if isinstance(item, str) else item
+        op = task.operator(item, state) if isinstance(item, str) else item
         if op is None:
             reason = task.why_not_applicable(item, state) if isinstance(item, str) \
                 else "unknown action"

@@ -77,7 +77,7 @@ class Task:
     static_atoms: frozenset[str] = frozenset()
     #: False when the problem declared no metric (all operators then cost 1)
     uses_costs: bool = False
-    _by_name: dict[str, Operator] = field(default_factory=dict, repr=False)
+    _by_name: dict[str, tuple[Operator, ...]] = field(default_factory=dict, repr=False)
     _triggers: tuple[tuple[int, tuple[Operator, ...]], ...] = field(default=(), repr=False)
     _always: tuple[Operator, ...] = field(default=(), repr=False)
     _atom_bits: tuple[tuple[int, str], ...] = field(default=(), repr=False)
@@ -91,7 +91,10 @@ class Task:
     objects: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
-        self._by_name = {op.name: op for op in self.operators}
+        by_name: dict[str, list[Operator]] = {}
+        for op in self.operators:  # the translator splits `or` preconditions: same names
+            by_name.setdefault(op.name, []).append(op)
+        self._by_name = {name: tuple(ops) for name, ops in by_name.items()}
         self._fact_index = {name: i for i, name in enumerate(self.facts)}
         # successor generator: each operator is filed under its most selective
         # precondition fact (the one whose variable has the most values)
@@ -177,9 +180,41 @@ class Task:
         return [self.facts[i] for i in iter_bits(mask)]
 
     # -- lookup ----------------------------------------------------------------------
-    def operator(self, name: str) -> Operator | None:
-        """The operator called ``name`` (``(navigate l1 l2)``, any spacing/case), or None."""
-        return self._by_name.get(normalize_action(name))
+    def operator(self, name: str, state: int | None = None) -> Operator | None:
+        """The operator called ``name`` (``(navigate l1 l2)``, any spacing/case), or None.
+
+        Several operators can share a name (the translator splits an ``or`` precondition
+        into one operator a disjunct); given ``state``, the first of them applicable in it
+        is returned (the first of them when none is)."""
+        ops = self._by_name.get(normalize_action(name))
+        if not ops:
+            return None
+        if state is not None and len(ops) > 1:
+            for op in ops:
+                if state & op.pre == op.pre:
+                    return op
+        return ops[0]
+
+    def operators_named(self, name: str) -> tuple[Operator, ...]:
+        """Every operator called ``name`` (usually one)."""
+        return self._by_name.get(normalize_action(name), ())
+
+    def plan_operators(self, names: Iterable[str]) -> list[Operator | None]:
+        """The operators of a plan given by names, following the states from the initial
+        one so that each step takes the same-name operator applicable there (None for an
+        unknown name; after an unknown or inapplicable step the later steps resolve in the
+        last state reached)."""
+        state = self.init
+        ok = True
+        out: list[Operator | None] = []
+        for name in names:
+            op = self.operator(name, state)
+            out.append(op)
+            if ok and op is not None and state & op.pre == op.pre:
+                state = self.apply(state, op)
+            else:
+                ok = False
+        return out
 
     def fact(self, name: str) -> int | None:
         """The index of fact ``name`` (``(at l1)``), or None when it is not a fluent fact."""
