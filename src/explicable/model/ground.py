@@ -73,23 +73,32 @@ def _ground_cached(domain_text: str, problem_text: str, domain_name: str,
 
 
 def sas_text(domain_text: str, problem_text: str, *, domain_name: str = "domain",
-             problem_name: str = "problem") -> str:
-    """The task in Fast Downward's SAS+ file format (input of its search binary)."""
-    _, sas, _ = translate(domain_text, problem_text, domain_name, problem_name)
+             problem_name: str = "problem", full: bool = True) -> str:
+    """The task in Fast Downward's SAS+ file format (input of its search binary).
+
+    ``full`` (the default) is Fast Downward's own translation, which also drops the
+    variables and operators irrelevant for the goal; ``full=False`` is the toolkit's
+    task model (every variable kept)."""
+    _, sas, _ = translate(domain_text, problem_text, domain_name, problem_name,
+                          keep_unimportant=not full)
     out = io.StringIO()
     sas.output(out)
     return out.getvalue()
 
 
-#: the translator options of every call (variables that matter only to axioms are kept)
+#: the translator options of the task model's calls (variables that matter only to axioms
+#: are kept)
 _OPTIONS = ["domain.pddl", "problem.pddl", "--keep-unimportant-variables"]
 
 
 def translate(domain_text: str, problem_text: str, domain_name: str = "domain",
-              problem_name: str = "problem", *, keep_unreachable_facts: bool = False):
+              problem_name: str = "problem", *, keep_unreachable_facts: bool = False,
+              keep_unimportant: bool = True):
     """Run Fast Downward's translator: ``(parsed PDDL task, SAS+ task, schemas)``; the
     schemas (see :func:`_schemas`) are taken before normalization.
-    ``keep_unreachable_facts``: the translator's ``--keep-unreachable-facts``."""
+    ``keep_unreachable_facts``: the translator's ``--keep-unreachable-facts``. The task
+    model keeps every variable (``keep_unimportant``) so that states name every fluent
+    atom; ``keep_unimportant=False`` is Fast Downward's own full translation."""
     options, normalize, fd_main, lisp_parser, parsing_functions = _fd()
     dom = _parse_lisp(lisp_parser, domain_text, domain_name, "domain")
     prob = _parse_lisp(lisp_parser, problem_text, problem_name, "problem")
@@ -98,7 +107,8 @@ def translate(domain_text: str, problem_text: str, domain_name: str = "domain",
     with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
         # the options are global to the translator: every call sets all of them
         extra = ["--keep-unreachable-facts"] if keep_unreachable_facts else []
-        options.set_options(_OPTIONS + extra)
+        base = _OPTIONS if keep_unimportant else _OPTIONS[:2]
+        options.set_options(base + extra)
         try:
             task = parsing_functions.parse_task(dom, prob)
         except SystemExit as exc:

@@ -1,13 +1,16 @@
 """Fast Downward's search binary (from the ``up-fast-downward`` wheel) as a planner.
 
-The task is translated in-process (see :mod:`explicable.model.ground`) and the SAS+ text
-is fed to the binary. The default search is A* with LM-cut, an admissible heuristic; for
-tasks with axioms (LM-cut does not support them) A* with the blind heuristic.
+The task is translated in-process with Fast Downward's full translation (see
+:mod:`explicable.model.ground`; unlike the toolkit's task model it drops what the goal does
+not need) and the SAS+ text is fed to the binary. The default search is A* with LM-cut, an
+admissible heuristic; for tasks with axioms (LM-cut does not support them) A* with the
+blind heuristic, and for conditional effects A* with h^max.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import io
 import re
 import subprocess
 import tempfile
@@ -16,10 +19,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from explicable.errors import InputError
-from explicable.model.ground import sas_text
+from explicable.model.ground import translate
 
 OPTIMAL = "astar(lmcut())"
 OPTIMAL_AXIOMS = "astar(blind())"
+OPTIMAL_CONDITIONAL = "astar(hmax())"
 
 
 @dataclass(frozen=True)
@@ -49,11 +53,24 @@ def binary() -> Path:
 
 def solve(domain_text: str, problem_text: str, search: str | None = None,
           time_limit: float | None = None, memory_limit_mb: int | None = 4096) -> FDResult:
-    """Plan with Fast Downward; ``search`` defaults to an optimal configuration."""
-    sas = sas_text(domain_text, problem_text)
+    """Plan with Fast Downward; ``search`` defaults to an optimal configuration that
+    supports the task (see :func:`optimal_search`)."""
+    _, task, _ = translate(domain_text, problem_text, keep_unimportant=False)
     if search is None:
-        search = OPTIMAL_AXIOMS if "\nbegin_rule\n" in sas else OPTIMAL
-    return solve_sas(sas, search, time_limit, memory_limit_mb)
+        search = optimal_search(task)
+    out = io.StringIO()
+    task.output(out)
+    return solve_sas(out.getvalue(), search, time_limit, memory_limit_mb)
+
+
+def optimal_search(sas_task) -> str:
+    """The admissible A* configuration for a translated task: LM-cut, or the blind
+    heuristic with axioms, or h^max with conditional effects."""
+    if sas_task.axioms:
+        return OPTIMAL_AXIOMS
+    if any(cond for op in sas_task.operators for _, _, _, cond in op.pre_post):
+        return OPTIMAL_CONDITIONAL
+    return OPTIMAL
 
 
 def solve_sas(sas: str, search: str, time_limit: float | None = None,
