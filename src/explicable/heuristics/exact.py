@@ -363,7 +363,8 @@ class ExactDistances:
             self.relevant = layers.relevant
             self.transport = _Transport.find(task, goal, layers) if compress else None
         self.dist: dict[int, int] = {}
-        self.failed = False
+        #: the projections apply effects directly: not for conditional effects
+        self.failed = any(op.effects for op in task.operators)
         #: the compressed graph of the first build (states, predecessors with weights),
         #: while it is the only one: what a marker sub-goal's table reuses
         #: (:meth:`_build_shared`)

@@ -38,8 +38,9 @@ def clear() -> None:
 class RelaxationIndex:
     """The delete relaxation's structure of a task, shared by every goal and every
     heuristic: the relaxed actions (the operators, then the axioms and the negated axioms
-    of :func:`negated_axioms` as zero-cost actions; ``always``: the derived defaults
-    reached in every state),
+    of :func:`negated_axioms` as zero-cost actions, then one action a conditional effect:
+    its operator's precondition and the effect's condition, as in FF; ``owner`` maps each to
+    its operator; ``always``: the derived defaults reached in every state),
     their preconditions ``pres`` and effects ``adds`` (fact indices), ``n_pre``, the
     achievers ``adders[f]`` and the users ``pre_of[f]`` of each fact, ``no_pre``, unit
     ``costs`` (1 per operator, 0 per axiom), each operator's schema and whether it is a
@@ -60,6 +61,14 @@ class RelaxationIndex:
             pres.append(body)
             adds.append((head,))
             costs.append(0)
+        #: the operator (index) of each relaxed action; -1 for axioms and negated axioms
+        self.owner = list(range(len(task.operators))) + [-1] * (len(pres) - len(task.operators))
+        for op in task.operators:  # conditional effects: relaxed actions of their operator
+            for e in op.effects:
+                pres.append(tuple(sorted(set(op.pre_facts) | set(e.cond_facts))))
+                adds.append((e.add_fact,))
+                costs.append(1)
+                self.owner.append(op.index)
         self.pres, self.adds, self.costs = pres, adds, costs
         self.n_ops = len(task.operators)
         adders: list[list[int]] = [[] for _ in task.facts]

@@ -139,6 +139,7 @@ class RelaxedLayers:
         self.pres = all_pres
         self.costs = idx.costs
         self.always = idx.always
+        self.owner = idx.owner
         #: no axioms: every achiever costs 1
         self.unit = not task.axioms
         n = len(all_pres)
@@ -380,8 +381,9 @@ class RelaxedLayers:
         adders, pres, costs = self.adders, self.pres, self.costs
         chosen: list[tuple[int, int]] = []
         picked: set[int] = set()
+        owner = self.owner
+        picked_ops: set[int] = set()  # operators (conditional effects share theirs)
         closed = needed | state  # the facts seen so far (the needed ones) and the state's
-        n_ops = self.n_ops
         unit = self.unit
         while stack:
             f = stack.pop()
@@ -402,8 +404,10 @@ class RelaxedLayers:
             if a in picked:
                 continue
             picked.add(a)
-            if a < n_ops:
-                chosen.append((act_layer[a], a))
+            o = owner[a]  # the operator of an operator's or a conditional effect's action
+            if o >= 0 and o not in picked_ops:
+                picked_ops.add(o)
+                chosen.append((act_layer[a], o))
             for p in pres[a]:
                 if not closed >> p & 1:
                     b = 1 << p

@@ -1,6 +1,8 @@
 """Delete-relaxation heuristics: h^max, h^add and FF's relaxed plans (Hoffmann & Nebel 2001).
 
-Axioms count as zero-cost relaxed actions. A derived fact's default value (e.g. a negated
+Axioms count as zero-cost relaxed actions; an operator's conditional effect is one more
+relaxed action (the operator's precondition and the effect's condition), as in FF, and a
+relaxed plan counts each operator's cost once. A derived fact's default value (e.g. a negated
 axiom head) is reached through the negated axioms of
 :func:`explicable.heuristics.index.negated_axioms`, or in every state where those would be
 cyclic or too many, so the heuristics never call a solvable state a dead end.
@@ -33,10 +35,11 @@ class Relaxation:
         pres = idx.pres
         self.pres = pres
         self.adds = idx.adds
-        n_rules = len(pres) - len(task.operators)  # axioms and negated axioms
-        costs = idx.costs if unit else [op.cost for op in task.operators] + [0] * n_rules
+        ops = task.operators
+        # the operator of each relaxed action (None: an axiom or a negated axiom)
+        self.ops: list[Operator | None] = [ops[o] if o >= 0 else None for o in idx.owner]
+        costs = idx.costs if unit else [0 if op is None else op.cost for op in self.ops]
         self.costs: list[int] = costs
-        self.ops: list[Operator | None] = [*task.operators, *([None] * n_rules)]
         self.n_pre = idx.n_pre
         self.pre_of = idx.pre_of
         self.no_pre = idx.no_pre
@@ -225,6 +228,8 @@ class Relaxation:
         seen: set[int] = set(stack)
         pres = self.pres
         costs = self.costs
+        ops = self.ops
+        counted = {id(ops[a]) for a in chosen if ops[a] is not None}  # conditional effects
         while stack:
             f = stack.pop()
             a = sup[f]
@@ -232,6 +237,12 @@ class Relaxation:
                 continue
             ca = costs[a]
             chosen[a] = cost[f] - ca
+            op = ops[a]
+            if op is not None:
+                if id(op) in counted:
+                    ca = 0  # another effect of an operator already counted
+                else:
+                    counted.add(id(op))
             total += ca
             for p in pres[a]:
                 if p not in seen and not state >> p & 1:
@@ -241,8 +252,14 @@ class Relaxation:
 
     def _ordered(self, chosen: dict[int, float]) -> list[Operator]:
         ops = self.ops
-        return [ops[a] for _, a in sorted([(lvl, a) for a, lvl in chosen.items()])  # type: ignore[misc]
-                if ops[a] is not None]
+        out: list[Operator] = []
+        seen: set[int] = set()
+        for _, a in sorted([(lvl, a) for a, lvl in chosen.items()]):
+            op = ops[a]
+            if op is not None and op.index not in seen:
+                seen.add(op.index)
+                out.append(op)
+        return out
 
 
 def goal_mask(facts: tuple[int, ...]) -> int:

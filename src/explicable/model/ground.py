@@ -15,12 +15,12 @@ from functools import lru_cache
 from pathlib import Path
 
 from explicable.errors import InputError, UnsupportedFeature
-from explicable.model.task import Axiom, Operator, Task
+from explicable.model.task import Axiom, Effect, Operator, Task
 
 _SUPPORTED_REQUIREMENTS = {
     ":strips", ":typing", ":negative-preconditions", ":equality", ":action-costs",
     ":existential-preconditions", ":disjunctive-preconditions", ":universal-preconditions",
-    ":quantified-preconditions", ":adl", ":derived-predicates", ":conditional-effects",
+    ":quantified-preconditions", ":adl", ":derived-predicates", ":conditional-effects", ":negation",
 }
 
 
@@ -114,6 +114,11 @@ def translate(domain_text: str, problem_text: str, domain_name: str = "domain",
         except SystemExit as exc:
             raise InputError(_clean(str(exc)), problem_name) from None
         except Exception as exc:  # the translator's parser raises many kinds
+            if _NUMERIC.search(str(exc)):
+                raise UnsupportedFeature(
+                    "numeric fluents are not supported (only action costs, (increase "
+                    "(total-cost) ...)): " + _clean(str(exc)),
+                    _blame(str(exc), domain_name, problem_name)) from None
             raise InputError("invalid PDDL: " + _clean(str(exc) or type(exc).__name__),
                              _blame(str(exc), domain_name, problem_name)) from None
         _check_supported(task, domain_name)
@@ -150,24 +155,18 @@ def _check_requirements(dom, name: str) -> None:
     for entry in dom:
         if isinstance(entry, list) and entry and entry[0] == ":requirements":
             for req in entry[1:]:
+                if req in (":fluents", ":numeric-fluents"):
+                    raise UnsupportedFeature(f"numeric fluents are not supported (requirement "
+                                             f"{req}; only action costs, (increase "
+                                             "(total-cost) ...))", name)
                 if req not in _SUPPORTED_REQUIREMENTS:
                     raise UnsupportedFeature(f"unsupported requirement {req}", name)
 
 
 def _check_supported(task, name: str) -> None:
-    from fast_downward.translate import pddl
-
     for fn in task.functions:
         if fn.name != "total-cost" and getattr(fn, "type_name", "number") != "number":
             raise UnsupportedFeature(f"object fluent {fn.name} is not supported", name)
-    for action in task.actions:
-        for eff in action.effects:
-            if not isinstance(eff.condition, pddl.Truth):
-                raise UnsupportedFeature(
-                    f"conditional effects are not supported (action {action.name})", name)
-            if eff.parameters:
-                raise UnsupportedFeature(
-                    f"universal effects are not supported (action {action.name})", name)
 
 
 def _schemas(task) -> dict[str, tuple[list[str], list[tuple[bool, str, tuple[str, ...]]] | None]]:
@@ -191,6 +190,10 @@ def _schemas(task) -> dict[str, tuple[list[str], list[tuple[bool, str, tuple[str
         out[action.name] = (params, lits)
     return out
 
+
+#: the translator's parse errors on numeric conditions and effects
+_NUMERIC = re.compile(r"\(total-cost\) ASSIGNMENT|Got: [<>=]|Got: \((increase|decrease|assign"
+                      r"|scale-up|scale-down)\b")
 
 _ATOM = re.compile(r"^(Atom|NegatedAtom) ([^(]+)\((.*)\)$")
 
@@ -246,11 +249,15 @@ def _from_sas(sas, name: str, static: frozenset[str], uses_costs: bool, where: s
         pre_facts = [bit(v, val) for v, val in op.prevail]
         clear = add = 0
         add_facts = []
+        effects = []
         for v, pre, post, cond in op.pre_post:
-            if cond:
-                raise UnsupportedFeature(f"conditional effects are not supported ({op.name})", where)
             if pre != -1:
                 pre_facts.append(bit(v, pre))
+            if cond:
+                cond_facts = tuple(sorted(bit(cv, cval) for cv, cval in cond))
+                effects.append(Effect(sum(1 << f for f in cond_facts), cond_facts,
+                                      var_masks[v], 1 << bit(v, post)))
+                continue
             clear |= var_masks[v]
             add |= 1 << bit(v, post)
             add_facts.append(bit(v, post))
@@ -259,7 +266,8 @@ def _from_sas(sas, name: str, static: frozenset[str], uses_costs: bool, where: s
             pre |= 1 << f
         cost = int(op.cost) if uses_costs else 1
         operators.append(Operator(len(operators), _op_name(op.name), cost, pre, clear, add,
-                                  tuple(sorted(set(pre_facts))), tuple(add_facts)))
+                                  tuple(sorted(set(pre_facts))), tuple(add_facts),
+                                  tuple(effects)))
     axioms = []
     for ax in sas.axioms:
         cond_facts = tuple(bit(v, val) for v, val in ax.condition)

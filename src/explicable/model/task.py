@@ -7,7 +7,8 @@ of facts (``state & pre == pre``) and an operator's effect clears the facts of t
 variables it changes and sets the new ones.
 
 Derived facts (axioms, e.g. from existential or disjunctive goals) are evaluated after
-every transition by :meth:`Task.evaluate_axioms`.
+every transition by :meth:`Task.evaluate_axioms`. Conditional effects (also the translator's
+ground form of universal effects) are :class:`Effect` objects of their operator.
 """
 
 from __future__ import annotations
@@ -20,11 +21,27 @@ from explicable.errors import InputError
 
 
 @dataclass(frozen=True, slots=True)
+class Effect:
+    """A conditional effect: when every ``cond`` fact holds in the state the operator is
+    applied in, the variable of ``clear`` (its value bits) takes the value ``add``."""
+
+    cond: int
+    cond_facts: tuple[int, ...]
+    clear: int
+    add: int
+
+    @property
+    def add_fact(self) -> int:
+        return self.add.bit_length() - 1
+
+
+@dataclass(frozen=True, slots=True)
 class Operator:
     """A ground action.
 
     ``name`` is the PDDL form, lower case: ``(navigate l1 l2)``. ``pre`` is the bit set of
-    its precondition facts, ``clear``/``add`` the bits its effect removes and sets.
+    its precondition facts, ``clear``/``add`` the bits its unconditional effect removes and
+    sets; ``effects`` its conditional effects (conditions on the state before the action).
     """
 
     index: int
@@ -35,6 +52,7 @@ class Operator:
     add: int
     pre_facts: tuple[int, ...]
     add_facts: tuple[int, ...]
+    effects: tuple[Effect, ...] = ()
 
     @property
     def schema(self) -> str:
@@ -137,6 +155,10 @@ class Task:
     def apply(self, state: int, op: Operator) -> int:
         """The successor of ``state`` under ``op`` (assumed applicable)."""
         nxt = (state & ~op.clear) | op.add
+        if op.effects:
+            for e in op.effects:
+                if state & e.cond == e.cond:
+                    nxt = (nxt & ~e.clear) | e.add
         if self.axioms:
             nxt = self.evaluate_axioms(nxt)
         return nxt

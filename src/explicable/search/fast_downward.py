@@ -24,6 +24,13 @@ from explicable.model.ground import translate
 OPTIMAL = "astar(lmcut())"
 OPTIMAL_AXIOMS = "astar(blind())"
 OPTIMAL_CONDITIONAL = "astar(hmax())"
+#: Fast Downward's ``lama-first`` alias (satisficing: LAMA's first iteration)
+LAMA_FIRST = ("let(hlm, eval_modify_costs(landmark_sum(lm_factory=lm_reasonable_orders_hps("
+              "lm_rhw()),pref=false),cost_type=one),let(hff, eval_modify_costs(ff(),"
+              "cost_type=one),lazy_greedy([hff,hlm],preferred=[hff,hlm],cost_type=one,"
+              "reopen_closed=false)))")
+#: Fast Downward's enforced hill-climbing with h^FF and helpful actions (FF's search)
+EHC_FF = "let(h, ff(), ehc(h, preferred=[h]))"
 
 
 @dataclass(frozen=True)
