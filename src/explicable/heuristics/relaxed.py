@@ -25,10 +25,12 @@ class Relaxation:
     """The delete relaxation of a task, evaluated in any state.
 
     ``unit=True`` treats every action as cost 1 (the human's view, or FF's classic
-    relaxed planning graph); otherwise actions keep their costs.
+    relaxed planning graph); otherwise actions keep their costs, plus 1 with ``plus_one``
+    (Fast Downward's ``plusone`` cost type: zero-cost actions still count, so the
+    heuristic sees progress that costs nothing).
     """
 
-    def __init__(self, task: Task, unit: bool = False):
+    def __init__(self, task: Task, unit: bool = False, plus_one: bool = False):
         self.task = task
         n_facts = len(task.facts)
         idx = relaxation_index(task)
@@ -38,7 +40,8 @@ class Relaxation:
         ops = task.operators
         # the operator of each relaxed action (None: an axiom or a negated axiom)
         self.ops: list[Operator | None] = [ops[o] if o >= 0 else None for o in idx.owner]
-        costs = idx.costs if unit else [0 if op is None else op.cost for op in self.ops]
+        extra = 1 if plus_one else 0
+        costs = idx.costs if unit else [0 if op is None else op.cost + extra for op in self.ops]
         self.costs: list[int] = costs
         self.n_pre = idx.n_pre
         self.pre_of = idx.pre_of

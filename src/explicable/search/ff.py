@@ -36,11 +36,13 @@ class FFEvaluator:
     """The FF heuristic: the cost of a relaxed plan, and its applicable actions as helpful.
 
     Values depend on the state only, so they are cached per state (EHC's breadth-first
-    phases meet the same states again)."""
+    phases meet the same states again). With action costs the relaxed plan is priced at
+    each action's cost plus 1 (as LAMA's heuristics do), so that zero-cost steps (e.g.
+    openstacks' ``make-product``) still count as progress."""
 
     def __init__(self, task: Task, relaxation: Relaxation | None = None):
         self.task = task
-        self.relaxation = relaxation or Relaxation(task)
+        self.relaxation = relaxation or Relaxation(task, plus_one=task.uses_costs)
         self._cache: dict[int, tuple[float, Sequence[Operator]]] = {}
 
     def root_payload(self, state: int) -> None:
@@ -60,12 +62,22 @@ class FFEvaluator:
 
 def solve(task: Task, time_limit: float | None = None, node_limit: int | None = None,
           evaluator: Evaluator | None = None, name: str = "ff",
-          use_ehc: bool = True, first_improvement: bool = True) -> SearchResult:
-    """Plan with FF (or, given ``evaluator``, with FF's search and that evaluator)."""
+          use_ehc: bool = True, first_improvement: bool = True,
+          fallback: str | None = None) -> SearchResult:
+    """Plan with FF (or, given ``evaluator``, with FF's search and that evaluator).
+
+    ``fallback`` is the complete search run when hill-climbing fails: ``"lazy"`` (the
+    default for FF's own heuristic: :func:`lazy_greedy_best_first` with helpful actions as
+    preferred operators) or ``"eager"`` (:func:`greedy_best_first`, every successor
+    evaluated; the default with another ``evaluator``, whose values depend on the path)."""
+    if fallback is None:
+        fallback = "lazy" if evaluator is None else "eager"
+    if fallback not in ("lazy", "eager"):
+        raise ValueError(f"unknown fallback {fallback!r}")
     limits = Limits(time_limit, node_limit)  # the evaluator's set-up counts as search time
     ev = evaluator or FFEvaluator(task)
     root = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
-    info: dict[str, Any] = {"ehc": use_ehc, "fallback": False}
+    info: dict[str, Any] = {"ehc": use_ehc, "fallback": False, "fallback_search": fallback}
     try:
         if task.is_goal(task.init):
             return _result([], 0, limits, name, info)
@@ -82,7 +94,10 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
             on_fallback = getattr(ev, "on_fallback", None)
             if on_fallback is not None:   # e.g. FF-EXPD leaves its lookahead to EHC
                 on_fallback()
-        goal = greedy_best_first(task, ev, root, h0, limits)
+        if fallback == "lazy":
+            goal = lazy_greedy_best_first(task, ev, root, limits)
+        else:
+            goal = greedy_best_first(task, ev, root, h0, limits)
     except LimitReached:
         return SearchResult(None, None, limits.expanded, limits.evaluated, limits.elapsed(),
                             None, name, info)
@@ -176,5 +191,48 @@ def greedy_best_first(task: Task, ev: Evaluator, root: Node, h_root: float, limi
             if h == INF:
                 continue
             heappush(heap, (h, counter, child))
+            counter += 1
+    return None
+
+
+def lazy_greedy_best_first(task: Task, ev: Evaluator, root: Node, limits: Limits,
+                           boost: int = 1000) -> Node | None:
+    """Complete greedy best-first search with deferred evaluation and preferred operators,
+    as Fast Downward's ``lazy_greedy([h], preferred=[h])``: a successor is queued with its
+    parent's ``h`` and evaluated only when taken out; two queues, one of every successor
+    and one of those reached by a helpful action, taken in turn, the preferred one
+    ``boost`` more times whenever ``h`` improves. Returns a goal node, or None when every
+    state reachable through non-dead ends was expanded (the task is unsolvable)."""
+    queues: tuple[list[tuple[float, int, Node, Operator | None]], ...] = ([], [])
+    priority = [0, 0]  # taken-out counts; the queue with the lower one goes next
+    queues[0].append((0, 0, root, None))
+    closed: set[int] = set()
+    counter = 1
+    h_best = INF
+    while queues[0] or queues[1]:
+        q = 1 if queues[1] and (not queues[0] or priority[1] <= priority[0]) else 0
+        priority[q] += 1
+        _, _, parent, op = heappop(queues[q])
+        node = parent if op is None else _child(task, ev, parent, op)
+        if node.state in closed:
+            continue
+        closed.add(node.state)
+        if task.is_goal(node.state):
+            return node
+        h, hops = ev.evaluate(node)
+        limits.evaluated += 1
+        if h == INF:
+            continue
+        limits.expand()
+        if h < h_best:
+            h_best = h
+            priority[1] -= boost
+        preferred = {o.index for o in hops}
+        # preferred successors first: ties in a queue are taken in insertion order
+        succ = sorted(task.applicable(node.state), key=lambda o: o.index not in preferred)
+        for o in succ:
+            heappush(queues[0], (h, counter, node, o))
+            if o.index in preferred:
+                heappush(queues[1], (h, counter, node, o))
             counter += 1
     return None

@@ -119,9 +119,19 @@ def _opt(req: PlanRequest) -> PlanOutcome:
     return PlanOutcome(res.plan, res.cost, res.expanded, res.time_s, res.solvable)
 
 
+def _lama(req: PlanRequest) -> PlanOutcome:
+    res = fast_downward.solve(req.domain_text, req.problem_text,
+                              search=fast_downward.LAMA_FIRST, time_limit=req.time_limit)
+    if res.plan is None and res.solvable is None and res.exit_code not in _FD_ANSWERS:
+        raise InputError(f"Fast Downward failed (exit code {res.exit_code})")
+    return PlanOutcome(res.plan, res.cost, res.expanded, res.time_s, res.solvable)
+
+
 register(Planner("ff", "FF: enforced hill-climbing with helpful actions, greedy best-first "
                  "fallback (default)", _ff))
 register(Planner("ff-expd", "FF-EXPD: FF with the learned explicability in its heuristic "
                  "(needs --model)", _ff_expd, needs_model=True))
 register(Planner("opt", "Fast Downward's A* with an admissible heuristic (--search)", _opt))
 register(Planner("astar", "in-process A* with h^max", _astar))
+register(Planner("lama", "Fast Downward's lama-first (LAMA's first iteration: greedy search "
+                 "with landmarks and h^FF), the field's standard satisficing planner", _lama))
