@@ -75,11 +75,12 @@ def problems(bench: Path, domain: str, first: int) -> list[tuple[Path, Path]]:
     folder = bench / domain
     if not folder.is_dir():
         raise InputError(f"no domain folder {domain!r}", bench)
-    names = sorted((p for p in folder.glob("*.pddl") if not p.name.startswith("domain")),
-                   key=_natural)
+    names = sorted((p for p in folder.glob("*.pddl") if "domain" not in p.name), key=_natural)
     out = []
     for p in names[:first]:
-        for cand in (f"domain_{p.name}", f"domain-{p.name}", "domain.pddl"):
+        prefix = p.stem.split("-")[0]
+        for cand in (f"domain_{p.name}", f"domain-{p.name}", f"{prefix}-domain.pddl",
+                     "domain.pddl"):
             if (folder / cand).exists():
                 out.append((folder / cand, p))
                 break

@@ -82,11 +82,13 @@ def test_unsolvable_is_exit_1(tmp_path):
 
 BAD_DOMAINS = {
     "unbalanced": ("(define (domain d) (:predicates (p))", "cannot parse domain"),
-    "requirement": ("(define (domain d) (:requirements :fluents) (:predicates (p)))",
-                    "unsupported requirement :fluents"),
-    "conditional": ("""(define (domain d) (:requirements :strips :conditional-effects)
-       (:predicates (p) (q)) (:action a :parameters () :precondition ()
-       :effect (when (p) (q))))""", "conditional effects"),
+    "requirement": ("(define (domain d) (:requirements :timed-initial-literals) "
+                    "(:predicates (p)))", "unsupported requirement :timed-initial-literals"),
+    "fluents": ("(define (domain d) (:requirements :fluents) (:predicates (p)))",
+                "numeric fluents are not supported"),
+    "numeric": ("""(define (domain d) (:requirements :strips) (:functions (fuel))
+       (:predicates (p) (q)) (:action a :parameters () :precondition (> (fuel) 0)
+       :effect (p)))""", "numeric fluents are not supported"),
 }
 
 
