@@ -19,6 +19,8 @@ from explicable.heuristics.index import relaxation_index
 from explicable.model.task import Operator, Task, iter_bits
 
 INF = float("inf")
+#: integer action costs up to this use the bucket queue, larger ones a binary heap
+LARGE_COST = 100
 
 
 class Relaxation:
@@ -54,7 +56,8 @@ class Relaxation:
         relevant = task.goal | idx.pre_union
         #: facts that some precondition or the goal mentions; the others never matter
         self._relevant = relevant
-        self._large_costs = max(costs, default=0) > 16 or any(c != int(c) for c in costs)
+        self._large_costs = max(costs, default=0) > LARGE_COST \
+            or any(c != int(c) for c in costs)
         #: the derived defaults reached in every relaxed state
         self._defaults = idx.always
 
