@@ -1,0 +1,61 @@
+"""FF's complete fallback: lazy greedy best-first search with helpful actions as preferred
+operators (issue #14 item 5). It finds valid plans, proves unsolvability by exhausting the
+non-dead-end states, and respects its limits."""
+
+from __future__ import annotations
+
+import pytest
+
+from explicable.model.ground import ground_texts
+from explicable.model.simulate import validate
+from explicable.search import fast_downward, ff
+from pddl_cases import COSTS_DOMAIN, ROVER_DOMAIN, costs_problem, rover_problem
+
+# a counter that only goes up, and a goal that needs it at 3 first and then back at 0: EHC
+# and every search must see that the task is unsolvable
+LADDER = """
+(define (domain ladder) (:requirements :strips)
+  (:predicates (at ?n) (next ?a ?b) (top ?n) (done))
+  (:action up :parameters (?a ?b) :precondition (and (at ?a) (next ?a ?b))
+    :effect (and (at ?b) (not (at ?a))))
+  (:action finish :parameters (?n) :precondition (and (at ?n) (top ?n)) :effect (done)))
+"""
+
+
+def ladder(goal: str) -> str:
+    return ("(define (problem l) (:domain ladder) (:objects n0 n1 n2 n3) (:init (at n0) "
+            f"(next n0 n1) (next n1 n2) (next n2 n3) (top n3)) (:goal {goal}))")
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_fallback_alone_finds_valid_plans(seed):
+    problem = rover_problem(30 + seed, hidden=seed % 2, w=3, h=3)
+    task = ground_texts(ROVER_DOMAIN, problem)
+    lazy = ff.solve(task, use_ehc=False)
+    eager = ff.solve(task, use_ehc=False, fallback="eager")
+    for res in (lazy, eager):
+        assert res.solvable and validate(task, res.names).valid
+    assert lazy.cost >= fast_downward.solve(ROVER_DOMAIN, problem).cost
+
+
+def test_the_fallback_with_action_costs():
+    task = ground_texts(COSTS_DOMAIN, costs_problem("(on h l1)"))
+    res = ff.solve(task, use_ehc=False)
+    assert res.solvable and validate(task, res.names).cost == res.cost
+
+
+def test_the_fallback_proves_unsolvability():
+    task = ground_texts(LADDER, ladder("(and (done) (at n0))"))
+    for kind in ("lazy", "eager"):
+        res = ff.solve(task, fallback=kind)
+        assert res.plan is None and res.solvable is False
+    ok = ff.solve(ground_texts(LADDER, ladder("(done)")), use_ehc=False)
+    assert ok.solvable and ok.cost == 4
+
+
+def test_the_fallback_stops_at_its_node_limit():
+    task = ground_texts(ROVER_DOMAIN, rover_problem(3, hidden=6))
+    res = ff.solve(task, use_ehc=False, node_limit=3)
+    assert res.plan is None and res.solvable is None
+    with pytest.raises(ValueError):
+        ff.solve(task, fallback="beam")
