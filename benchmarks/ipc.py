@@ -308,7 +308,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--planners", default=",".join(DEFAULT_PLANNERS),
                     help="of " + ", ".join(PLANNERS))
     ap.add_argument("--out", metavar="RESULTS.jsonl", help="one JSON line per run")
+    ap.add_argument("--summarize", metavar="RESULTS.jsonl", nargs="+",
+                    help="print the report of earlier runs' --out files instead of running")
     args = ap.parse_args(argv)
+    if args.summarize:
+        rows = [json.loads(line) for f in args.summarize
+                for line in Path(f).read_text().splitlines() if line.strip()]
+        seen_d = list(dict.fromkeys(r["domain"] for r in rows))
+        seen_p = list(dict.fromkeys(r["planner"] for r in rows))
+        print(f"IPC benchmark (from {', '.join(args.summarize)}): "
+              f"{len({(r['domain'], r['problem']) for r in rows})} problems")
+        print(summarize(rows, [p for p in PLANNERS if p in seen_p], seen_d))
+        return 0
     bench = Path(args.bench)
     domains = [d for d in args.domains.split(",") if d]
     planners = [p for p in args.planners.split(",") if p]
