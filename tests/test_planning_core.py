@@ -103,7 +103,7 @@ def test_in_process_astar_matches_fast_downward(seed):
     problem = rover_problem(200 + seed, hidden=seed % 2, w=3, h=3)
     task = ground_texts(ROVER_DOMAIN, problem)
     fd = fast_downward.solve(ROVER_DOMAIN, problem)
-    ours = astar.solve(task, time_limit=30)
+    ours = astar.solve(task, time_limit=120)  # seed 2: ~17 s on a quiet machine
     assert validate(task, ours.plan).valid
     assert ours.cost == fd.cost
 
