@@ -14,7 +14,7 @@ from pddl_cases import ROVER_DOMAIN, rover_problem
 
 def test_the_full_translation_drops_what_the_goal_does_not_need():
     problem = rover_problem(3, hidden=6)
-    full, model = sas_text(ROVER_DOMAIN, problem), sas_text(ROVER_DOMAIN, problem, full=False)
+    full, model = sas_text(ROVER_DOMAIN, problem, full=True), sas_text(ROVER_DOMAIN, problem)
     assert full.count("begin_variable") * 2 < model.count("begin_variable")
     assert full.count("begin_operator") < model.count("begin_operator")
 

@@ -73,12 +73,12 @@ def _ground_cached(domain_text: str, problem_text: str, domain_name: str,
 
 
 def sas_text(domain_text: str, problem_text: str, *, domain_name: str = "domain",
-             problem_name: str = "problem", full: bool = True) -> str:
+             problem_name: str = "problem", full: bool = False) -> str:
     """The task in Fast Downward's SAS+ file format (input of its search binary).
 
-    ``full`` (the default) is Fast Downward's own translation, which also drops the
-    variables and operators irrelevant for the goal; ``full=False`` is the toolkit's
-    task model (every variable kept)."""
+    By default the toolkit's task model (every variable kept, so a state of the
+    :class:`~explicable.model.task.Task` maps onto it); ``full=True`` is Fast Downward's own
+    translation, which also drops the variables and operators irrelevant for the goal."""
     _, sas, _ = translate(domain_text, problem_text, domain_name, problem_name,
                           keep_unimportant=not full)
     out = io.StringIO()

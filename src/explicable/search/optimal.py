@@ -454,7 +454,9 @@ class _FastDownward:
         pairs = [(task.fact_var[f], self._value(f)) for f in iter_bits(goal)]
         self._goal = f"begin_goal\n{len(pairs)}\n" + "".join(f"{v} {x}\n" for v, x in pairs) \
             + "end_goal\n"
-        self._search = fast_downward.OPTIMAL_AXIOMS if task.axioms else fast_downward.OPTIMAL
+        self._search = fast_downward.OPTIMAL_AXIOMS if task.axioms else \
+            fast_downward.OPTIMAL_CONDITIONAL if any(op.effects for op in task.operators) \
+            else fast_downward.OPTIMAL
         # derived variables start at the translator's values (their defaults)
         self._init = [int(x) for x in rest.split("end_state", 1)[0].split()]
 
@@ -496,6 +498,10 @@ class OptimalDistances:
                  max_states: int = 50_000, fd_time_limit: float | None = 300.0,
                  symmetry: bool = True, decompose: bool = True):
         self.task, self.goal, self.unit = task, goal, unit
+        # conditional effects: the decomposition's proof and the tables' moves read the
+        # operators' unconditional effects only, so such tasks take A* and Fast Downward
+        conditional = any(op.effects for op in task.operators)
+        decompose, symmetry = decompose and not conditional, symmetry and not conditional
         self.parts = components(task, goal) if decompose else ([goal] if goal else [])
         self.methods: Counter[str] = Counter()
         self._tables: list = []
@@ -509,7 +515,7 @@ class OptimalDistances:
                 table = _SymmetricTable(task, part, classes, unit, max_states)
                 if not table.classes:
                     table = None
-            if table is None and unit and not task.axioms:
+            if table is None and unit and not task.axioms and not conditional:
                 table = ExactDistances(task, part, RelaxedLayers(task, part), max_states)
             self._tables.append(table)
             self._fd.append(None)
