@@ -22,6 +22,7 @@ COMMANDS = (
     "reproduce",
     "render",
     "label",
+    "explain",
 )
 
 

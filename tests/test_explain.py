@@ -1,0 +1,221 @@
+"""Explanations by model reconciliation: hand-made model pairs with a known minimal
+explanation, the blocks world's and the rover's, bad inputs."""
+
+from __future__ import annotations
+
+import json
+import random
+
+import pytest
+
+from explicable.cli import main
+from explicable.errors import InputError, NoPlanError
+from explicable.explain.models import ModelPair
+from explicable.explain.reconcile import Explainer
+from explicable.search import fast_downward
+
+DOMAIN = """(define (domain routes)
+  (:requirements :strips :typing :negative-preconditions :action-costs)
+  (:types place door)
+  (:predicates (at ?p - place) (link ?a ?b - place ?d - door) (locked ?d - door)
+               (visited ?p - place) (painted ?p - place) (broken ?p - place))
+  (:functions (total-cost) - number (toll ?d - door) - number)
+  (:action walk
+    :parameters (?a ?b - place ?d - door)
+    :precondition (and (at ?a) (link ?a ?b ?d) (not (locked ?d)))
+    :effect (and (not (at ?a)) (at ?b) (visited ?b) (increase (total-cost) (toll ?d))))
+  (:action jump
+    :parameters (?a ?b - place)
+    :precondition (and (at ?a) JUMP_PRE)
+    :effect (and (not (at ?a)) (at ?b) (visited ?b) (increase (total-cost) JUMP_COST))))
+"""
+
+PROBLEM = """(define (problem trip) (:domain routes)
+  (:objects s m x t - place d1 d2 d3 d4 - door)
+  (:init (at s) (link s t d1) (link s t d2) (link s m d3) (link m t d4) (link s x d3)
+         (link x t d4) INIT
+         (= (toll d1) 3) (= (toll d2) 3) (= (toll d3) 1) (= (toll d4) 1) (= (total-cost) 0))
+  (:goal (and GOAL))
+  (:metric minimize (total-cost)))
+"""
+
+
+def domain(jump_pre: str = "(painted ?b)", jump_cost: str = "5") -> str:
+    return DOMAIN.replace("JUMP_PRE", jump_pre).replace("JUMP_COST", jump_cost)
+
+
+def problem(init: str = "", goal: str = "(at t)", tolls: dict[str, int] | None = None) -> str:
+    text = PROBLEM.replace("INIT", init).replace("GOAL", goal)
+    for door, value in (tolls or {}).items():
+        text = text.replace(f"(= (toll {door}) 3)", f"(= (toll {door}) {value})")
+    return text
+
+
+VIA_M = ["(walk s m d3)", "(walk m t d4)"]
+VIA_X = ["(walk s x d3)", "(walk x t d4)"]
+
+
+def explain(agent_domain: str, agent_problem: str, human_domain: str, plan: list[str],
+            human_problem: str | None = None, public_goal: list[str] | None = None,
+            kind: str = "mce"):
+    models = ModelPair(agent_domain, agent_problem, human_domain, human_problem, public_goal)
+    return models, Explainer(models, plan).explain(kind)
+
+
+def texts(edits) -> list[str]:
+    return [e.text() for e in edits]
+
+
+def test_one_cost_difference():
+    _, x = explain(domain(jump_pre="", jump_cost="5"), problem(),
+                   domain(jump_pre="", jump_cost="1"), VIA_M)
+    assert texts(x.differences) == ["(jump ?a ?b) costs 5, not 1"]
+    assert texts(x.edits) == ["(jump ?a ?b) costs 5, not 1"]
+    assert x.plan_cost == 2 and x.human_optimal_cost == 1
+    assert x.verified.complete and x.verified.optimal_cost == 2
+
+
+def test_one_precondition_difference():
+    _, x = explain(domain(jump_pre="(painted ?b)", jump_cost="1"), problem(),
+                   domain(jump_pre="", jump_cost="1"), VIA_M)
+    assert texts(x.edits) == ["(jump ?a ?b) requires (painted ?b)"]
+    assert x.human_optimal_cost == 1 and x.verified.optimal_cost == 2
+
+
+def test_one_hidden_goal():
+    _, x = explain(domain(), problem(goal="(at t) (visited x)", tolls={"d1": 1}), domain(), VIA_X,
+                   public_goal=["(at t)"])
+    assert texts(x.differences) == ["the goal includes (visited x)"]
+    assert texts(x.edits) == ["the goal includes (visited x)"]
+    # the detour's first step is what the human cannot explain, until told the goal
+    assert [(a["step"], texts_of(a["edits"])) for a in x.actions] == \
+        [(1, ["the goal includes (visited x)"])]
+
+
+def texts_of(edits: list[dict] | None) -> list[str] | None:
+    return None if edits is None else [e["text"] for e in edits]
+
+
+def test_two_independent_facts_and_an_irrelevant_one():
+    tolls = {"d1": 1, "d2": 1}
+    agent = problem(init="(locked d1) (locked d2) (broken x)", tolls=tolls)
+    _, x = explain(domain(), agent, domain(), VIA_M, human_problem=problem(tolls=tolls))
+    assert texts(x.differences) == ["(broken x) holds initially", "(locked d1) holds initially",
+                                    "(locked d2) holds initially"]
+    assert len(x.relevant) == 2       # (broken x) touches nothing relevant: pruned
+    assert texts(x.edits) == ["(locked d1) holds initially", "(locked d2) holds initially"]
+    for kind in ("minimal", "mme"):
+        _, y = explain(domain(), agent, domain(), VIA_M, human_problem=problem(tolls=tolls),
+                       kind=kind)
+        assert texts(y.edits) == texts(x.edits)
+
+
+def test_cost_function_values_are_the_edits():
+    # the agent's walk costs (toll ?d); the human thinks every step costs 1
+    human = DOMAIN.replace("(increase (total-cost) (toll ?d))", "(increase (total-cost) 1)")
+    human = human.replace("JUMP_PRE", "(painted ?b)").replace("JUMP_COST", "5")
+    _, x = explain(domain(), problem(tolls={"d1": 3, "d2": 4}), human, VIA_M)
+    assert texts(x.differences) == ["(toll d1) is 3, not 1", "(toll d2) is 4, not 1"]
+    assert texts(x.edits) == ["(toll d1) is 3, not 1", "(toll d2) is 4, not 1"]
+
+
+def test_already_optimal_plan_needs_no_edit():
+    _, x = explain(domain(), problem(), domain(jump_cost="7"), VIA_M)
+    assert x.edits == () and x.actions == []
+
+
+def test_mce_is_smallest_and_checked_against_fast_downward():
+    # the blocks world: E6's OPT plans are explained by the heavy blocks' lift costs
+    from explicable.domains.blocks.dataset import test_problems
+    from explicable.domains.blocks.scenario import domain_text, human_domain_text
+
+    prob = test_problems(0)[4]
+    opt = fast_downward.solve(domain_text(), prob.problem)
+    models = ModelPair(domain_text(), prob.problem, human_domain_text())
+    ex = Explainer(models, opt.plan)
+    x = ex.explain()
+    assert texts(x.edits) == ["(lift-cost b3) is 5, not 1"]
+    assert all(e.kind == "cost-value" and e.agent == "5" and e.human == "1"
+               for e in x.differences)
+    assert {e.item for e in x.differences} == {f"(lift-cost {b})"
+                                              for b in sorted(prob.scenario.heavy)}
+    # no smaller set is complete, and the human's own model expects a cheaper plan
+    assert not ex.check(()).complete and x.human_optimal_cost < x.plan_cost
+    assert x.verified.optimal_cost == opt.cost
+
+
+@pytest.mark.slow
+def test_rover_optimal_plan_is_explained_by_the_hidden_goals_it_serves():
+    from explicable.domains import domain_path
+    from explicable.domains.rover.scenario import generate_scenario, problem_pddl, public_goal
+    from explicable.domains.rover.solver import random_optimal_plans
+    from explicable.model.ground import read_text
+
+    scn = generate_scenario(random.Random(5), max_hidden=2, min_hidden=2)
+    dom = read_text(domain_path("rover", None), "domain")
+    plan = random_optimal_plans(scn, 1, random.Random(0))[0]
+    models = ModelPair(dom, problem_pddl(scn), dom, None, public_goal(scn))
+    x = Explainer(models, plan, search="astar(ipdb(max_time=1))").explain(per_action=False)
+    hidden = {f"(visited {scn.name(c)})" for c in scn.hidden}
+    assert {e.item for e in x.differences} == hidden
+    assert all(e.kind == "goal" for e in x.edits) and {e.item for e in x.edits} <= hidden
+    assert x.verified.complete
+
+
+# -- the command line --------------------------------------------------------------------------
+@pytest.fixture
+def files(tmp_path):
+    (tmp_path / "d.pddl").write_text(domain(jump_pre="", jump_cost="5"))
+    (tmp_path / "h.pddl").write_text(domain(jump_pre="", jump_cost="1"))
+    (tmp_path / "p.pddl").write_text(problem())
+    (tmp_path / "plan").write_text("\n".join(VIA_M) + "\n")
+    return tmp_path
+
+
+def test_cli_text_and_json(files, capsys):
+    d, h, p, plan = (str(files / n) for n in ("d.pddl", "h.pddl", "p.pddl", "plan"))
+    assert main(["explain", d, p, plan, "--human-domain", h]) == 0
+    out = capsys.readouterr().out
+    assert "(jump ?a ?b) costs 5, not 1" in out and "verified" in out
+    assert main(["explain", d, p, plan, "--human-domain", h, "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["size"] == 1 and obj["verified"] == {"complete": True, "plan_cost": 2,
+                                                    "optimal_cost": 2}
+    assert obj["actions"][0]["step"] == 1
+
+
+def test_cli_bad_inputs(files, capsys):
+    d, h, p, plan = (str(files / n) for n in ("d.pddl", "h.pddl", "p.pddl", "plan"))
+    other = files / "other.pddl"
+    other.write_text(domain().replace("(broken ?p - place)", "(broken ?p - place) (wet)"))
+    assert main(["explain", d, p, plan, "--human-domain", str(other)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: ") and "predicates" in err
+    typed = files / "typed.pddl"
+    typed.write_text(domain().replace("(:types place door)", "(:types place door gate)"))
+    assert main(["explain", d, p, plan, "--human-domain", str(typed)]) == 2
+    assert "types" in capsys.readouterr().err
+    bad = files / "bad.plan"
+    bad.write_text("(walk s t d3)\n")
+    assert main(["explain", d, p, str(bad), "--human-domain", h]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not valid in the agent's model" in err
+    assert main(["explain", d, p, plan, "--human-domain", h, "--public-goal", "(at q)"]) == 2
+    capsys.readouterr()
+
+
+def test_cli_suboptimal_plan_and_time_limit(files, capsys):
+    d, h, p = (str(files / n) for n in ("d.pddl", "h.pddl", "p.pddl"))
+    long = files / "long.plan"
+    long.write_text("(walk s t d1)\n")      # cost 3, the agent's optimum is 2
+    assert main(["explain", d, p, str(long), "--human-domain", h]) == 1
+    assert "not optimal in the agent's model" in capsys.readouterr().err
+    with pytest.raises(NoPlanError, match="time limit"):
+        models = ModelPair(domain(jump_pre="", jump_cost="5"), problem(),
+                           domain(jump_pre="", jump_cost="1"))
+        Explainer(models, VIA_M, time_limit=1e-9).explain()
+
+
+def test_models_refuse_other_objects():
+    with pytest.raises(InputError, match="objects"):
+        ModelPair(domain(), problem(), domain(), problem().replace("d4 - door", "d4 d5 - door"))
