@@ -126,7 +126,7 @@ def test_already_optimal_plan_needs_no_edit():
 
 def test_mce_is_smallest_and_checked_against_fast_downward():
     # the blocks world: E6's OPT plans are explained by the heavy blocks' lift costs
-    from explicable.domains.blocks.dataset import test_problems
+    from explicable.datasets.blocks import test_problems
     from explicable.domains.blocks.scenario import domain_text, human_domain_text
 
     prob = test_problems(0)[4]

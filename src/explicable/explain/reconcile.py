@@ -27,7 +27,7 @@ Per action the human cannot explain (by the model-based labeller's rule, spec 3.
 the human model's costs: the action does not shorten the optimal distance to the goal),
 the explainer also finds the fewest edits after which that action is explicable. The
 distances come from Fast Downward too (the in-process A* of
-:class:`explicable.humans.ModelBasedLabeller` is too slow on tasks like the rover's).
+:class:`explicable.datasets.labeller.ModelBasedLabeller` is too slow on tasks like the rover's).
 """
 
 from __future__ import annotations
@@ -40,11 +40,11 @@ from typing import Any
 
 from explicable.errors import InputError, NoPlanError
 from explicable.explain.models import Edit, ModelPair
+from explicable.heuristics.relaxed import INF
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.model.task import Task, iter_bits
 from explicable.search import fast_downward
-from explicable.search.relaxed import INF
 
 #: the default time for the per-action explanations (seconds)
 ACTION_TIME_LIMIT = 30.0
