@@ -7,6 +7,7 @@ import json
 import sys
 
 from explicable.errors import InputError, NoPlanError
+from explicable.explain import balanced  # noqa: F401  (registers --planner balanced)
 from explicable.model.ground import ground_files, read_text
 from explicable.model.plan_io import format_plan, write_plan
 from explicable.synthesis.planners import PLANNERS, PlanRequest, get
@@ -47,6 +48,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--search", metavar="CONFIG", default=None,
                    help="Fast Downward search configuration for --planner opt (default "
                         "astar(lmcut()), or astar(blind()) with axioms; e.g. astar(ipdb()))")
+    p.add_argument("--objective", choices=("explicable", "obfuscate"), default="explicable",
+                   help="ff-expd: explicable plans (default) or obfuscate: minimize the "
+                        "predicted theta/beta (the adversarial use; negative theta/beta "
+                        "weights do the same), plans still reach the whole goal")
+    p.add_argument("--length-bound", type=float, default=None, metavar="X",
+                   help="obfuscate: plans at most X times FF's plan length (default 1.5)")
+    p.add_argument("--human-domain", metavar="HUMAN.pddl",
+                   help="balanced: the human's view of the domain (for the explanation)")
+    p.add_argument("--human-problem", metavar="HP.pddl",
+                   help="balanced: the human's view of the problem (default: PROBLEM)")
+    p.add_argument("--explanation-cost", type=float, default=None, metavar="C",
+                   help="balanced: the cost of telling the human one fact (an edit of their "
+                        "model), in the unit of action costs")
     p.add_argument("--time-limit", type=float, default=None, metavar="S")
     p.add_argument("--node-limit", type=int, default=None, metavar="N")
     p.add_argument("--out", metavar="PLAN", help="write the plan here instead of stdout")
@@ -66,7 +80,10 @@ def run(args: argparse.Namespace) -> int:
     options = {"model": args.model, "weights": args.weights, "public_goal": args.public_goal,
                "h_cost": args.h_cost, "suffix": args.suffix,
                "lookahead": not args.no_lookahead, "policies": args.policies,
-               "fallback_lookahead": args.fallback_lookahead, "search": args.search}
+               "fallback_lookahead": args.fallback_lookahead, "search": args.search,
+               "human_domain": args.human_domain, "human_problem": args.human_problem,
+               "explanation_cost": args.explanation_cost, "objective": args.objective,
+               "length_bound": args.length_bound}
     res = planner.solve(PlanRequest(task, read_text(args.domain, "domain"),
                                     read_text(args.problem, "problem"),
                                     args.time_limit, args.node_limit, options))
@@ -83,4 +100,8 @@ def run(args: argparse.Namespace) -> int:
                           "time_s": round(res.time_s, 6), **res.info}))
     elif not args.out:
         sys.stdout.write(format_plan(plan, res.cost, unit=not task.uses_costs))
+        if "reason" in res.info:   # the balanced planner says why, as plan comments
+            sys.stdout.write(f"; {res.info['choice']}: {res.info['reason']}\n")
+            for text in res.info.get("explanation", ()):
+                sys.stdout.write(f";   {text}\n")
     return 0

@@ -144,8 +144,9 @@ def parse_weights(spec: str | Mapping[str, float] | None) -> dict[str, float]:
             value = float(v)
         except (TypeError, ValueError):
             raise InputError(f"weight {k} must be a number, not {v!r}") from None
-        if value < 0:
-            raise InputError(f"weight {k} must be >= 0")
+        if value < 0 and k not in ("theta", "beta"):
+            raise InputError(f"weight {k} must be >= 0 (only theta and beta may be "
+                             "negative: the obfuscating objective)")
         out[k] = value
     return out
 
@@ -411,26 +412,84 @@ class _PublicDistance:
         return hstar + w_private * (h_ff - h_ff_public)
 
 
+#: the objectives of :func:`solve`: plans people understand, or (the adversarial use the
+#: paper mentions: deterring observers, testing defences) plans they do not
+OBJECTIVES = ("explicable", "obfuscate")
+#: the obfuscating objective's default length bound, relative to FF's plan
+LENGTH_RATIO = 1.5
+
+
+class _Guarded(ExpdEvaluator):
+    """FF-EXPD with the obfuscation guard: a node whose depth plus its completion's length
+    (the rollout's, else the relaxed plan's) exceeds ``max_length`` is a dead end; every
+    applicable action counts as helpful (detours are what obfuscates)."""
+
+    max_length: int = 0
+
+    def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
+        h, ops = super().evaluate(node)
+        if h == INF:
+            return h, ops
+        got = self.rollouts.get(node.state) if self.rollouts is not None else None
+        if got is not None:
+            to_go = got[0]
+        else:
+            rp = self.relaxation.relaxed_plan(node.state)
+            to_go = INF if rp is None else len(rp[1])
+        if node.depth + to_go > self.max_length:
+            return INF, ()
+        # every applicable action is a candidate: helpful actions progress to the goal,
+        # and detours are what obfuscates
+        return h, list(self.task.applicable(node.state))
+
+
 def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None,
           weights: Mapping[str, float] | str | None = None, time_limit: float | None = None,
           node_limit: int | None = None, best_improvement: bool = True,
           h_cost: str = "split", suffix: str = "rollout", lookahead: bool = True,
-          policies: int = 1, fallback_lookahead: bool = False) -> SearchResult:
+          policies: int = 1, fallback_lookahead: bool = False, objective: str = "explicable",
+          length_ratio: float = LENGTH_RATIO) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
     than the first (more explicable plans for a few more evaluations). ``h_cost``:
     ``"split"`` or ``"ff"``; ``suffix``: ``"rollout"`` or ``"relaxed"``; ``lookahead``:
-    score a node by its best helpful child's rollout too (module docstring)."""
+    score a node by its best helpful child's rollout too (module docstring).
+
+    ``objective="obfuscate"`` (or a negative ``theta``/``beta`` weight) minimizes the
+    predicted θ and/or β instead: the weights of θ and β turn negative (θ only when both
+    are 0). Guard: FF plans first, and no plan longer than ``length_ratio`` × FF's is
+    searched (nodes whose depth plus completion exceed it are dead ends); when the search
+    finds none, FF's plan is returned (``info["guard"] == "ff"``). Plans reach the agent's
+    whole goal either way."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
         goal = public_goal
     else:
         goal = task.goal_from_atoms(public_goal)
+    if objective not in OBJECTIVES:
+        raise InputError(f"unknown objective {objective!r} (known: {', '.join(OBJECTIVES)})")
+    w = parse_weights(weights)
+    if objective == "obfuscate":
+        w["theta"], w["beta"] = -abs(w["theta"]), -abs(w["beta"])
+        if not (w["theta"] or w["beta"]):
+            w["theta"] = -1.0
+    obfuscate = w["theta"] < 0 or w["beta"] < 0
     start = time.perf_counter()
-    evaluator = ExpdEvaluator(task, model, goal, weights, h_cost, suffix, lookahead, policies,
-                              fallback_lookahead)
+    base = None
+    if obfuscate:
+        if length_ratio < 1:
+            raise InputError("the length bound must be at least 1 (x FF's plan length)")
+        base = ff.solve(task, time_limit=time_limit, node_limit=node_limit)
+        if base.plan is None:
+            return replace(base, planner="ff-expd", info={**base.info, "weights": w,
+                                                          "objective": "obfuscate"})
+    cls = _Guarded if obfuscate else ExpdEvaluator
+    evaluator = cls(task, model, goal, w, h_cost, suffix, lookahead, policies,
+                    fallback_lookahead)
+    if base is not None:
+        evaluator.max_length = max(len(base.plan or ()), int(length_ratio * len(base.plan or ())))
     looks = evaluator.lookahead  # before the fallback search turns it off
     setup = time.perf_counter() - start
     if time_limit is not None:
@@ -440,6 +499,12 @@ def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None
     info = {**result.info, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
             "suffix": evaluator.suffix, "lookahead": looks,
             "fallback_lookahead": evaluator.fallback_lookahead, "policies": evaluator.policies,
-            "setup_s": setup}
+            "setup_s": setup, "objective": "obfuscate" if obfuscate else "explicable"}
+    if base is not None:
+        bound = evaluator.max_length
+        info.update(length_bound=bound, ff_length=len(base.plan or ()), guard="kept")
+        if result.plan is None or len(result.plan) > bound:
+            info["guard"] = "ff"
+            result = replace(base, planner="ff-expd", expanded=base.expanded + result.expanded)
     # the evaluator's set-up (features, exact tables) is part of FF-EXPD's search time
     return replace(result, time_s=result.time_s + setup, info=info)

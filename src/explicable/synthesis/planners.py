@@ -97,6 +97,8 @@ def _astar(req: PlanRequest) -> PlanOutcome:
 
 #: the FF-EXPD settings reported with its plan (``--json``)
 EXPD_INFO = ("h_cost", "suffix", "lookahead", "policies", "fallback_lookahead", "weights")
+#: and with the obfuscating objective, its guard
+OBFUSCATE_INFO = ("objective", "length_bound", "ff_length", "guard")
 
 
 def _ff_expd(req: PlanRequest) -> PlanOutcome:
@@ -107,8 +109,11 @@ def _ff_expd(req: PlanRequest) -> PlanOutcome:
                            time_limit=req.time_limit, node_limit=req.node_limit,
                            h_cost=o.get("h_cost", "split"), suffix=o.get("suffix", "rollout"),
                            lookahead=o.get("lookahead", True), policies=o.get("policies", 1),
-                           fallback_lookahead=o.get("fallback_lookahead", False))
-    return _outcome(result, {k: result.info[k] for k in EXPD_INFO})
+                           fallback_lookahead=o.get("fallback_lookahead", False),
+                           objective=o.get("objective") or "explicable",
+                           length_ratio=o.get("length_bound") or ff_expd.LENGTH_RATIO)
+    return _outcome(result, {k: result.info[k] for k in (*EXPD_INFO, *OBFUSCATE_INFO)
+                             if k in result.info})
 
 
 def _opt(req: PlanRequest) -> PlanOutcome:
