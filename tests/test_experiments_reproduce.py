@@ -79,13 +79,13 @@ def test_tiny_e3_run(tmp_path, capsys):
 def test_tiny_run_of_everything_writes_every_file(tmp_path):
     out = tmp_path / "out"
     res = _run(out)
-    assert set(res) == {"settings", "E1", "E2", "E3", "E4", "E6"}
+    assert set(res) == {"settings", "E1", "E2", "E3", "E4", "E6", "E8", "E8_balanced"}
     assert [r["k"] for r in res["E1"]] == [1, 3] and [r["k"] for r in res["E2"]] == [1, 3]
     assert res["E6"]["n_problems"] == 2
     for r in res["E2"]:  # ORACLE-SELECT bounds both others
         assert r["oracle_theta"] >= max(r["expd_theta"], r["rand_theta"]) - 1e-9
         assert r["oracle_beta"] >= max(r["expd_beta"], r["rand_beta"]) - 1e-9
-    for e in ("e1", "e2", "e3", "e4", "e5", "e6"):
+    for e in ("e1", "e2", "e3", "e4", "e5", "e6", "e8"):
         assert (out / f"{e}.png").read_bytes()[:8] == PNG, e
         assert (out / f"{e}.csv").stat().st_size > 0, e
     for name in ("e2_goals.csv", "e2_candidates.csv", "e3_e4_problems.csv",

@@ -79,6 +79,11 @@ class Sizes:
     #: test problems (None = all)
     blocks_train: int | None = None
     e6_problems: int | None = None
+    #: E8: E3-like rover problems whose optimal plans are explained (1..e8_max_hidden
+    #: hidden goals), and E3-like scenarios drawn for the obfuscation (kept as in E3)
+    e8_rover: int = 20
+    e8_max_hidden: int = 4
+    e8_obfuscate: int = 100
 
     def to_json(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -89,11 +94,12 @@ class Sizes:
 FULL = Sizes()
 QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_goals=10,
               e2_candidates=10, e3_trials=2, e3_problems=20, oracle_plans=10,
-              kstar_candidates=100, blocks_train=500)
+              kstar_candidates=100, blocks_train=500, e8_rover=3, e8_max_hidden=3,
+              e8_obfuscate=20)
 TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, model_train=30,
              e2_goals=3, e2_candidates=3, e3_trials=1, e3_problems=4, e3_keep_below=1.01,
              oracle_plans=3, kstar_max_plans=300, kstar_candidates=20, expd_node_limit=5_000,
-             blocks_train=30, e6_problems=2)
+             blocks_train=30, e6_problems=2, e8_rover=1, e8_max_hidden=2, e8_obfuscate=4)
 PRESETS = {"full": FULL, "quick": QUICK, "tiny": TINY}
 
 
