@@ -26,8 +26,9 @@ with both sides' preconditions), so they change no plan's cost to the goal.
 Per action the human cannot explain (by the model-based labeller's rule, spec 3.4, with
 the human model's costs: the action does not shorten the optimal distance to the goal),
 the explainer also finds the fewest edits after which that action is explicable. The
-distances come from Fast Downward too (the in-process A* of
-:class:`explicable.datasets.labeller.ModelBasedLabeller` is too slow on tasks like the rover's).
+distances come from the in-process A* (as in
+:class:`explicable.datasets.labeller.ModelBasedLabeller`) where it finishes within
+:data:`ASTAR_NODES` expansions, else from Fast Downward (the rover's hidden goals).
 """
 
 from __future__ import annotations
@@ -44,10 +45,12 @@ from explicable.heuristics.relaxed import INF
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.model.task import Task, iter_bits
-from explicable.search import fast_downward
+from explicable.search import astar, fast_downward
 
 #: the default time for the per-action explanations (seconds)
 ACTION_TIME_LIMIT = 30.0
+#: the in-process A*'s expansions for a per-action distance before Fast Downward takes over
+ASTAR_NODES = 20_000
 #: the most differences ``monotone`` checks (it checks every superset of each candidate)
 MAX_MONOTONE = 12
 
@@ -113,8 +116,8 @@ class Explainer:
         self.checked = 0
         self._by_set: dict[frozenset[Edit], Check] = {}
         self._by_text: dict[tuple[str, str], Check] = {}
-        self._trajectories: dict[frozenset[Edit], list[list[str]] | None] = {}
-        self._distances: dict[tuple[str, str], float] = {}
+        self._trajectories: dict[frozenset[Edit], tuple[Task, list[int]] | None] = {}
+        self._distances: dict[tuple[frozenset[Edit], int], float] = {}
         agent = models.agent_task
         v = validate(agent, self.plan)
         if not v.valid:
@@ -285,9 +288,9 @@ class Explainer:
         raise AssertionError("the full model is monotone")
 
     # -- per action ----------------------------------------------------------------------------
-    def _states(self, edits: frozenset[Edit]) -> list[list[str]] | None:
-        """The plan's states in the updated model, as fluent atoms (derived ones left
-        out); None when the plan cannot be followed there."""
+    def _states(self, edits: frozenset[Edit]) -> tuple[Task, list[int]] | None:
+        """The updated model's task and the plan's states in it; None when the plan cannot
+        be followed there."""
         if edits not in self._trajectories:
             try:
                 task = ground_texts(*self.models.render(edits),
@@ -297,33 +300,44 @@ class Explainer:
                 self._trajectories[edits] = None
                 return None
             v = validate(task, self.plan, require_goal=False)
-            self._trajectories[edits] = None if not v.valid else [
-                [task.facts[f] for f in iter_bits(s)
-                 if task.fact_var[f] not in task.derived_vars
-                 and not task.facts[f].startswith(("(not ", "(none-of "))]
-                for s in v.states]
+            self._trajectories[edits] = (task, list(v.states)) if v.valid else None
         return self._trajectories[edits]
 
-    def distance(self, edits: Iterable[Edit], atoms: Sequence[str]) -> float:
-        """The optimal cost from the state ``atoms`` to the goal of the updated model
-        (Fast Downward; ``inf`` when unreachable), cached."""
-        texts = self.models.render(edits, state=atoms)
-        got = self._distances.get(texts)
-        if got is None:
-            res = fast_downward.solve(*texts, search=self.search, time_limit=self._remaining())
-            if res.cost is None and res.solvable is None:
+    def distance(self, edits: frozenset[Edit], task: Task, state: int) -> float:
+        """The optimal cost from ``state`` to the goal of the updated model (``task``):
+        the in-process A* where it finishes within :data:`ASTAR_NODES` expansions, else
+        Fast Downward from that state; ``inf`` when unreachable; cached."""
+        key = (edits, state)
+        got = self._distances.get(key)
+        if got is not None:
+            return got
+        res = astar.solve(task.replace(init=state), node_limit=ASTAR_NODES,
+                          time_limit=self._remaining())
+        if res.solvable is not None:
+            got = INF if res.cost is None else float(res.cost)
+        else:
+            atoms = [task.facts[f] for f in iter_bits(state)
+                     if task.fact_var[f] not in task.derived_vars
+                     and not task.facts[f].startswith(("(not ", "(none-of "))]
+            fd = fast_downward.solve(*self.models.render(edits, state=atoms),
+                                     search=self.search, time_limit=self._remaining())
+            if fd.cost is None and fd.solvable is None:
                 raise TimeLimit(self._limit_message())
-            got = self._distances[texts] = INF if res.cost is None else float(res.cost)
+            got = INF if fd.cost is None else float(fd.cost)
+        self._distances[key] = got
         return got
 
     def explicable(self, edits: Iterable[Edit], step: int) -> bool | None:
         """Whether action ``step`` (1-based) is explicable in the updated model, by the
         model-based labeller's rule (spec 3.4, the model's costs): it strictly shortens the
         optimal distance to the goal. None when the plan cannot be followed there."""
-        states = self._states(frozenset(edits))
-        if states is None:
+        key = frozenset(edits)
+        got = self._states(key)
+        if got is None:
             return None
-        return self.distance(edits, states[step]) < self.distance(edits, states[step - 1])
+        task, states = got
+        return self.distance(key, task, states[step]) < \
+            self.distance(key, task, states[step - 1])
 
     def _per_action(self, max_size: int) -> list[dict[str, Any]]:
         """Per action the human cannot explain: the fewest edits that make it explicable
