@@ -12,7 +12,7 @@
   (:func:`explicable.explain.balanced.choose`), for C in :data:`COSTS`.
 * **Obfuscation.** E3's problems (``e8_obfuscate`` scenarios, kept when FF's predicted θ is
   below ``e3_keep_below``): FF against FF-EXPD with the obfuscating objective (E3's θ-only
-  weights turned negative, plans at most 1.5 × FF's length); ground-truth θ and β (spec
+  weights turned negative, :data:`OBFUSCATE_SEARCH`, plans at most 1.5 × FF's length); ground-truth θ and β (spec
   3.2), paired two-sided t-tests, plan lengths, how often the guard fell back to FF's plan.
 """
 
@@ -65,6 +65,12 @@ COSTS = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0)
 #: Fast Downward's search for the rover's checks: A* with iPDB (LM-cut takes 3x longer on
 #: these tasks; both are admissible, so the explanations are the same)
 ROVER_SEARCH = "astar(ipdb(max_time=1))"
+#: how the obfuscating FF-EXPD searches: one rollout policy, no lookahead (every
+#: applicable action is a candidate there, so E3's lookahead would score every child)
+OBFUSCATE_SEARCH = {"lookahead": False, "policies": 1, "fallback_lookahead": False}
+#: the obfuscating search's expansions: past them the guard returns FF's plan (a complete
+#: search that looks for long, inexplicable plans can take long on a few problems)
+OBFUSCATE_NODES = 2_000
 #: seconds per explanation (a safety net; none of the runs' explanations comes near it)
 EXPLAIN_TIME_LIMIT = 300.0
 
@@ -144,9 +150,9 @@ def obfuscate_task(item: tuple[int, ModelRef, Sizes], seed: int) -> Row:
     row: Row = {"problem": index, "hidden": len(scn.hidden), "kept": t_hat < sizes.e3_keep_below}
     if not row["kept"]:
         return row
+    nodes = min(OBFUSCATE_NODES, sizes.expd_node_limit or OBFUSCATE_NODES)
     res = ff_expd.solve(task, model, rover_public_goal(scn), expd_weights("theta"),
-                        sizes.expd_time_limit, sizes.expd_node_limit, objective="obfuscate",
-                        **SEARCH["E3"])
+                        sizes.expd_time_limit, nodes, objective="obfuscate", **OBFUSCATE_SEARCH)
     obf = plan_names(res) or plan
     row["ff_theta"], row["ff_beta"] = rover_truth(scn, plan)
     row["obf_theta"], row["obf_beta"] = rover_truth(scn, obf)

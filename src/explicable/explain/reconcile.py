@@ -17,11 +17,13 @@ does; the explainer finds
 Every check grounds the edited model (:func:`explicable.model.ground.ground_texts`),
 validates the plan in it and compares its cost with the optimal cost from Fast Downward's
 A* (:mod:`explicable.search.fast_downward`). Checks are cached per edit set and per
-rendered model, and the cheaper plans the searches find (foils) are kept: an edited model in
-which a foil is valid and cheaper than the plan needs no search. Edits that cannot matter are pruned before the search: those that touch no
-ground action or fact relevant to the goal (a backward closure from every goal atom of
-both models, over the ground actions of the model with every enlarging difference applied,
-with both sides' preconditions), so they change no plan's cost to the goal.
+rendered model, and the cheaper plans the searches find (foils) are kept: an edited model
+in which a foil is valid and cheaper than the plan needs no search (the foil proves the
+plan is not optimal there). Edits that cannot matter are pruned before the search: those
+that touch no ground action or fact relevant to the goal (a backward closure from every
+goal atom of both models, over the ground actions of the model with every enlarging
+difference applied, with both sides' preconditions), so they change no plan's cost to the
+goal.
 
 Per action the human cannot explain (by the model-based labeller's rule, spec 3.4, with
 the human model's costs: the action does not shorten the optimal distance to the goal),
