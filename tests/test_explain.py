@@ -92,6 +92,17 @@ def test_one_hidden_goal():
         [(1, ["the goal includes (visited x)"])]
 
 
+def test_one_effect_the_human_does_not_know():
+    # the human thinks walking marks nothing visited: the goal looks unreachable to them
+    human = domain().replace("(at ?b) (visited ?b) (increase (total-cost) (toll ?d))",
+                             "(at ?b) (increase (total-cost) (toll ?d))")
+    goal = "(at t) (visited x)"
+    _, x = explain(domain(), problem(goal=goal), human, VIA_X, human_problem=problem(goal=goal))
+    assert texts(x.differences) == ["(walk ?a ?b ?d) makes (visited ?b) true"]
+    assert texts(x.edits) == texts(x.differences)
+    assert x.human_optimal_cost is None and x.verified.optimal_cost == 2
+
+
 def texts_of(edits: list[dict] | None) -> list[str] | None:
     return None if edits is None else [e["text"] for e in edits]
 
