@@ -51,6 +51,7 @@ from explicable.experiments.e3_e4 import SEARCH
 from explicable.experiments.protocol import Context, Outcome, Row, Section
 from explicable.experiments.report import fmt, fmt_p, pct, table
 from explicable.experiments.runner import Sizes
+from explicable.experiments.schema import E8_BALANCED_KEYS, E8_KEYS
 from explicable.experiments.stats import mean, paired_t
 from explicable.explain.balanced import choose
 from explicable.explain.models import ModelPair
@@ -73,15 +74,6 @@ OBFUSCATE_SEARCH = {"lookahead": False, "policies": 1, "fallback_lookahead": Fal
 OBFUSCATE_NODES = 2_000
 #: seconds per explanation (a safety net; none of the runs' explanations comes near it)
 EXPLAIN_TIME_LIMIT = 300.0
-
-E8_KEYS = ("blocks_n", "blocks_size_mean", "blocks_size_max", "blocks_differences_mean",
-           "blocks_time_mean_s", "blocks_time_max_s", "blocks_verified", "rover_n",
-           "rover_hidden_mean", "rover_size_mean", "rover_size_max",
-           "rover_differences_mean", "rover_time_mean_s", "rover_time_max_s",
-           "rover_verified", "obf_n", "ff_theta", "obf_theta", "p_theta", "ff_beta",
-           "obf_beta", "p_beta", "ff_steps", "obf_steps", "obf_guard_ff")
-E8_BALANCED_KEYS = ("explanation_cost", "blocks_explain", "blocks_score", "rover_explain",
-                    "rover_score")
 
 PAPER = ("no experiment in the paper: it names explanations and the adversarial use as "
          "extensions (issue 17).")

@@ -1,7 +1,7 @@
 """The results schema of ``explicable reproduce`` (``interfaces.md``) and a checker.
 
-:data:`KEYS` lists, per experiment, the exact keys of one row (E1-E4: lists of rows; E6:
-one object). Values are numbers, or null where a number cannot be computed (for example a
+:data:`KEYS` lists, per experiment, the exact keys of one row (E1-E4 and E8_balanced:
+lists of rows; E6 and E8: one object). Values are numbers, or null where a number cannot be computed (for example a
 p value with fewer than two samples, or a mean over no kept problems).
 """
 
@@ -25,11 +25,21 @@ E3_KEYS = ("trial", "n", "ff_theta", "expd_theta", "p_theta", "ff_beta", "expd_b
            "p_topk_beta", "topk_steps", "topk_cost_ratio", "topk_time_s")
 E6_KEYS = ("n_problems", "opt_explicable_share", "expd_explicable_share", "opt_theta",
            "expd_theta", "p_theta", "opt_cost", "expd_cost")
+#: E8 (issue 17): explanations, balancing, obfuscation; and the balanced planner's rows
+E8_KEYS = ("blocks_n", "blocks_size_mean", "blocks_size_max", "blocks_differences_mean",
+           "blocks_time_mean_s", "blocks_time_max_s", "blocks_verified", "rover_n",
+           "rover_hidden_mean", "rover_size_mean", "rover_size_max",
+           "rover_differences_mean", "rover_time_mean_s", "rover_time_max_s",
+           "rover_verified", "obf_n", "ff_theta", "obf_theta", "p_theta", "ff_beta",
+           "obf_beta", "p_beta", "ff_steps", "obf_steps", "obf_guard_ff")
+E8_BALANCED_KEYS = ("explanation_cost", "blocks_explain", "blocks_score", "rover_explain",
+                    "rover_score")
 
 #: experiment -> (row keys, is a list of rows)
 KEYS: dict[str, tuple[tuple[str, ...], bool]] = {
     "E1": (E1_KEYS, True), "E2": (E2_KEYS, True), "E3": (E3_KEYS, True),
-    "E4": (E3_KEYS, True), "E6": (E6_KEYS, False),
+    "E4": (E3_KEYS, True), "E6": (E6_KEYS, False), "E8": (E8_KEYS, False),
+    "E8_balanced": (E8_BALANCED_KEYS, True),
 }
 #: integer-valued keys (never null)
 INTEGER_KEYS = {"k", "n", "n_skipped", "n_goals", "trial", "n_problems", "oracle_all_capped"}
