@@ -44,8 +44,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                             "whatever else the human is told (few differences only)")
     p.add_argument("--no-actions", action="store_true",
                    help="skip the per-action explanations")
+    p.add_argument("--search", metavar="CONFIG", default=None,
+                   help="Fast Downward's optimal search for the checks (default "
+                        "astar(lmcut()), or astar(blind()) with axioms; e.g. "
+                        "'astar(ipdb(max_time=1))')")
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
-                   help="stop the search after S seconds")
+                   help="stop the search after S seconds (the per-action explanations "
+                        "after 30 s at most)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -57,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
                                 args.human_problem, args.public_goal,
                                 kind="minimal" if args.minimal else
                                 "mme" if args.monotone else "mce",
-                                per_action=not args.no_actions, time_limit=args.time_limit)
+                                per_action=not args.no_actions, time_limit=args.time_limit,
+                                search=args.search)
     if args.json:
         print(json.dumps(explanation.to_json()))
         return 0
@@ -68,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
 def explain_files(domain: str, problem: str, plan: str, human_domain: str,
                   human_problem: str | None = None, public_goal: list[str] | None = None,
                   kind: str = "mce", per_action: bool = True,
-                  time_limit: float | None = None):
+                  time_limit: float | None = None, search: str | None = None):
     """Read the files and explain the plan (:meth:`Explainer.explain`)."""
     models = ModelPair(read_text(domain, "domain"), read_text(problem, "problem"),
                        read_text(human_domain, "human domain"),
@@ -77,7 +83,8 @@ def explain_files(domain: str, problem: str, plan: str, human_domain: str,
                        public_goal, domain_name=domain, problem_name=problem,
                        human_domain_name=human_domain, human_problem_name=human_problem)
     actions = [a for _, a in read_plan(plan)]
-    return Explainer(models, actions, time_limit, plan_name=plan).explain(kind, per_action)
+    return Explainer(models, actions, time_limit, plan_name=plan,
+                     search=search).explain(kind, per_action)
 
 
 def format_explanation(x) -> str:
@@ -102,5 +109,7 @@ def format_explanation(x) -> str:
             what = "no set of edits" if a["edits"] is None else \
                 "; ".join(e["text"] for e in a["edits"])
             lines.append(f"  step {a['step']} {a['action']}: {what}")
+    if not x.actions_done:
+        lines.append("(the per-action explanations stopped at the time limit)")
     lines.append(f"({x.checked} edit sets checked in {x.time_s:.2f} s)")
     return "\n".join(lines) + "\n"

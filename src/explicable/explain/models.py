@@ -247,8 +247,6 @@ class ModelPair:
         # both models must be valid PDDL on their own
         self.agent_task: Task = ground_texts(domain_text, problem_text,
                                              domain_name=domain_name, problem_name=problem_name)
-        ground_texts(human_domain_text, hp_text, domain_name=human_domain_name,
-                     problem_name=hp_name)
         dom = _read(domain_text, domain_name, "domain")
         hdom = _read(human_domain_text, human_domain_name, "domain")
         prob = _read(problem_text, problem_name, "problem")
@@ -262,6 +260,8 @@ class ModelPair:
                 raise InputError(f"the human domain declares other {what} than the agent's "
                                  f"({domain_name}); models must share their vocabulary",
                                  human_domain_name)
+        ground_texts(human_domain_text, hp_text, domain_name=human_domain_name,
+                     problem_name=hp_name)
         if sorted(sexp_text(x) for x in de.get(":derived", [])) != \
                 sorted(sexp_text(x) for x in he.get(":derived", [])):
             raise UnsupportedFeature("the derived predicates differ between the domains "

@@ -83,6 +83,8 @@ class Explanation:
     human_optimal_cost: int | None   # optimal cost in the human's own model
     verified: Check                  # the plan in the updated model (Fast Downward)
     actions: list[dict[str, Any]] = field(default_factory=list)
+    #: False when the time limit stopped the per-action explanations
+    actions_done: bool = True
     checked: int = 0
     time_s: float = 0.0
 
@@ -94,7 +96,8 @@ class Explanation:
                 "verified": {"complete": self.verified.complete,
                              "plan_cost": self.verified.plan_cost,
                              "optimal_cost": self.verified.optimal_cost},
-                "actions": self.actions, "checked": self.checked,
+                "actions": self.actions, "actions_done": self.actions_done,
+                "checked": self.checked,
                 "time_s": round(self.time_s, 4)}
 
 
@@ -120,6 +123,7 @@ class Explainer:
         self._by_text: dict[tuple[str, str], Check] = {}
         self._trajectories: dict[frozenset[Edit], tuple[Task, list[int]] | None] = {}
         self._distances: dict[tuple[frozenset[Edit], int], float] = {}
+        self._astar = True
         agent = models.agent_task
         v = validate(agent, self.plan)
         if not v.valid:
@@ -243,12 +247,14 @@ class Explainer:
             if action_time_limit is not None:
                 mine = time.perf_counter() + action_time_limit
                 self.deadline = mine if overall is None else min(overall, mine)
-            actions = self._per_action(len(edits))
+            actions, done = self._per_action(len(edits))
             self.deadline = overall
+        else:
+            done = True
         return Explanation(kind, edits, self.models.edits, self.relevant, self.plan_cost,
                            human.optimal_cost if human.plan_cost is not None
-                           else self._human_optimal(), verified, actions, self.checked,
-                           time.perf_counter() - self.start)
+                           else self._human_optimal(), verified, actions, done,
+                           self.checked, time.perf_counter() - self.start)
 
     def _human_optimal(self) -> int | None:
         """The optimal cost in the human's own model (when the plan is invalid there)."""
@@ -308,16 +314,18 @@ class Explainer:
     def distance(self, edits: frozenset[Edit], task: Task, state: int) -> float:
         """The optimal cost from ``state`` to the goal of the updated model (``task``):
         the in-process A* where it finishes within :data:`ASTAR_NODES` expansions, else
-        Fast Downward from that state; ``inf`` when unreachable; cached."""
+        (and from then on) Fast Downward from that state; ``inf`` when unreachable;
+        cached."""
         key = (edits, state)
         got = self._distances.get(key)
         if got is not None:
             return got
         res = astar.solve(task.replace(init=state), node_limit=ASTAR_NODES,
-                          time_limit=self._remaining())
-        if res.solvable is not None:
+                          time_limit=self._remaining()) if self._astar else None
+        if res is not None and res.solvable is not None:
             got = INF if res.cost is None else float(res.cost)
         else:
+            self._astar = False   # too large for it once: Fast Downward from now on
             atoms = [task.facts[f] for f in iter_bits(state)
                      if task.fact_var[f] not in task.derived_vars
                      and not task.facts[f].startswith(("(not ", "(none-of "))]
@@ -341,11 +349,11 @@ class Explainer:
         return self.distance(key, task, states[step]) < \
             self.distance(key, task, states[step - 1])
 
-    def _per_action(self, max_size: int) -> list[dict[str, Any]]:
+    def _per_action(self, max_size: int) -> tuple[list[dict[str, Any]], bool]:
         """Per action the human cannot explain: the fewest edits that make it explicable
         (searched up to ``max_size`` edits, the explanation's size, which makes every
         action of positive cost explicable). Stops at the time limit, marking the actions
-        not done (``"stopped": true``)."""
+        not done (``"stopped": true``); the flag is False then."""
         out: list[dict[str, Any]] = []
         try:
             for step, action in enumerate(self.plan, 1):
@@ -361,8 +369,8 @@ class Explainer:
                 out[-1].update(edits=None if found is None else [e.to_json() for e in found],
                                stopped=False)
         except TimeLimit:
-            pass
-        return out
+            return out, False
+        return out, True
 
 
 def _relevance(task: Task, models: ModelPair) -> tuple[set[int], list[Any]]:
