@@ -1,0 +1,42 @@
+; The office building (E7): the HUMAN's view. The same domain as domain.pddl, but every
+; action costs 1: the human does not know that climbing the stairs is slow and draining
+; for the wheeled robot (cost 5 in the robot's model). It reads the same problem files.
+(define (domain building)
+  (:requirements :strips :typing :action-costs)
+  (:types place parcel)
+  (:predicates
+    (at ?l - place)                    ; the robot is at ?l
+    (hall ?a ?b - place)               ; corridor step from ?a to ?b on one floor (static)
+    (stairs ?a ?b - place)             ; a flight of stairs from ?a to ?b (static)
+    (lift ?a ?b - place)               ; the lift goes from ?a to ?b (static)
+    (parcel-at ?p - parcel ?l - place) ; parcel ?p is at ?l
+    (carrying ?p - parcel)             ; the robot carries ?p
+    (free)                             ; the robot carries nothing
+    (alarm ?l - place)                 ; room ?l has a smoke alarm to check (static)
+    (checked ?l - place))              ; room ?l has been checked
+  (:functions (total-cost) - number)
+  (:action walk
+    :parameters (?from ?to - place)
+    :precondition (and (at ?from) (hall ?from ?to))
+    :effect (and (not (at ?from)) (at ?to) (increase (total-cost) 1)))
+  (:action climb
+    :parameters (?from ?to - place)
+    :precondition (and (at ?from) (stairs ?from ?to))
+    :effect (and (not (at ?from)) (at ?to) (increase (total-cost) 1)))
+  (:action ride
+    :parameters (?from ?to - place)
+    :precondition (and (at ?from) (lift ?from ?to))
+    :effect (and (not (at ?from)) (at ?to) (increase (total-cost) 1)))
+  (:action pick
+    :parameters (?p - parcel ?l - place)
+    :precondition (and (at ?l) (parcel-at ?p ?l) (free))
+    :effect (and (not (parcel-at ?p ?l)) (not (free)) (carrying ?p)
+                 (increase (total-cost) 1)))
+  (:action drop
+    :parameters (?p - parcel ?l - place)
+    :precondition (and (at ?l) (carrying ?p))
+    :effect (and (not (carrying ?p)) (free) (parcel-at ?p ?l) (increase (total-cost) 1)))
+  (:action check
+    :parameters (?l - place)
+    :precondition (and (at ?l) (alarm ?l))
+    :effect (and (checked ?l) (increase (total-cost) 1))))

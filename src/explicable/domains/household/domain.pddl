@@ -1,0 +1,33 @@
+; A household service robot (E7, issue #15): the robot moves between rooms through doors,
+; carries one object at a time and wipes rooms clean. Every action costs 1.
+;
+; Tasks (spec 3.4, by goal predicate): (obj-at ?o ?r) -> DELIVER, (clean ?r) -> CLEAN.
+; The human knows the public errands; the robot also runs hidden ones (more deliveries,
+; more rooms to wipe) that only its own goal names. The human's view is this domain.
+(define (domain household)
+  (:requirements :strips :typing)
+  (:types room item)
+  (:predicates
+    (robot-at ?r - room)          ; the robot is in ?r
+    (door ?a ?b - room)           ; a door leads from ?a to ?b (static, both ways listed)
+    (obj-at ?o - item ?r - room)  ; item ?o is in room ?r
+    (holding ?o - item)           ; the robot carries ?o
+    (hand-empty)                  ; the robot carries nothing
+    (dirty ?r - room)             ; room ?r needs wiping
+    (clean ?r - room))            ; room ?r has been wiped
+  (:action move
+    :parameters (?from ?to - room)
+    :precondition (and (robot-at ?from) (door ?from ?to))
+    :effect (and (not (robot-at ?from)) (robot-at ?to)))
+  (:action pick
+    :parameters (?o - item ?r - room)
+    :precondition (and (robot-at ?r) (obj-at ?o ?r) (hand-empty))
+    :effect (and (not (obj-at ?o ?r)) (not (hand-empty)) (holding ?o)))
+  (:action place
+    :parameters (?o - item ?r - room)
+    :precondition (and (robot-at ?r) (holding ?o))
+    :effect (and (not (holding ?o)) (hand-empty) (obj-at ?o ?r)))
+  (:action wipe
+    :parameters (?r - room)
+    :precondition (and (robot-at ?r) (hand-empty) (dirty ?r))
+    :effect (and (not (dirty ?r)) (clean ?r))))

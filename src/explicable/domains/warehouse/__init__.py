@@ -1,0 +1,15 @@
+"""A warehouse with several carriers and packages, with hidden orders (E7, issue #15):
+:mod:`.scenario` (generator, tasks), :mod:`.render` (drawing)."""
+
+from explicable.domains.warehouse.scenario import (
+    COSTS,
+    DOMAIN_FILE,
+    HUMAN_DOMAIN_FILE,
+    PDDL_NAME,
+    TASK_OF,
+    TASKS,
+    generate_scenario,
+)
+
+__all__ = ["COSTS", "DOMAIN_FILE", "HUMAN_DOMAIN_FILE", "PDDL_NAME", "TASKS", "TASK_OF",
+           "generate_scenario"]
