@@ -36,7 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="parallel worker processes (default: 1)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default: 0)")
     p.add_argument("--only", metavar="E1,E3,...",
-                   help="run only these experiments (E1..E6; E5 needs E4 and runs it)")
+                   help="run only these experiments (E1..E7; E5 needs E4 and runs it)")
     p.add_argument("--dask", metavar="ADDRESS|local",
                    help="run tasks on a Dask cluster: a scheduler address such as "
                         "tcp://host:8786, or 'local' for a local cluster of --jobs processes "

@@ -9,15 +9,22 @@ are positive) gives their number and a uniform sampler (each step chosen in prop
 the plans through it), and small DAGs are enumerated outright. This is the optimal-plan
 oracle of E7 (``explicable.experiments.e7``) for domains without a solver of their own
 (the rover has :mod:`explicable.domains.rover.solver`).
+
+``heuristic`` replaces ``h^max``; it must be admissible and consistent. The exact
+unit-cost distances of :class:`explicable.heuristics.exact.ExactDistances` for the task's
+goal are (:func:`unit_distance_heuristic`): with unit costs they are ``h*`` itself, and
+the search expands only the states of optimal plans; with costs of at least 1 they are a
+lower bound that changes by at most 1 a step.
 """
 
 from __future__ import annotations
 
 import random
+from collections.abc import Callable
 from heapq import heappop, heappush
 
+from explicable.heuristics.relaxed import INF, Relaxation
 from explicable.model.task import Operator, Task
-from explicable.search.relaxed import INF, Relaxation
 
 
 class TooLarge(Exception):
@@ -31,11 +38,12 @@ class OptimalPlans:
     None when the goal cannot be reached.
     """
 
-    def __init__(self, task: Task, unit: bool = False, node_limit: int = 200_000):
+    def __init__(self, task: Task, unit: bool = False, node_limit: int = 200_000,
+                 heuristic: Callable[[int], float] | None = None):
         self.task = task
-        rel = Relaxation(task, unit=unit)
+        h = heuristic or Relaxation(task, unit=unit).hmax
         g: dict[int, int] = {task.init: 0}
-        h0 = rel.hmax(task.init)
+        h0 = h(task.init)
         self.cost: int | None = None
         #: state -> [(operator, successor)] of the DAG (before pruning to optimal plans)
         edges: dict[int, list[tuple[Operator, int]]] = {}
@@ -74,7 +82,7 @@ class OptimalPlans:
                 out.append((op, t))
                 if old is None or gt < old:
                     g[t] = gt
-                    ht = rel.hmax(t)
+                    ht = h(t)
                     if ht < INF:
                         heappush(heap, (gt + ht, gt, t))
         if best == INF:
@@ -138,3 +146,26 @@ class OptimalPlans:
         if self.count:
             walk(self.task.init, [])
         return out
+
+
+def unit_distance_heuristic(task: Task, max_states: int = 50_000
+                            ) -> Callable[[int], float] | None:
+    """The exact unit-cost distance to ``task``'s goal as a heuristic (module docstring),
+    or None when its table does not fit ``max_states``; every action must cost at least 1.
+    """
+    from explicable.heuristics.exact import UNSOLVABLE, ExactDistances
+    from explicable.heuristics.layers import RelaxedLayers
+
+    if any(op.cost < 1 for op in task.operators):
+        return None
+    table = ExactDistances(task, task.goal, RelaxedLayers(task, task.goal), max_states)
+    if table(task.init) is None:
+        return None
+
+    def h(state: int) -> float:
+        d = table(state)
+        if d is None:
+            raise TooLarge("the exact table grew beyond its limit")
+        return INF if d >= UNSOLVABLE else d
+
+    return h

@@ -1,4 +1,5 @@
-"""Built-in domains (``rover``, ``blocks``) and resolving a record's domain to PDDL."""
+"""Built-in domains (``rover``, ``blocks``; E7's ``household``, ``warehouse``, ``building``)
+and resolving a record's domain to PDDL."""
 
 from __future__ import annotations
 
@@ -12,6 +13,10 @@ _HERE = Path(__file__).parent
 BUILTIN: dict[str, Path] = {
     "rover": _HERE / "rover" / "domain.pddl",
     "blocks": _HERE / "blocks" / "domain.pddl",
+    # the E7 domains (issue #15)
+    "household": _HERE / "household" / "domain.pddl",
+    "warehouse": _HERE / "warehouse" / "domain.pddl",
+    "building": _HERE / "building" / "domain.pddl",
 }
 
 

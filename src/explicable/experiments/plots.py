@@ -27,6 +27,12 @@ _COLORS = {"ff": "#7f7f7f", "opt": "#7f7f7f", "expd": "#1f77b4", "rand": "#ff7f0
            "oracle": "#2ca02c", "topk": "#9467bd", "theta": "#1f77b4", "beta": "#d62728"}
 
 
+def save_figure(fig: Figure, path: Path) -> None:
+    """Save ``fig`` as PNG to ``path`` (atomically, no timestamp: same numbers, same
+    bytes)."""
+    _save(fig, path)
+
+
 def _save(fig: Figure, path: Path) -> None:
     FigureCanvasAgg(fig)
     buf = io.BytesIO()

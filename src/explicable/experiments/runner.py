@@ -79,6 +79,18 @@ class Sizes:
     #: test problems (None = all)
     blocks_train: int | None = None
     e6_problems: int | None = None
+    #: E7 (the new domains, issue #15), per domain: training plans (1-3 hidden errands),
+    #: test plans per k, the ks, synthesis problems (1..max(e7_ks) hidden errands), the
+    #: most optimal plans labelled for the all-optimal oracle, the node limit of the
+    #: search for them
+    e7_train: int = 300
+    #: E7: choose the CRF's L1/L2 by cross-validation (and ``cv``)
+    e7_cv: bool = True
+    e7_test: int = 50
+    e7_ks: tuple[int, ...] = (1, 2, 3, 4)
+    e7_problems: int = 60
+    e7_all_cap: int = 500
+    e7_oracle_nodes: int = 100_000
     #: E8: E3-like rover problems whose optimal plans are explained (1..e8_max_hidden
     #: hidden goals), and E3-like scenarios drawn for the obfuscation (kept as in E3)
     e8_rover: int = 20
@@ -88,18 +100,22 @@ class Sizes:
     def to_json(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["ks"] = list(self.ks)
+        d["e7_ks"] = list(self.e7_ks)
         return d
 
 
 FULL = Sizes()
 QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_goals=10,
               e2_candidates=10, e3_trials=2, e3_problems=20, oracle_plans=10,
-              kstar_candidates=100, blocks_train=500, e8_rover=3, e8_max_hidden=3,
-              e8_obfuscate=20)
+              kstar_candidates=100, blocks_train=500, e7_train=60, e7_cv=False, e7_test=12,
+              e7_ks=(1, 2, 3), e7_problems=20, e7_all_cap=200, e7_oracle_nodes=30_000,
+              e8_rover=3, e8_max_hidden=3, e8_obfuscate=20)
 TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, model_train=30,
              e2_goals=3, e2_candidates=3, e3_trials=1, e3_problems=4, e3_keep_below=1.01,
              oracle_plans=3, kstar_max_plans=300, kstar_candidates=20, expd_node_limit=5_000,
-             blocks_train=30, e6_problems=2, e8_rover=1, e8_max_hidden=2, e8_obfuscate=4)
+             blocks_train=30, e6_problems=2, e7_train=12, e7_test=3, e7_ks=(1, 2),
+             e7_problems=2, e7_all_cap=20, e7_oracle_nodes=20_000, e8_rover=1,
+             e8_max_hidden=2, e8_obfuscate=4)
 PRESETS = {"full": FULL, "quick": QUICK, "tiny": TINY}
 
 
@@ -129,8 +145,9 @@ def sizes_from(spec: str | None, quick: bool) -> Sizes:
     unknown = sorted(set(obj) - names)
     if unknown:
         raise InputError(f"unknown size field(s): {', '.join(unknown)}", SIZES_ENV)
-    if "ks" in obj:
-        obj["ks"] = tuple(int(k) for k in obj["ks"])
+    for key in ("ks", "e7_ks"):
+        if key in obj:
+            obj[key] = tuple(int(k) for k in obj[key])
     return dataclasses.replace(base, **obj)
 
 

@@ -10,8 +10,7 @@
     (stairs ?a ?b - place)             ; a flight of stairs from ?a to ?b (static)
     (lift ?a ?b - place)               ; the lift goes from ?a to ?b (static)
     (parcel-at ?p - parcel ?l - place) ; parcel ?p is at ?l
-    (carrying ?p - parcel)             ; the robot carries ?p
-    (free)                             ; the robot carries nothing
+    (carrying ?p - parcel)             ; ?p is on the robot's cart (any number fit)
     (alarm ?l - place)                 ; room ?l has a smoke alarm to check (static)
     (checked ?l - place))              ; room ?l has been checked
   (:functions (total-cost) - number)
@@ -29,13 +28,12 @@
     :effect (and (not (at ?from)) (at ?to) (increase (total-cost) 1)))
   (:action pick
     :parameters (?p - parcel ?l - place)
-    :precondition (and (at ?l) (parcel-at ?p ?l) (free))
-    :effect (and (not (parcel-at ?p ?l)) (not (free)) (carrying ?p)
-                 (increase (total-cost) 1)))
+    :precondition (and (at ?l) (parcel-at ?p ?l))
+    :effect (and (not (parcel-at ?p ?l)) (carrying ?p) (increase (total-cost) 1)))
   (:action drop
     :parameters (?p - parcel ?l - place)
     :precondition (and (at ?l) (carrying ?p))
-    :effect (and (not (carrying ?p)) (free) (parcel-at ?p ?l) (increase (total-cost) 1)))
+    :effect (and (not (carrying ?p)) (parcel-at ?p ?l) (increase (total-cost) 1)))
   (:action check
     :parameters (?l - place)
     :precondition (and (at ?l) (alarm ?l))

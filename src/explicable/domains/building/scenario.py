@@ -30,7 +30,7 @@ TASKS = ("DELIVER", "CHECK")
 TASK_OF = {"parcel-at": "DELIVER", "checked": "CHECK"}
 
 FLOORS = 3
-ROOMS_PER_FLOOR = 4
+ROOMS_PER_FLOOR = 3
 PUBLIC_DELIVERIES = 1
 PUBLIC_CHECKS = 1
 MAX_HIDDEN = 6
@@ -61,7 +61,7 @@ def generate_scenario(rng: random.Random, hidden: int) -> Scenario:
                 static.append(f"(lift {place(f, lift_x)} {place(g, lift_x)})")
     kinds = ["deliver"] * PUBLIC_DELIVERIES + ["check"] * PUBLIC_CHECKS
     kinds += [rng.choice(("deliver", "check")) for _ in range(hidden)]
-    init = [f"(at {rng.choice(places)})", "(free)"]
+    init = [f"(at {rng.choice(places)})"]
     parcels: list[str] = []
     goals = []
     alarms = rng.sample(places, kinds.count("check") + DISTRACTORS)

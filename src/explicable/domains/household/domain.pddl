@@ -1,5 +1,5 @@
 ; A household service robot (E7, issue #15): the robot moves between rooms through doors,
-; carries one object at a time and wipes rooms clean. Every action costs 1.
+; carries objects in its basket (any number) and wipes rooms clean. Every action costs 1.
 ;
 ; Tasks (spec 3.4, by goal predicate): (obj-at ?o ?r) -> DELIVER, (clean ?r) -> CLEAN.
 ; The human knows the public errands; the robot also runs hidden ones (more deliveries,
@@ -11,8 +11,7 @@
     (robot-at ?r - room)          ; the robot is in ?r
     (door ?a ?b - room)           ; a door leads from ?a to ?b (static, both ways listed)
     (obj-at ?o - item ?r - room)  ; item ?o is in room ?r
-    (holding ?o - item)           ; the robot carries ?o
-    (hand-empty)                  ; the robot carries nothing
+    (holding ?o - item)           ; the robot carries ?o in its basket
     (dirty ?r - room)             ; room ?r needs wiping
     (clean ?r - room))            ; room ?r has been wiped
   (:action move
@@ -21,13 +20,13 @@
     :effect (and (not (robot-at ?from)) (robot-at ?to)))
   (:action pick
     :parameters (?o - item ?r - room)
-    :precondition (and (robot-at ?r) (obj-at ?o ?r) (hand-empty))
-    :effect (and (not (obj-at ?o ?r)) (not (hand-empty)) (holding ?o)))
+    :precondition (and (robot-at ?r) (obj-at ?o ?r))
+    :effect (and (not (obj-at ?o ?r)) (holding ?o)))
   (:action place
     :parameters (?o - item ?r - room)
     :precondition (and (robot-at ?r) (holding ?o))
-    :effect (and (not (holding ?o)) (hand-empty) (obj-at ?o ?r)))
+    :effect (and (not (holding ?o)) (obj-at ?o ?r)))
   (:action wipe
     :parameters (?r - room)
-    :precondition (and (robot-at ?r) (hand-empty) (dirty ?r))
+    :precondition (and (robot-at ?r) (dirty ?r))
     :effect (and (not (dirty ?r)) (clean ?r))))

@@ -55,7 +55,7 @@ def generate_scenario(rng: random.Random, hidden: int) -> Scenario:
     n_items = kinds.count("deliver") + hidden_kinds.count("deliver")
     items = rng.sample(ITEMS, n_items)
     robot = rng.choice(rooms)
-    init = [f"(robot-at {robot})", "(hand-empty)"]
+    init = [f"(robot-at {robot})"]
     goals: list[str] = []
     it = iter(items)
     n_clean = kinds.count("clean") + hidden_kinds.count("clean")

@@ -1,5 +1,5 @@
 ; A warehouse with several carriers (E7, issue #15): carriers drive between the bays of a
-; floor grid, lift one package each, ship outgoing packages at a dock bay and stow
+; floor grid, load packages onto their trailers (any number), ship outgoing packages at a dock bay and stow
 ; incoming ones on their own shelf bay. Every action costs 1.
 ;
 ; Tasks (spec 3.4, by goal predicate): (shipped ?p) -> SHIP, (stowed ?p) -> STOW.
@@ -12,8 +12,7 @@
     (carrier-at ?c - carrier ?b - bay)   ; carrier ?c stands at bay ?b
     (link ?a ?b - bay)                   ; a lane from ?a to ?b (static, both ways listed)
     (pkg-at ?p - package ?b - bay)       ; package ?p waits at bay ?b
-    (carrying ?c - carrier ?p - package) ; ?c carries ?p
-    (empty ?c - carrier)                 ; ?c carries nothing
+    (carrying ?c - carrier ?p - package) ; ?p is on the trailer of ?c
     (dock ?b - bay)                      ; ?b is a loading dock (static)
     (shelf-of ?p - package ?b - bay)     ; ?p belongs on the shelf at ?b (static)
     (shipped ?p - package)               ; ?p has left on a truck
@@ -24,13 +23,13 @@
     :effect (and (not (carrier-at ?c ?from)) (carrier-at ?c ?to)))
   (:action lift
     :parameters (?c - carrier ?p - package ?b - bay)
-    :precondition (and (carrier-at ?c ?b) (pkg-at ?p ?b) (empty ?c))
-    :effect (and (not (pkg-at ?p ?b)) (not (empty ?c)) (carrying ?c ?p)))
+    :precondition (and (carrier-at ?c ?b) (pkg-at ?p ?b))
+    :effect (and (not (pkg-at ?p ?b)) (carrying ?c ?p)))
   (:action ship
     :parameters (?c - carrier ?p - package ?b - bay)
     :precondition (and (carrier-at ?c ?b) (carrying ?c ?p) (dock ?b))
-    :effect (and (not (carrying ?c ?p)) (empty ?c) (shipped ?p)))
+    :effect (and (not (carrying ?c ?p)) (shipped ?p)))
   (:action stow
     :parameters (?c - carrier ?p - package ?b - bay)
     :precondition (and (carrier-at ?c ?b) (carrying ?c ?p) (shelf-of ?p ?b))
-    :effect (and (not (carrying ?c ?p)) (empty ?c) (stowed ?p))))
+    :effect (and (not (carrying ?c ?p)) (stowed ?p))))

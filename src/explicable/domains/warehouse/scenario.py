@@ -56,7 +56,7 @@ def generate_scenario(rng: random.Random, hidden: int) -> Scenario:
     carriers = [f"c{i}" for i in range(1, CARRIERS + 1)]
     init = []
     for c, b in zip(carriers, rng.sample(bays, CARRIERS), strict=True):
-        init += [f"(carrier-at {c} {b})", f"(empty {c})"]
+        init.append(f"(carrier-at {c} {b})")
     kinds = ["ship"] * PUBLIC_SHIP + ["stow"] * PUBLIC_STOW
     kinds += [rng.choice(("ship", "stow")) for _ in range(hidden)]
     packages = [f"p{i}" for i in range(1, len(kinds) + 1)]

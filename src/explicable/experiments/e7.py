@@ -1,0 +1,356 @@
+"""E7: the learned pipeline on three new domains (issue #15): ``household``,
+``warehouse``, ``building`` (:mod:`explicable.domains.errands`).
+
+Per domain:
+
+* **Prediction (E1-style).** A CRF (``plan,progress``, trained as E1 trains) learns from
+  ``e7_train`` labelled plans with 1-3 hidden errands
+  (:func:`explicable.datasets.errands.generate`: FF's plans after a short random prefix,
+  labelled by the model-based human of spec 3.4 with one task per goal predicate); for
+  each ``k`` of ``e7_ks`` it is tested on ``e7_test`` fresh plans with ``1..k`` hidden
+  errands: the ratios ``θ̂/θ`` and ``β̂/β`` and the label-pair accuracy, as E1.
+* **Synthesis (E3-style).** ``e7_problems`` fresh problems with ``1..max(e7_ks)`` hidden
+  errands: FF's plan; FF-EXPD with E3's θ-only weights and search
+  (:data:`explicable.experiments.e3_e4.SEARCH`); FF-EXPD with the relaxed-plan completion
+  and the default weights (``suffix="relaxed"``, what users' domains without exact tables
+  get); and the optimal-plan oracle in the agent's model
+  (:class:`explicable.datasets.optimal.OptimalPlans`): the best ground-truth θ and β of
+  ``oracle_plans`` uniformly random cost-optimal plans, and of *all* of them when there
+  are at most ``e7_all_cap`` (else the random ones stand in and the cap counts as hit).
+  Ground truth is the model-based human. FF-EXPD is compared with FF and with the
+  all-optimal oracle by paired two-sided t-tests over the problems. Every problem is kept
+  (no filter on FF's predicted θ, unlike E3). Also recorded per problem: whether the
+  progress features' exact table for the public goal exists (and is compressed by a
+  transport variable) and which completion FF-EXPD used (rollouts need compressed tables
+  and unit costs, :mod:`explicable.synthesis.ff_expd`).
+
+When FF-EXPD finds no plan within its limits, FF's plan stands in (a fallback, counted).
+"""
+
+from __future__ import annotations
+
+import random
+from typing import Any
+
+from explicable.domains import errands as domains
+from explicable.experiments.common import (
+    ModelRef,
+    expd_weights,
+    ff_plan,
+    measures,
+    plan_names,
+    predicted,
+    rounded,
+    significant,
+)
+from explicable.experiments.runner import Executor, Sizes
+from explicable.experiments.stats import mean, paired_t
+
+DOMAINS = domains.NAMES
+#: the feature configuration of every E7 model
+FEATURES = "plan,progress"
+#: FF-EXPD's main setting: E3's (θ only, lookahead, two rollout policies)
+WEIGHTS = "theta"
+SEARCH: dict[str, Any] = {"lookahead": True, "policies": 2, "fallback_lookahead": False}
+#: the per-problem measures averaged into a domain's synthesis row
+PLANNERS = ("ff", "expd", "relaxed")
+
+
+def prepare(item: tuple[str, Sizes], seed: int) -> tuple[ModelRef, list[dict[str, Any]]]:
+    """One domain's model and its E1-style rows (one per ``k``)."""
+    from explicable.datasets import errands
+    from explicable.experiments.e1 import evaluate, train_model
+
+    domain, sz = item
+    train = errands.generate(domain, sz.e7_train, max_hidden=3, min_hidden=1, seed=seed)
+    model = train_model(train, FEATURES, seed, cv=sz.cv and sz.e7_cv)
+    rows = []
+    for k in sz.e7_ks:
+        tests = errands.generate(domain, sz.e7_test, max_hidden=k, min_hidden=1,
+                                 seed=seed + 1000 + k)
+        row = {"domain": domain, "k": k, **evaluate(model, tests)}
+        row["test_theta"] = rounded(mean([_theta(r.labels) for r in tests]))
+        rows.append(row)
+    return ModelRef.from_model(model), rows
+
+
+def _theta(labels: Any) -> float:
+    return measures(labels)[0]
+
+
+def _exact_info(task: Any, goal_atoms: list[str]) -> tuple[bool, bool]:
+    """Whether the progress features' exact table of the public goal exists for the
+    task's initial state, and whether it is compressed (a transport variable)."""
+    from explicable.heuristics.exact import ExactDistances
+    from explicable.heuristics.layers import RelaxedLayers
+
+    goal = task.goal_from_atoms(goal_atoms)
+    table = ExactDistances(task, goal, RelaxedLayers(task, goal))
+    return table(task.init) is not None, table.transport is not None
+
+
+def problem_task(item: tuple[str, int, Sizes, ModelRef], seed: int) -> dict[str, Any]:
+    """One E7 synthesis problem: FF, FF-EXPD (two completions), the optimal-plan oracle."""
+    from explicable.datasets import errands
+    from explicable.datasets.optimal import OptimalPlans, TooLarge, unit_distance_heuristic
+
+    domain, index, sz, ref = item
+    model = ref.get()
+    rng = random.Random(seed)
+    scn = domains.generate(domain, rng, rng.randint(1, max(sz.e7_ks)))
+    task = errands.agent_task(scn)
+    human = errands.labeller(scn)
+    public = list(scn.public)
+
+    def truth(plan: list[str]) -> tuple[float, float]:
+        return measures(human.label(plan))
+
+    row: dict[str, Any] = {"domain": domain, "problem": index, "hidden": len(scn.hidden)}
+    row["exact_table"], row["exact_compressed"] = _exact_info(task, public)
+    ff = ff_plan(task)
+    plans: dict[str, list[str] | None] = {"ff": plan_names(ff)}
+    if plans["ff"] is None:
+        raise RuntimeError(f"FF found no plan for E7 {domain} problem {index}")
+    times = {"ff": ff.time_s}
+    rid = f"e7-{domain}-{index:03d}"
+    row["ff_pred_theta"], _ = predicted(model, errands.make_record(rid, scn, plans["ff"]))
+    runs = {"expd": (expd_weights(WEIGHTS), "rollout", SEARCH),
+            "relaxed": (expd_weights("default"), "relaxed", {})}
+    for name, (weights, suffix, search) in runs.items():
+        res = _expd(task, model, public, weights, sz, suffix, search)
+        p = plan_names(res)
+        row[f"{name}_fallback"] = p is None
+        plans[name] = p if p is not None else plans["ff"]
+        times[name] = res.time_s
+        row[f"{name}_suffix"] = res.info.get("suffix")
+        row[f"{name}_expanded"] = res.expanded
+    for name in PLANNERS:
+        p = plans[name]
+        assert p is not None
+        row[f"{name}_theta"], row[f"{name}_beta"] = truth(p)
+        row[f"{name}_steps"] = len(p)
+        row[f"{name}_cost"] = task.plan_cost([task.operator(a) for a in p])
+        row[f"{name}_time_s"] = times[name]
+    try:
+        opt = OptimalPlans(task, node_limit=sz.e7_oracle_nodes,
+                           heuristic=unit_distance_heuristic(task))
+    except TooLarge:
+        opt = None
+    if opt is None or not opt.count:
+        row.update({"optimal_cost": None, "n_optimal": None, "oracle_theta": None,
+                    "oracle_beta": None, "oracle_all_theta": None, "oracle_all_beta": None,
+                    "oracle_all_capped": None})
+        return row
+    row["optimal_cost"], row["n_optimal"] = opt.cost, opt.count
+    sample = [truth(opt.sample(rng)) for _ in range(sz.oracle_plans)]
+    row["oracle_theta"] = max(t for t, _ in sample)
+    row["oracle_beta"] = max(b for _, b in sample)
+    every = opt.plans(sz.e7_all_cap)
+    row["oracle_all_capped"] = every is None
+    got = sample if every is None else [truth(p) for p in every]
+    row["oracle_all_theta"] = max(t for t, _ in got)
+    row["oracle_all_beta"] = max(b for _, b in got)
+    return row
+
+
+def _expd(task: Any, model: Any, public: list[str], weights: dict[str, float], sz: Sizes,
+          suffix: str, search: dict[str, Any]) -> Any:
+    from explicable.synthesis import ff_expd
+
+    return ff_expd.solve(task, model, public, weights=weights, time_limit=sz.expd_time_limit,
+                         node_limit=sz.expd_node_limit, suffix=suffix, **search)
+
+
+def _domain_row(domain: str, rows: list[dict[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {"domain": domain, "n": len(rows)}
+    for m in ("theta", "beta"):
+        ff = [r[f"ff_{m}"] for r in rows]
+        for name in PLANNERS:
+            out[f"{name}_{m}"] = rounded(mean([r[f"{name}_{m}"] for r in rows]))
+        out[f"p_{m}"] = significant(paired_t([r[f"expd_{m}"] for r in rows], ff).p)
+    for key in ("steps", "cost", "time_s"):
+        digits = 5 if key == "time_s" else 4
+        for name in PLANNERS:
+            out[f"{name}_{key}"] = rounded(mean([r[f"{name}_{key}"] for r in rows]), digits)
+    out["p_relaxed_theta"] = significant(paired_t([r["relaxed_theta"] for r in rows],
+                                                  [r["ff_theta"] for r in rows]).p)
+    with_oracle = [r for r in rows if r["oracle_theta"] is not None]
+    out["n_oracle"] = len(with_oracle)
+    for key in ("oracle_theta", "oracle_beta", "oracle_all_theta", "oracle_all_beta",
+                "optimal_cost"):
+        out[key] = rounded(mean([r[key] for r in with_oracle]), 6)
+    out["expd_theta_on_oracle"] = rounded(mean([r["expd_theta"] for r in with_oracle]))
+    out["p_theta_oracle"] = significant(paired_t([r["expd_theta"] for r in with_oracle],
+                                                 [r["oracle_all_theta"] for r in with_oracle]).p)
+    out["oracle_capped"] = sum(1 for r in with_oracle if r["oracle_all_capped"])
+    out["exact_share"] = rounded(mean([float(r["exact_table"]) for r in rows]), 4)
+    out["compressed_share"] = rounded(mean([float(r["exact_compressed"]) for r in rows]), 4)
+    out["rollout_share"] = rounded(mean([float(r["expd_suffix"] == "rollout") for r in rows]),
+                                   4)
+    out["fallbacks"] = sum(1 for r in rows if r["expd_fallback"] or r["relaxed_fallback"])
+    return out
+
+
+def run(ex: Executor, sizes: Sizes) -> dict[str, Any]:
+    """E7's results object (``prediction`` and ``synthesis`` rows) and its tables."""
+    items = [(d, sizes) for d in DOMAINS]
+    prepared = ex.map(prepare, items, "E7-prep", "E7 models")
+    refs = {d: ref for d, (ref, _) in zip(DOMAINS, prepared, strict=True)}
+    prediction = [row for _, rows in prepared for row in rows]
+    probs = [(d, i, sizes, refs[d]) for d in DOMAINS for i in range(sizes.e7_problems)]
+    rows = ex.map(problem_task, probs, "E7", "E7 synthesis")
+    synthesis = [_domain_row(d, [r for r in rows if r["domain"] == d]) for d in DOMAINS]
+    return {"results": {"prediction": prediction, "synthesis": synthesis},
+            "problems": rows, "refs": refs}
+
+
+# --------------------------------------------------------------------------- output
+
+def plot(results: dict[str, Any], path: Any) -> None:
+    """E7's figure: per domain, the E1-style ratios by ``k`` (left) and mean θ of FF,
+    FF-EXPD, FF-EXPD with the relaxed completion and the all-optimal oracle (right)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from explicable.experiments.plots import save_figure
+
+    fig = Figure(figsize=(11, 4))
+    FigureCanvasAgg(fig)
+    ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    ax1.axhspan(0.95, 1.05, color="#eeeeee", label="target 0.95-1.05")
+    ax1.axhline(1.0, color="black", lw=0.8)
+    markers = {"household": "o", "warehouse": "s", "building": "^"}
+    for i, d in enumerate(DOMAINS):
+        rows = [r for r in results["prediction"] if r["domain"] == d]
+        ks = [r["k"] + (i - 1) * 0.08 for r in rows]
+        for m, color in (("theta", "#1f77b4"), ("beta", "#d62728")):
+            ax1.errorbar(ks, [_nan(r[f"{m}_ratio_mean"]) for r in rows],
+                         yerr=[_nan(r[f"{m}_ratio_std"]) for r in rows],
+                         marker=markers.get(d, "o"), capsize=2, color=color, lw=0.8,
+                         label=f"{d} {'θ' if m == 'theta' else 'β'}")
+    ax1.set_xlabel("maximum number of hidden errands k")
+    ax1.set_ylabel("predicted / ground truth")
+    ax1.set_title("E7: prediction")
+    ax1.legend(fontsize=6, ncol=2, loc="best")
+    syn = results["synthesis"]
+    width = 0.2
+    bars = (("ff", "FF", "#7f7f7f"), ("expd", "FF-EXPD", "#1f77b4"),
+            ("relaxed", "FF-EXPD relaxed completion", "#9467bd"),
+            ("oracle_all", "all-optimal oracle", "#2ca02c"))
+    for j, (key, label, color) in enumerate(bars):
+        ax2.bar([i + (j - 1.5) * width for i in range(len(syn))],
+                [_nan(r[f"{key}_theta"]) for r in syn], width, color=color, label=label)
+    ax2.set_xticks(range(len(syn)))
+    ax2.set_xticklabels([r["domain"] for r in syn])
+    ax2.set_ylim(0, 1)
+    ax2.set_ylabel("mean θ (ground truth)")
+    ax2.set_title("E7: synthesis")
+    ax2.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def _nan(x: Any) -> float:
+    return float("nan") if x is None else float(x)
+
+
+def _f(x: Any, digits: int = 3) -> str:
+    return "–" if x is None else (str(x) if isinstance(x, int) else f"{x:.{digits}f}")
+
+
+def _p(p: float | None) -> str:
+    return "–" if p is None else (f"{p:.1e}" if p < 0.001 else f"{p:.3f}")
+
+
+def _met(ok: bool | None) -> str:
+    return "–" if ok is None else ("met" if ok else "**not met**")
+
+
+def report(results: dict[str, Any]) -> list[str]:
+    """E7's section of ``report.md`` (Markdown lines, after the heading)."""
+    out = ["Three domains written for the project (`src/explicable/domains/`): a household "
+           "robot delivering items and wiping rooms, a warehouse with two carriers shipping "
+           "and stowing packages, an office building whose stairs cost the robot 5 and the "
+           "human 1. The human knows the public goal; the robot's goal adds hidden errands. "
+           "Ground truth: the model-based human of spec 3.4 in the domain's human view, one "
+           "task per goal predicate.", "", "### Prediction (E1-style)", ""]
+    head = ["domain", "k", "n", "θ ratio (mean ± std)", "β ratio (mean ± std)",
+            "label accuracy", "mean θ of the test plans"]
+    rows = [[r["domain"], str(r["k"]), str(r["n"]),
+             f"{_f(r['theta_ratio_mean'])} ± {_f(r['theta_ratio_std'])}",
+             f"{_f(r['beta_ratio_mean'])} ± {_f(r['beta_ratio_std'])}",
+             _f(r["label_accuracy"]), _f(r["test_theta"])] for r in results["prediction"]]
+    out += _table(head, rows)
+
+    def ok(r: dict[str, Any], m: str) -> bool:
+        mean_, std = r[f"{m}_ratio_mean"], r[f"{m}_ratio_std"]
+        return mean_ is not None and 0.95 <= mean_ <= 1.05 and std is not None and std <= 0.10
+
+    for d in DOMAINS:
+        rs = [r for r in results["prediction"] if r["domain"] == d]
+        bad = [f"k = {r['k']} ({m})" for r in rs for m in ("theta", "beta") if not ok(r, m)]
+        out += ["", f"Target {d} (mean ratio 0.95-1.05, std ≤ 0.10, θ and β at every k): "
+                + _met(not bad) + (f" (missed at {', '.join(bad)})" if bad else "")]
+    out += ["", "### Synthesis (E3-style)", "",
+            "Every problem kept. FF-EXPD: E3's θ-only weights and search; 'relaxed': "
+            "FF-EXPD with the relaxed-plan completion and the default weights. Oracle: the "
+            "best of random cost-optimal plans in the agent's model, and of all of them "
+            "(capped problems: the random ones). p values: paired t-tests against FF "
+            "(p θ, p β, p relaxed) and against the all-optimal oracle (p oracle).", ""]
+    syn = results["synthesis"]
+    out += _table(
+        ["domain", "n", "θ FF", "θ FF-EXPD", "θ relaxed", "θ oracle (random / all)", "p θ",
+         "p relaxed", "p oracle", "β FF", "β FF-EXPD", "p β"],
+        [[r["domain"], str(r["n"]), _f(r["ff_theta"]), _f(r["expd_theta"]),
+          _f(r["relaxed_theta"]),
+          f"{_f(r['oracle_theta'])} / {_f(r['oracle_all_theta'])}", _p(r["p_theta"]),
+          _p(r["p_relaxed_theta"]), _p(r["p_theta_oracle"]), _f(r["ff_beta"]),
+          _f(r["expd_beta"]), _p(r["p_beta"])] for r in syn])
+    out += [""]
+    out += _table(
+        ["domain", "steps FF / FF-EXPD / relaxed", "cost FF / FF-EXPD / relaxed / optimal",
+         "time FF (ms)", "time FF-EXPD (ms, ×FF)", "time relaxed (ms, ×FF)",
+         "exact table / compressed / rollouts", "oracle capped", "fallbacks"],
+        [[r["domain"],
+          f"{_f(r['ff_steps'], 1)} / {_f(r['expd_steps'], 1)} / {_f(r['relaxed_steps'], 1)}",
+          f"{_f(r['ff_cost'], 1)} / {_f(r['expd_cost'], 1)} / {_f(r['relaxed_cost'], 1)} / "
+          f"{_f(r['optimal_cost'], 1)}",
+          _f(_ms(r["ff_time_s"]), 1),
+          f"{_f(_ms(r['expd_time_s']), 1)} ({_f(_ratio(r, 'expd'), 1)}×)",
+          f"{_f(_ms(r['relaxed_time_s']), 1)} ({_f(_ratio(r, 'relaxed'), 1)}×)",
+          f"{_pc(r['exact_share'])} / {_pc(r['compressed_share'])} / "
+          f"{_pc(r['rollout_share'])}", str(r["oracle_capped"]), str(r["fallbacks"])]
+         for r in syn])
+    out += [""]
+    for r in syn:
+        better = r["p_theta"] is not None and r["expd_theta"] > r["ff_theta"] \
+            and r["p_theta"] < 0.001
+        at_oracle = None if r["oracle_all_theta"] is None else \
+            r["expd_theta_on_oracle"] >= r["oracle_all_theta"]
+        fast = None if not r["ff_time_s"] else r["expd_time_s"] <= 3 * r["ff_time_s"]
+        out.append(f"* {r['domain']}: FF-EXPD θ above FF with p < 0.001: {_met(better)}; "
+                   f"at or above the all-optimal oracle: {_met(at_oracle)}; search time at "
+                   f"most 3× FF's: {_met(fast)}; completion: "
+                   + ("rollouts" if r["rollout_share"] == 1 else
+                      "the relaxed plan" if not r["rollout_share"] else "mixed")
+                   + ("" if r["exact_share"] == 1 else
+                      f"; exact tables on {_pc(r['exact_share'])} of the problems"))
+    return out
+
+
+def _ms(x: float | None) -> float | None:
+    return None if x is None else 1000 * x
+
+
+def _ratio(r: dict[str, Any], name: str) -> float | None:
+    ff, other = r["ff_time_s"], r[f"{name}_time_s"]
+    return None if not ff or other is None else other / ff
+
+
+def _pc(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.0f} %"
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
+    return out + ["| " + " | ".join(r) + " |" for r in rows]
