@@ -79,7 +79,7 @@ def test_tiny_e3_run(tmp_path, capsys):
 def test_tiny_run_of_everything_writes_every_file(tmp_path):
     out = tmp_path / "out"
     res = _run(out)
-    assert set(res) == {"settings", "E1", "E2", "E3", "E4", "E6", "E8", "E8_balanced"}
+    assert set(res) == {"settings", "E1", "E2", "E3", "E4", "E6", "E7", "E8", "E8_balanced"}
     assert [r["k"] for r in res["E1"]] == [1, 3] and [r["k"] for r in res["E2"]] == [1, 3]
     assert res["E6"]["n_problems"] == 2
     for r in res["E2"]:  # ORACLE-SELECT bounds both others
@@ -92,7 +92,7 @@ def test_tiny_run_of_everything_writes_every_file(tmp_path):
                  "e6_problems.csv", "models/rover.crfmodel", "models/blocks.crfmodel"):
         assert (out / name).stat().st_size > 0, name
     report = (out / "report.md").read_text()
-    for n in range(1, 7):
+    for n in range(1, 8):
         assert f"## E{n}" in report and f"![E{n}](e{n}.png)" in report
     for paper in ("77.8 %", "21.9", "50-150 %"):
         assert paper in report
@@ -118,6 +118,30 @@ def test_local_dask_cluster_gives_the_same_results(tmp_path):
     dask = _run(tmp_path / "d", "--only", "E2", "--jobs", "2", "--dask", "local")
     assert _strip_times(serial) == _strip_times(dask)
     assert "(dask)" in (tmp_path / "d" / "report.md").read_text()
+
+
+def test_tiny_e7_run(tmp_path):
+    out = tmp_path / "out"
+    res = _run(out, "--only", "E7")
+    assert set(res) == {"settings", "E7"}
+    pred, syn = res["E7"]["prediction"], res["E7"]["synthesis"]
+    assert [(r["domain"], r["k"]) for r in pred] == [
+        (d, k) for d in ("household", "warehouse", "building") for k in (1, 2)]
+    assert [r["domain"] for r in syn] == ["household", "warehouse", "building"]
+    for r in syn:
+        assert r["n"] == 2
+        for k in ("ff_theta", "expd_theta", "relaxed_theta", "oracle_theta"):
+            assert 0.0 <= r[k] <= 1.0, k
+        # the all-optimal oracle is at least the best random optimal plan, and no plan is
+        # cheaper than an optimal one
+        assert r["oracle_all_theta"] >= r["oracle_theta"] - 1e-9
+        assert min(r["ff_cost"], r["expd_cost"]) >= r["optimal_cost"] - 1e-9
+    assert syn[2]["rollout_share"] == 0.0  # the building's costs: no rollouts
+    for name in ("e7.png", "e7.csv", "e7_prediction.csv", "e7_problems.csv",
+                 "models/household.crfmodel"):
+        assert (out / name).stat().st_size > 0, name
+    report = (out / "report.md").read_text()
+    assert "## E7" in report and "![E7](e7.png)" in report and "## E1" not in report
 
 
 def test_bad_flags_are_one_line_errors(tmp_path, capsys):
