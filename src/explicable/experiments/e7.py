@@ -8,7 +8,10 @@ Per domain:
   (:func:`explicable.datasets.errands.generate`: FF's plans after a short random prefix,
   labelled by the model-based human of spec 3.4 with one task per goal predicate); for
   each ``k`` of ``e7_ks`` it is tested on ``e7_test`` fresh plans with ``1..k`` hidden
-  errands: the ratios ``θ̂/θ`` and ``β̂/β`` and the label-pair accuracy, as E1.
+  errands: the ratios ``θ̂/θ`` and ``β̂/β`` and the label-pair accuracy, as E1. With
+  ``e1_ablation`` (the full run) a second model without the exact distances
+  (``plan,progress.relaxed``: what a domain whose exact tables do not exist gets) is
+  measured on the same test plans (``relaxed_*``).
 * **Synthesis (E3-style).** ``e7_problems`` fresh problems with ``1..max(e7_ks)`` hidden
   errands: FF's plan; FF-EXPD with E3's θ-only weights and search
   (:data:`explicable.experiments.e3_e4.SEARCH`); FF-EXPD with the relaxed-plan completion
@@ -49,6 +52,11 @@ from explicable.experiments.stats import mean, paired_t
 DOMAINS = domains.NAMES
 #: the feature configuration of every E7 model
 FEATURES = "plan,progress"
+#: the ablation without the exact tables (``e1_ablation``): what a domain whose exact
+#: tables do not exist gets
+RELAXED_FEATURES = "plan,progress.relaxed"
+ABLATION_KEYS = ("theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean", "beta_ratio_std",
+                 "label_accuracy")
 #: FF-EXPD's main setting: E3's (θ only, lookahead, two rollout policies)
 WEIGHTS = "theta"
 SEARCH: dict[str, Any] = {"lookahead": True, "policies": 2, "fallback_lookahead": False}
@@ -63,13 +71,18 @@ def prepare(item: tuple[str, Sizes], seed: int) -> tuple[ModelRef, list[dict[str
 
     domain, sz = item
     train = errands.generate(domain, sz.e7_train, max_hidden=3, min_hidden=1, seed=seed)
-    model = train_model(train, FEATURES, seed, cv=sz.cv and sz.e7_cv)
+    cv = sz.cv and sz.e7_cv
+    model = train_model(train, FEATURES, seed, cv=cv)
+    relaxed = train_model(train, RELAXED_FEATURES, seed, cv=cv) if sz.e1_ablation else None
     rows = []
     for k in sz.e7_ks:
         tests = errands.generate(domain, sz.e7_test, max_hidden=k, min_hidden=1,
                                  seed=seed + 1000 + k)
         row = {"domain": domain, "k": k, **evaluate(model, tests)}
         row["test_theta"] = rounded(mean([_theta(r.labels) for r in tests]))
+        other = evaluate(relaxed, tests) if relaxed is not None else {}
+        for key in ABLATION_KEYS:
+            row[f"relaxed_{key}"] = other.get(key)
         rows.append(row)
     return ModelRef.from_model(model), rows
 
@@ -276,11 +289,25 @@ def report(results: dict[str, Any]) -> list[str]:
            "task per goal predicate.", "", "### Prediction (E1-style)", ""]
     head = ["domain", "k", "n", "θ ratio (mean ± std)", "β ratio (mean ± std)",
             "label accuracy", "mean θ of the test plans"]
-    rows = [[r["domain"], str(r["k"]), str(r["n"]),
-             f"{_f(r['theta_ratio_mean'])} ± {_f(r['theta_ratio_std'])}",
-             f"{_f(r['beta_ratio_mean'])} ± {_f(r['beta_ratio_std'])}",
-             _f(r["label_accuracy"]), _f(r["test_theta"])] for r in results["prediction"]]
+    ablation = any(r["relaxed_theta_ratio_mean"] is not None for r in results["prediction"])
+    if ablation:
+        head += ["without h*: θ ratio", "β ratio", "accuracy"]
+    rows = []
+    for r in results["prediction"]:
+        row = [r["domain"], str(r["k"]), str(r["n"]),
+               f"{_f(r['theta_ratio_mean'])} ± {_f(r['theta_ratio_std'])}",
+               f"{_f(r['beta_ratio_mean'])} ± {_f(r['beta_ratio_std'])}",
+               _f(r["label_accuracy"]), _f(r["test_theta"])]
+        if ablation:
+            row += [f"{_f(r['relaxed_theta_ratio_mean'])} ± {_f(r['relaxed_theta_ratio_std'])}",
+                    f"{_f(r['relaxed_beta_ratio_mean'])} ± {_f(r['relaxed_beta_ratio_std'])}",
+                    _f(r["relaxed_label_accuracy"])]
+        rows.append(row)
     out += _table(head, rows)
+    if ablation:
+        out += ["", "'Without h*': the same training and test plans, features "
+                "`plan,progress.relaxed` (no exact distances), what a domain whose exact "
+                "tables do not exist (too large a projection) gets."]
 
     def ok(r: dict[str, Any], m: str) -> bool:
         mean_, std = r[f"{m}_ratio_mean"], r[f"{m}_ratio_std"]
