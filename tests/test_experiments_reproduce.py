@@ -79,7 +79,8 @@ def test_tiny_e3_run(tmp_path, capsys):
 def test_tiny_run_of_everything_writes_every_file(tmp_path):
     out = tmp_path / "out"
     res = _run(out)
-    assert set(res) == {"settings", "E1", "E2", "E3", "E4", "E6", "E7", "E8", "E8_balanced"}
+    assert set(res) == {"settings", "E1", "E2", "E3", "E4", "E6", "E7", "E7_prediction", "E8",
+                        "E8_balanced"}
     assert [r["k"] for r in res["E1"]] == [1, 3] and [r["k"] for r in res["E2"]] == [1, 3]
     assert res["E6"]["n_problems"] == 2
     for r in res["E2"]:  # ORACLE-SELECT bounds both others
@@ -123,8 +124,8 @@ def test_local_dask_cluster_gives_the_same_results(tmp_path):
 def test_tiny_e7_run(tmp_path):
     out = tmp_path / "out"
     res = _run(out, "--only", "E7")
-    assert set(res) == {"settings", "E7"}
-    pred, syn = res["E7"]["prediction"], res["E7"]["synthesis"]
+    assert set(res) == {"settings", "E7", "E7_prediction"}
+    pred, syn = res["E7_prediction"], res["E7"]
     assert [(r["domain"], r["k"]) for r in pred] == [
         (d, k) for d in ("household", "warehouse", "building") for k in (1, 2)]
     assert [r["domain"] for r in syn] == ["household", "warehouse", "building"]
@@ -138,7 +139,7 @@ def test_tiny_e7_run(tmp_path):
         assert min(r["ff_cost"], r["expd_cost"]) >= r["optimal_cost"] - 1e-9
     assert syn[2]["rollout_share"] == 0.0  # the building's costs: no rollouts
     for name in ("e7.png", "e7.csv", "e7_prediction.csv", "e7_problems.csv",
-                 "models/household.crfmodel"):
+                 "models/household.crfmodel", "models/building.crfmodel"):
         assert (out / name).stat().st_size > 0, name
     report = (out / "report.md").read_text()
     assert "## E7" in report and "![E7](e7.png)" in report and "## E1" not in report

@@ -37,7 +37,7 @@ def _e7_example() -> dict:
     from pathlib import Path
 
     text = (Path(__file__).parents[1] / "docs" / "interfaces.md").read_text(encoding="utf-8")
-    block = re.search(r'```json\n\s*"E7": (\{.*?\})\s*```', text, re.S)
+    block = re.search(r'```json\n\s*(\{"E7_prediction".*?\})\s*```', text, re.S)
     assert block, "interfaces.md has no E7 example"
     return json.loads(re.sub(r"\n\s*", " ", block.group(1)))
 
@@ -51,15 +51,14 @@ def test_the_e7_example_conforms_and_deviations_are_reported():
     from explicable.experiments.schema import E7_SYNTHESIS_KEYS
 
     e7 = _e7_example()
-    assert set(e7["synthesis"][0]) == set(E7_SYNTHESIS_KEYS)
-    assert check_results({"settings": EXAMPLE["settings"], "E7": e7}) == []
+    assert set(e7["E7"][0]) == set(E7_SYNTHESIS_KEYS)
+    assert check_results({"settings": EXAMPLE["settings"], **e7}) == []
     bad = copy.deepcopy(e7)
-    bad["synthesis"][0]["domain"] = 3
-    del bad["prediction"][0]["k"]
-    errors = check_results({"settings": EXAMPLE["settings"], "E7": bad})
-    assert any("E7.synthesis[0].domain" in e for e in errors)
-    assert any("E7.prediction[0]" in e and "missing ['k']" in e for e in errors)
-    assert check_results({"settings": EXAMPLE["settings"], "E7": []})
+    bad["E7"][0]["domain"] = 3
+    del bad["E7_prediction"][0]["k"]
+    errors = check_results({"settings": EXAMPLE["settings"], **bad})
+    assert any("E7[0].domain" in e for e in errors)
+    assert any("E7_prediction[0]" in e and "missing ['k']" in e for e in errors)
 
 
 def test_absent_experiments_and_nulls_are_fine():

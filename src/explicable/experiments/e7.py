@@ -32,7 +32,10 @@ When FF-EXPD finds no plan within its limits, FF's plan stands in (a fallback, c
 
 from __future__ import annotations
 
+import functools
 import random
+from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from explicable.domains import errands as domains
@@ -46,7 +49,10 @@ from explicable.experiments.common import (
     rounded,
     significant,
 )
-from explicable.experiments.runner import Executor, Sizes
+from explicable.experiments.protocol import Context, Outcome, Section
+from explicable.experiments.report import check, fmt, fmt_p, table
+from explicable.experiments.runner import Executor, Settings, Sizes, task_seed
+from explicable.experiments.schema import E7_PREDICTION_KEYS, E7_SYNTHESIS_KEYS
 from explicable.experiments.stats import mean, paired_t
 
 DOMAINS = domains.NAMES
@@ -64,27 +70,41 @@ SEARCH: dict[str, Any] = {"lookahead": True, "policies": 2, "fallback_lookahead"
 PLANNERS = ("ff", "expd", "relaxed")
 
 
-def prepare(item: tuple[str, Sizes], seed: int) -> tuple[ModelRef, list[dict[str, Any]]]:
-    """One domain's model and its E1-style rows (one per ``k``)."""
+def train_domain_model(domain: str, features: str, settings: Settings) -> ModelRef | None:
+    """A preparation: ``domain``'s model on ``e7_train`` labelled plans with 1-3 hidden
+    errands (the ablation's ``plan,progress.relaxed`` model only with ``e1_ablation``,
+    else None)."""
     from explicable.datasets import errands
-    from explicable.experiments.e1 import evaluate, train_model
+    from explicable.experiments.e1 import train_model
 
-    domain, sz = item
+    sz = settings.sizes
+    if features != FEATURES and not sz.e1_ablation:
+        return None
+    seed = task_seed(settings.seed, f"E7-{domain}-train", 0)
     train = errands.generate(domain, sz.e7_train, max_hidden=3, min_hidden=1, seed=seed)
-    cv = sz.cv and sz.e7_cv
-    model = train_model(train, FEATURES, seed, cv=cv)
-    relaxed = train_model(train, RELAXED_FEATURES, seed, cv=cv) if sz.e1_ablation else None
-    rows = []
-    for k in sz.e7_ks:
-        tests = errands.generate(domain, sz.e7_test, max_hidden=k, min_hidden=1,
-                                 seed=seed + 1000 + k)
-        row = {"domain": domain, "k": k, **evaluate(model, tests)}
-        row["test_theta"] = rounded(mean([_theta(r.labels) for r in tests]))
-        other = evaluate(relaxed, tests) if relaxed is not None else {}
-        for key in ABLATION_KEYS:
-            row[f"relaxed_{key}"] = other.get(key)
-        rows.append(row)
-    return ModelRef.from_model(model), rows
+    return ModelRef.from_model(train_model(train, features, seed, cv=sz.cv and sz.e7_cv))
+
+
+def _prep_name(domain: str, relaxed: bool = False) -> str:
+    # the run saves a ModelRef preparation as models/<first word>.crfmodel
+    return f"{domain}{'-relaxed' if relaxed else ''} model"
+
+
+def prediction_task(item: tuple[str, int, Sizes, ModelRef, ModelRef | None],
+                    seed: int) -> dict[str, Any]:
+    """One E1-style row: ``domain``'s model on ``e7_test`` fresh plans with ``1..k``
+    hidden errands (and the ablation's model, when there is one)."""
+    from explicable.datasets import errands
+    from explicable.experiments.e1 import evaluate
+
+    domain, k, sz, ref, relaxed = item
+    tests = errands.generate(domain, sz.e7_test, max_hidden=k, min_hidden=1, seed=seed)
+    row = {"domain": domain, "k": k, **evaluate(ref.get(), tests)}
+    row["test_theta"] = rounded(mean([_theta(r.labels) for r in tests]))
+    other = evaluate(relaxed.get(), tests) if relaxed is not None else {}
+    for key in ABLATION_KEYS:
+        row[f"relaxed_{key}"] = other.get(key)
+    return row
 
 
 def _theta(labels: Any) -> float:
@@ -204,17 +224,17 @@ def _domain_row(domain: str, rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def run(ex: Executor, sizes: Sizes) -> dict[str, Any]:
-    """E7's results object (``prediction`` and ``synthesis`` rows) and its tables."""
-    items = [(d, sizes) for d in DOMAINS]
-    prepared = ex.map(prepare, items, "E7-prep", "E7 models")
-    refs = {d: ref for d, (ref, _) in zip(DOMAINS, prepared, strict=True)}
-    prediction = [row for _, rows in prepared for row in rows]
-    probs = [(d, i, sizes, refs[d]) for d in DOMAINS for i in range(sizes.e7_problems)]
+def run(ex: Executor, sizes: Sizes, models: dict[str, ModelRef | None]) -> dict[str, Any]:
+    """E7's results (``prediction`` and ``synthesis`` rows) and its per-problem rows;
+    ``models``: the preparations (:func:`train_domain_model`) by name."""
+    items = [(d, k, sizes, models[_prep_name(d)], models.get(_prep_name(d, True)))
+             for d in DOMAINS for k in sizes.e7_ks]
+    prediction = ex.map(prediction_task, items, "E7-prediction", "E7 prediction")
+    probs = [(d, i, sizes, models[_prep_name(d)]) for d in DOMAINS
+             for i in range(sizes.e7_problems)]
     rows = ex.map(problem_task, probs, "E7", "E7 synthesis")
     synthesis = [_domain_row(d, [r for r in rows if r["domain"] == d]) for d in DOMAINS]
-    return {"results": {"prediction": prediction, "synthesis": synthesis},
-            "problems": rows, "refs": refs}
+    return {"prediction": prediction, "synthesis": synthesis, "problems": rows}
 
 
 # --------------------------------------------------------------------------- output
@@ -267,16 +287,10 @@ def _nan(x: Any) -> float:
     return float("nan") if x is None else float(x)
 
 
-def _f(x: Any, digits: int = 3) -> str:
-    return "–" if x is None else (str(x) if isinstance(x, int) else f"{x:.{digits}f}")
 
 
-def _p(p: float | None) -> str:
-    return "–" if p is None else (f"{p:.1e}" if p < 0.001 else f"{p:.3f}")
 
 
-def _met(ok: bool | None) -> str:
-    return "–" if ok is None else ("met" if ok else "**not met**")
 
 
 def report(results: dict[str, Any]) -> list[str]:
@@ -295,15 +309,15 @@ def report(results: dict[str, Any]) -> list[str]:
     rows = []
     for r in results["prediction"]:
         row = [r["domain"], str(r["k"]), str(r["n"]),
-               f"{_f(r['theta_ratio_mean'])} ± {_f(r['theta_ratio_std'])}",
-               f"{_f(r['beta_ratio_mean'])} ± {_f(r['beta_ratio_std'])}",
-               _f(r["label_accuracy"]), _f(r["test_theta"])]
+               f"{fmt(r['theta_ratio_mean'])} ± {fmt(r['theta_ratio_std'])}",
+               f"{fmt(r['beta_ratio_mean'])} ± {fmt(r['beta_ratio_std'])}",
+               fmt(r["label_accuracy"]), fmt(r["test_theta"])]
         if ablation:
-            row += [f"{_f(r['relaxed_theta_ratio_mean'])} ± {_f(r['relaxed_theta_ratio_std'])}",
-                    f"{_f(r['relaxed_beta_ratio_mean'])} ± {_f(r['relaxed_beta_ratio_std'])}",
-                    _f(r["relaxed_label_accuracy"])]
+            row += [f"{fmt(r['relaxed_theta_ratio_mean'])} ± {fmt(r['relaxed_theta_ratio_std'])}",
+                    f"{fmt(r['relaxed_beta_ratio_mean'])} ± {fmt(r['relaxed_beta_ratio_std'])}",
+                    fmt(r["relaxed_label_accuracy"])]
         rows.append(row)
-    out += _table(head, rows)
+    out += table(head, rows)
     if ablation:
         out += ["", "'Without h*': the same training and test plans, features "
                 "`plan,progress.relaxed` (no exact distances), what a domain whose exact "
@@ -317,7 +331,7 @@ def report(results: dict[str, Any]) -> list[str]:
         rs = [r for r in results["prediction"] if r["domain"] == d]
         bad = [f"k = {r['k']} ({m})" for r in rs for m in ("theta", "beta") if not ok(r, m)]
         out += ["", f"Target {d} (mean ratio 0.95-1.05, std ≤ 0.10, θ and β at every k): "
-                + _met(not bad) + (f" (missed at {', '.join(bad)})" if bad else "")]
+                + check(not bad) + (f" (missed at {', '.join(bad)})" if bad else "")]
     out += ["", "### Synthesis (E3-style)", "",
             "Every problem kept. FF-EXPD: E3's θ-only weights and search; 'relaxed': "
             "FF-EXPD with the relaxed-plan completion and the default weights. Oracle: the "
@@ -325,26 +339,26 @@ def report(results: dict[str, Any]) -> list[str]:
             "(capped problems: the random ones). p values: paired t-tests against FF "
             "(p θ, p β, p relaxed) and against the all-optimal oracle (p oracle).", ""]
     syn = results["synthesis"]
-    out += _table(
+    out += table(
         ["domain", "n", "θ FF", "θ FF-EXPD", "θ relaxed", "θ oracle (random / all)", "p θ",
          "p relaxed", "p oracle", "β FF", "β FF-EXPD", "p β"],
-        [[r["domain"], str(r["n"]), _f(r["ff_theta"]), _f(r["expd_theta"]),
-          _f(r["relaxed_theta"]),
-          f"{_f(r['oracle_theta'])} / {_f(r['oracle_all_theta'])}", _p(r["p_theta"]),
-          _p(r["p_relaxed_theta"]), _p(r["p_theta_oracle"]), _f(r["ff_beta"]),
-          _f(r["expd_beta"]), _p(r["p_beta"])] for r in syn])
+        [[r["domain"], str(r["n"]), fmt(r["ff_theta"]), fmt(r["expd_theta"]),
+          fmt(r["relaxed_theta"]),
+          f"{fmt(r['oracle_theta'])} / {fmt(r['oracle_all_theta'])}", fmt_p(r["p_theta"]),
+          fmt_p(r["p_relaxed_theta"]), fmt_p(r["p_theta_oracle"]), fmt(r["ff_beta"]),
+          fmt(r["expd_beta"]), fmt_p(r["p_beta"])] for r in syn])
     out += [""]
-    out += _table(
+    out += table(
         ["domain", "steps FF / FF-EXPD / relaxed", "cost FF / FF-EXPD / relaxed / optimal",
          "time FF (ms)", "time FF-EXPD (ms, ×FF)", "time relaxed (ms, ×FF)",
          "exact table / compressed / rollouts", "oracle capped", "fallbacks"],
         [[r["domain"],
-          f"{_f(r['ff_steps'], 1)} / {_f(r['expd_steps'], 1)} / {_f(r['relaxed_steps'], 1)}",
-          f"{_f(r['ff_cost'], 1)} / {_f(r['expd_cost'], 1)} / {_f(r['relaxed_cost'], 1)} / "
-          f"{_f(r['optimal_cost'], 1)}",
-          _f(_ms(r["ff_time_s"]), 1),
-          f"{_f(_ms(r['expd_time_s']), 1)} ({_f(_ratio(r, 'expd'), 1)}×)",
-          f"{_f(_ms(r['relaxed_time_s']), 1)} ({_f(_ratio(r, 'relaxed'), 1)}×)",
+          f"{fmt(r['ff_steps'], 1)} / {fmt(r['expd_steps'], 1)} / {fmt(r['relaxed_steps'], 1)}",
+          f"{fmt(r['ff_cost'], 1)} / {fmt(r['expd_cost'], 1)} / {fmt(r['relaxed_cost'], 1)} / "
+          f"{fmt(r['optimal_cost'], 1)}",
+          fmt(_ms(r["ff_time_s"]), 1),
+          f"{fmt(_ms(r['expd_time_s']), 1)} ({fmt(_ratio(r, 'expd'), 1)}×)",
+          f"{fmt(_ms(r['relaxed_time_s']), 1)} ({fmt(_ratio(r, 'relaxed'), 1)}×)",
           f"{_pc(r['exact_share'])} / {_pc(r['compressed_share'])} / "
           f"{_pc(r['rollout_share'])}", str(r["oracle_capped"]), str(r["fallbacks"])]
          for r in syn])
@@ -355,9 +369,9 @@ def report(results: dict[str, Any]) -> list[str]:
         at_oracle = None if r["oracle_all_theta"] is None else \
             r["expd_theta_on_oracle"] >= r["oracle_all_theta"]
         fast = None if not r["ff_time_s"] else r["expd_time_s"] <= 3 * r["ff_time_s"]
-        out.append(f"* {r['domain']}: FF-EXPD θ above FF with p < 0.001: {_met(better)}; "
-                   f"at or above the all-optimal oracle: {_met(at_oracle)}; search time at "
-                   f"most 3× FF's: {_met(fast)}; completion: "
+        out.append(f"* {r['domain']}: FF-EXPD θ above FF with p < 0.001: {check(better)}; "
+                   f"at or above the all-optimal oracle: {check(at_oracle)}; search time at "
+                   f"most 3× FF's: {check(fast)}; completion: "
                    + ("rollouts" if r["rollout_share"] == 1 else
                       "the relaxed plan" if not r["rollout_share"] else "mixed")
                    + ("" if r["exact_share"] == 1 else
@@ -378,6 +392,44 @@ def _pc(x: float | None) -> str:
     return "–" if x is None else f"{100 * x:.0f} %"
 
 
-def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    out = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
-    return out + ["| " + " | ".join(r) + " |" for r in rows]
+
+
+PAPER = "not in the paper (issue #15: the learned pipeline on three new domains)."
+
+
+class E7:
+    """E7 in ``explicable reproduce``: each domain's model (and the ablation's) is a
+    preparation; the E1-style rows and the synthesis problems are the parallel tasks.
+    ``results.json`` gets ``E7`` (the synthesis rows) and ``E7_prediction``."""
+
+    names = ("E7",)
+    description = "the new domains"
+    schema = {"E7": (E7_SYNTHESIS_KEYS, True), "E7_prediction": (E7_PREDICTION_KEYS, True)}
+    implies: Mapping[str, str] = {}
+    preparations = {_prep_name(d, relaxed): functools.partial(
+                        train_domain_model, d, RELAXED_FEATURES if relaxed else FEATURES)
+                    for relaxed in (False, True) for d in DOMAINS}
+
+    def needs(self, names: tuple[str, ...]) -> tuple[str, ...]:
+        return tuple(self.preparations)
+
+    def run(self, ctx: Context) -> Outcome:
+        o = run(ctx.executor, ctx.settings.sizes, dict(ctx.prepared))
+        return Outcome(results={"E7": o["synthesis"], "E7_prediction": o["prediction"]},
+                       tables={"e7": o["synthesis"], "e7_prediction": o["prediction"],
+                               "e7_problems": o["problems"]})
+
+    def plots(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
+              names: tuple[str, ...], out: Path) -> dict[str, str]:
+        plot({"prediction": results["E7_prediction"], "synthesis": results["E7"]},
+             out / "e7.png")
+        return {"E7": "e7.png"}
+
+    def sections(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
+                 names: tuple[str, ...]) -> list[Section]:
+        return [Section("E7", "E7 — the learned pipeline on three new domains", PAPER,
+                        report({"prediction": results["E7_prediction"],
+                                "synthesis": results["E7"]}))]
+
+
+EXPERIMENT = E7()

@@ -35,14 +35,31 @@ E8_KEYS = ("blocks_n", "blocks_size_mean", "blocks_size_max", "blocks_difference
 E8_BALANCED_KEYS = ("explanation_cost", "blocks_explain", "blocks_score", "rover_explain",
                     "rover_score")
 
+#: E7 (issue #15): per domain and k, E1's numbers (and the ablation's without exact
+#: distances); per domain, the synthesis comparison
+E7_PREDICTION_KEYS = ("domain", *E1_KEYS, "test_theta", "relaxed_theta_ratio_mean",
+                      "relaxed_theta_ratio_std", "relaxed_beta_ratio_mean",
+                      "relaxed_beta_ratio_std", "relaxed_label_accuracy")
+E7_SYNTHESIS_KEYS = (
+    "domain", "n", "ff_theta", "expd_theta", "relaxed_theta", "p_theta", "p_relaxed_theta",
+    "ff_beta", "expd_beta", "relaxed_beta", "p_beta", "ff_steps", "expd_steps",
+    "relaxed_steps", "ff_cost", "expd_cost", "relaxed_cost", "ff_time_s", "expd_time_s",
+    "relaxed_time_s", "n_oracle", "optimal_cost", "oracle_theta", "oracle_beta",
+    "oracle_all_theta", "oracle_all_beta", "oracle_capped", "expd_theta_on_oracle",
+    "p_theta_oracle", "exact_share", "compressed_share", "rollout_share", "fallbacks")
+
 #: experiment -> (row keys, is a list of rows)
 KEYS: dict[str, tuple[tuple[str, ...], bool]] = {
     "E1": (E1_KEYS, True), "E2": (E2_KEYS, True), "E3": (E3_KEYS, True),
-    "E4": (E3_KEYS, True), "E6": (E6_KEYS, False), "E8": (E8_KEYS, False),
-    "E8_balanced": (E8_BALANCED_KEYS, True),
+    "E4": (E3_KEYS, True), "E6": (E6_KEYS, False),
+    "E7": (E7_SYNTHESIS_KEYS, True), "E7_prediction": (E7_PREDICTION_KEYS, True),
+    "E8": (E8_KEYS, False), "E8_balanced": (E8_BALANCED_KEYS, True),
 }
 #: integer-valued keys (never null)
-INTEGER_KEYS = {"k", "n", "n_skipped", "n_goals", "trial", "n_problems", "oracle_all_capped"}
+INTEGER_KEYS = {"k", "n", "n_skipped", "n_goals", "trial", "n_problems", "oracle_all_capped",
+                "n_oracle", "oracle_capped", "fallbacks"}
+#: string-valued keys (never null)
+STRING_KEYS = {"domain"}
 
 
 def _is_number(v: Any) -> bool:
@@ -61,7 +78,10 @@ def _check_row(where: str, row: Any, keys: tuple[str, ...], errors: list[str]) -
         if k not in row:
             continue
         v = row[k]
-        if k in INTEGER_KEYS:
+        if k in STRING_KEYS:
+            if not isinstance(v, str):
+                errors.append(f"{where}.{k}: expected a string, not {v!r}")
+        elif k in INTEGER_KEYS:
             if not (isinstance(v, int) and not isinstance(v, bool)):
                 errors.append(f"{where}.{k}: expected an integer, not {v!r}")
         elif v is not None and not _is_number(v):
