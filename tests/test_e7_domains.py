@@ -159,3 +159,23 @@ def test_drawings(domain, tmp_path):
         assert main(["render", str(data), "--out", str(out)]) == 0
         assert out.stat().st_size > 1000
     assert (tmp_path / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_generate_and_relabel_with_label_model(tmp_path, capsys):
+    from explicable.cli import main
+    from explicable.labels.records import read_dataset
+
+    data, again = tmp_path / "w.jsonl", tmp_path / "w2.jsonl"
+    assert main(["generate", "warehouse", "--count", "3", "--seed", "2", "--quiet",
+                 "--out", str(data)]) == 0
+    human = errands.domain_file("warehouse", human=True)
+    # the records' task_goals give label model the same tasks, so the same labels
+    assert main(["label", "model", str(data), "--human-domain", str(human),
+                 "--out", str(again)]) == 0
+    a, b = read_dataset(data), read_dataset(again)
+    assert len(a) == 3 and [r.labels for r in a] == [r.labels for r in b]
+    capsys.readouterr()
+    assert main(["generate", "household", "--count", "1", "--max-hidden", "9",
+                 "--out", str(tmp_path / "x.jsonl")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and err.count("\n") == 1

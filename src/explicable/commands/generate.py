@@ -1,4 +1,5 @@
-"""`explicable generate rover|blocks`: simulated, labelled datasets of the built-in domains."""
+"""`explicable generate rover|blocks|household|warehouse|building`: simulated, labelled
+datasets of the built-in domains."""
 
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ def _count(text: str) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("generate", help="simulated labelled datasets (rover, blocks)",
+    p = sub.add_parser("generate", help="simulated labelled datasets (rover, blocks, E7's domains)",
                        description="Generate scenarios, plans and ground-truth labels of a "
                                    "built-in domain as a JSON Lines dataset.")
     dom = p.add_subparsers(dest="domain", metavar="DOMAIN", parser_class=type(p))
@@ -60,6 +61,26 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=run_blocks)
 
+    for name, what in (("household", "a household robot delivering items, wiping rooms"),
+                       ("warehouse", "two carriers shipping and stowing packages"),
+                       ("building", "a courier robot; stairs cost it 5, the human 1")):
+        e = dom.add_parser(name, help=f"E7: {what}",
+                           description=f"Random {name} scenarios (E7: {what}), FF's plan for "
+                                       "the agent's goal after 0-2 random actions, labelled "
+                                       "by the model-based human (one task per goal "
+                                       "predicate).")
+        e.add_argument("--count", type=_count, required=True, metavar="N",
+                       help="number of plans")
+        e.add_argument("--max-hidden", type=_count, default=3, metavar="K",
+                       help="most hidden errands per scenario (default 3)")
+        e.add_argument("--min-hidden", type=_count, default=1, metavar="K",
+                       help="fewest hidden errands per scenario (default 1)")
+        e.add_argument("--seed", type=int, default=0, metavar="S",
+                       help="random seed (default 0)")
+        e.add_argument("--out", required=True, metavar="DATA", help="output dataset (.jsonl)")
+        e.add_argument("--quiet", action="store_true", help="no progress bar")
+        e.set_defaults(func=run_errands)
+
 
 def run_rover(args: argparse.Namespace) -> int:
     from explicable.datasets.rover import iter_records
@@ -71,6 +92,19 @@ def run_rover(args: argparse.Namespace) -> int:
                            args.grid, args.planner)
     out = list(progress(records, args.count, "rover plans", args.quiet, unit="plan"))
     write_dataset(args.out, out)
+    return 0
+
+
+def run_errands(args: argparse.Namespace) -> int:
+    from explicable.datasets.errands import generate_record
+
+    if args.min_hidden > args.max_hidden:
+        raise InputError(f"--min-hidden {args.min_hidden} is more than "
+                         f"--max-hidden {args.max_hidden}")
+    records = (generate_record(args.domain, i, args.max_hidden, args.min_hidden, args.seed)
+               for i in range(args.count))
+    write_dataset(args.out, list(progress(records, args.count, f"{args.domain} plans",
+                                          args.quiet)))
     return 0
 
 

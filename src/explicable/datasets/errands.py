@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from explicable.datasets.labeller import ModelBasedLabeller
 from explicable.domains import errands
 from explicable.domains.errands import Scenario
-from explicable.errors import NoPlanError
+from explicable.errors import InputError, NoPlanError
 from explicable.labels.records import Record
 from explicable.model.ground import ground_texts
 from explicable.model.task import Task
@@ -92,6 +92,10 @@ def record_rng(domain: str, seed: int, index: int) -> random.Random:
 def generate_record(domain: str, index: int, max_hidden: int, min_hidden: int = 1,
                     seed: int = 0) -> Record:
     """Record ``index`` of the ``domain`` dataset with these settings."""
+    most = errands.domain_module(domain).MAX_HIDDEN
+    if not 0 <= min_hidden <= max_hidden <= most:
+        raise InputError(f"{domain}: need 0 <= min-hidden <= max-hidden <= {most}, not "
+                         f"{min_hidden}..{max_hidden}")
     rng = record_rng(domain, seed, index)
     scenario = errands.generate(domain, rng, rng.randint(min_hidden, max_hidden))
     plan = varied_plan(agent_task(scenario), rng)

@@ -5,11 +5,12 @@ from explicable.domains.building.scenario import (
     COSTS,
     DOMAIN_FILE,
     HUMAN_DOMAIN_FILE,
+    MAX_HIDDEN,
     PDDL_NAME,
     TASK_OF,
     TASKS,
     generate_scenario,
 )
 
-__all__ = ["COSTS", "DOMAIN_FILE", "HUMAN_DOMAIN_FILE", "PDDL_NAME", "TASKS", "TASK_OF",
-           "generate_scenario"]
+__all__ = ["COSTS", "DOMAIN_FILE", "HUMAN_DOMAIN_FILE", "MAX_HIDDEN", "PDDL_NAME", "TASKS",
+           "TASK_OF", "generate_scenario"]

@@ -1,6 +1,10 @@
 """Household scenarios: a random floor plan of rooms, items to deliver, rooms to wipe.
 
-The house is a 3 x 3 block of rooms (:data:`ROOMS`, shuffled over the slots) joined by a
+The robot carries items in a basket (any number), so each errand depends on the others
+only through the robot's position: the exact tables of one errand stay small however many
+hidden errands there are.
+
+The house is a 3 x 2 block of six of the :data:`ROOMS` (shuffled over the slots) joined by a
 random connected set of doors (:func:`explicable.domains.errands.grid_links`). The public
 goal: :data:`PUBLIC_DELIVERIES` items brought to other rooms (``DELIVER``) and
 :data:`PUBLIC_CLEANS` room wiped (``CLEAN``). Each hidden errand is, with equal chance,

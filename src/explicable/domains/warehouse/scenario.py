@@ -7,11 +7,10 @@ carriers start at random bays. The public goal: :data:`PUBLIC_SHIP` outgoing pac
 package (waiting at a dock) stowed on its shelf bay (``STOW``). Each hidden order is, with
 equal chance, one more package to ship or to stow.
 
-With two carriers the positions of both matter to every goal, so the exact distances'
-projection has no single transport variable to compress (``explicable.features.exact``):
-the progress features get ``h*`` from a plain search of the projection where it is small
-enough, and FF-EXPD's rollouts, which need one compressed table per hidden order, are not
-available (the relaxed completion is used).
+A carrier's trailer takes any number of packages, so the orders are independent of each
+other except through the carriers' positions. Both carriers' positions matter to every
+goal: the exact distances' projection (``explicable.heuristics.exact``) compresses one of
+them as its transport variable and keeps the other one's explicitly.
 """
 
 from __future__ import annotations
