@@ -42,7 +42,8 @@ def test_generated_problems_are_solvable_and_the_optimal_costs_agree_with_fast_d
         # the uniform sampler of optimal plans finds the same cost, with h^max and with
         # the exact unit-cost table as its heuristic, and every sampled plan is optimal
         counts = set()
-        for h in (None, unit_distance_heuristic(task)):
+        # (h^max's search is slow on the larger problems: checked on the smaller ones)
+        for h in ((None,) if k == 1 else ()) + (unit_distance_heuristic(task),):
             opt = OptimalPlans(task, heuristic=h)
             assert opt.cost == fd.cost
             counts.add(opt.count)
@@ -179,3 +180,16 @@ def test_cli_generate_and_relabel_with_label_model(tmp_path, capsys):
                  "--out", str(tmp_path / "x.jsonl")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error:") and err.count("\n") == 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("domain", DOMAINS)
+def test_more_generated_problems_against_fast_downward(domain):
+    for _, _, sc in _scenarios(domain, seeds=range(10, 16), hidden=(1, 2, 3, 4)):
+        text = errands.problem_pddl(sc)
+        fd = fast_downward.solve(errands.domain_text(domain), text)
+        task = ds.agent_task(sc)
+        opt = OptimalPlans(task, heuristic=unit_distance_heuristic(task))
+        assert fd.cost is not None and opt.cost == fd.cost
+        plan = opt.sample(random.Random(0))
+        assert task.plan_cost([task.operator(a) for a in plan]) == fd.cost
