@@ -35,6 +35,7 @@ from __future__ import annotations
 import functools
 import random
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -70,34 +71,44 @@ SEARCH: dict[str, Any] = {"lookahead": True, "policies": 2, "fallback_lookahead"
 PLANNERS = ("ff", "expd", "relaxed")
 
 
-def train_domain_model(domain: str, features: str, settings: Settings) -> ModelRef | None:
+@dataclass(frozen=True)
+class DomainModels(ModelRef):
+    """A domain's model (the bytes the run saves as ``models/<domain>.crfmodel``) and the
+    ablation's model trained on the same plans (None without ``e1_ablation``)."""
+
+    relaxed: ModelRef | None = None
+
+
+def train_domain_models(domain: str, settings: Settings) -> DomainModels:
     """A preparation: ``domain``'s model on ``e7_train`` labelled plans with 1-3 hidden
-    errands (the ablation's ``plan,progress.relaxed`` model only with ``e1_ablation``,
-    else None)."""
+    errands, and with ``e1_ablation`` the ``plan,progress.relaxed`` model on the same
+    plans."""
     from explicable.datasets import errands
     from explicable.experiments.e1 import train_model
 
     sz = settings.sizes
-    if features != FEATURES and not sz.e1_ablation:
-        return None
     seed = task_seed(settings.seed, f"E7-{domain}-train", 0)
     train = errands.generate(domain, sz.e7_train, max_hidden=3, min_hidden=1, seed=seed)
-    return ModelRef.from_model(train_model(train, features, seed, cv=sz.cv and sz.e7_cv))
+    cv = sz.cv and sz.e7_cv
+    main = ModelRef.from_model(train_model(train, FEATURES, seed, cv=cv))
+    relaxed = ModelRef.from_model(train_model(train, RELAXED_FEATURES, seed, cv=cv)) \
+        if sz.e1_ablation else None
+    return DomainModels(main.data, main.digest, relaxed)
 
 
-def _prep_name(domain: str, relaxed: bool = False) -> str:
+def _prep_name(domain: str) -> str:
     # the run saves a ModelRef preparation as models/<first word>.crfmodel
-    return f"{domain}{'-relaxed' if relaxed else ''} model"
+    return f"{domain} model"
 
 
-def prediction_task(item: tuple[str, int, Sizes, ModelRef, ModelRef | None],
-                    seed: int) -> dict[str, Any]:
+def prediction_task(item: tuple[str, int, Sizes, DomainModels], seed: int) -> dict[str, Any]:
     """One E1-style row: ``domain``'s model on ``e7_test`` fresh plans with ``1..k``
     hidden errands (and the ablation's model, when there is one)."""
     from explicable.datasets import errands
     from explicable.experiments.e1 import evaluate
 
-    domain, k, sz, ref, relaxed = item
+    domain, k, sz, ref = item
+    relaxed = ref.relaxed
     tests = errands.generate(domain, sz.e7_test, max_hidden=k, min_hidden=1, seed=seed)
     row = {"domain": domain, "k": k, **evaluate(ref.get(), tests)}
     row["test_theta"] = rounded(mean([_theta(r.labels) for r in tests]))
@@ -224,14 +235,14 @@ def _domain_row(domain: str, rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def run(ex: Executor, sizes: Sizes, models: dict[str, ModelRef | None]) -> dict[str, Any]:
+def run(ex: Executor, sizes: Sizes, models: Mapping[str, DomainModels]) -> dict[str, Any]:
     """E7's results (``prediction`` and ``synthesis`` rows) and its per-problem rows;
-    ``models``: the preparations (:func:`train_domain_model`) by name."""
-    items = [(d, k, sizes, models[_prep_name(d)], models.get(_prep_name(d, True)))
-             for d in DOMAINS for k in sizes.e7_ks]
+    ``models``: the preparations (:func:`train_domain_models`) by name."""
+    items = [(d, k, sizes, models[_prep_name(d)]) for d in DOMAINS for k in sizes.e7_ks]
     prediction = ex.map(prediction_task, items, "E7-prediction", "E7 prediction")
-    probs = [(d, i, sizes, models[_prep_name(d)]) for d in DOMAINS
-             for i in range(sizes.e7_problems)]
+    main = {d: ModelRef(models[_prep_name(d)].data, models[_prep_name(d)].digest)
+            for d in DOMAINS}
+    probs = [(d, i, sizes, main[d]) for d in DOMAINS for i in range(sizes.e7_problems)]
     rows = ex.map(problem_task, probs, "E7", "E7 synthesis")
     synthesis = [_domain_row(d, [r for r in rows if r["domain"] == d]) for d in DOMAINS]
     return {"prediction": prediction, "synthesis": synthesis, "problems": rows}
@@ -406,15 +417,14 @@ class E7:
     description = "the new domains"
     schema = {"E7": (E7_SYNTHESIS_KEYS, True), "E7_prediction": (E7_PREDICTION_KEYS, True)}
     implies: Mapping[str, str] = {}
-    preparations = {_prep_name(d, relaxed): functools.partial(
-                        train_domain_model, d, RELAXED_FEATURES if relaxed else FEATURES)
-                    for relaxed in (False, True) for d in DOMAINS}
+    preparations = {_prep_name(d): functools.partial(train_domain_models, d)
+                    for d in DOMAINS}
 
     def needs(self, names: tuple[str, ...]) -> tuple[str, ...]:
         return tuple(self.preparations)
 
     def run(self, ctx: Context) -> Outcome:
-        o = run(ctx.executor, ctx.settings.sizes, dict(ctx.prepared))
+        o = run(ctx.executor, ctx.settings.sizes, ctx.prepared)
         return Outcome(results={"E7": o["synthesis"], "E7_prediction": o["prediction"]},
                        tables={"e7": o["synthesis"], "e7_prediction": o["prediction"],
                                "e7_problems": o["problems"]})
