@@ -344,10 +344,11 @@ def report(results: dict[str, Any]) -> list[str]:
         out += ["", f"Target {d} (mean ratio 0.95-1.05, std ≤ 0.10, θ and β at every k): "
                 + check(not bad) + (f" (missed at {', '.join(bad)})" if bad else "")]
     out += ["", "### Synthesis (E3-style)", "",
-            "Every problem kept. FF-EXPD: E3's θ-only weights and search; 'relaxed': "
+            "Every problem kept (problems with 1 to the largest k hidden errands). FF-EXPD: E3's θ-only weights and search; 'relaxed': "
             "FF-EXPD with the relaxed-plan completion and the default weights. Oracle: the "
             "best of random cost-optimal plans in the agent's model, and of all of them "
-            "(capped problems: the random ones). p values: paired t-tests against FF "
+            "(capped problems: the random ones; problems whose optimal plans need more than "
+            "`e7_oracle_nodes` expansions or a larger exact table get none). p values: paired t-tests against FF "
             "(p θ, p β, p relaxed) and against the all-optimal oracle (p oracle).", ""]
     syn = results["synthesis"]
     out += table(
@@ -362,7 +363,7 @@ def report(results: dict[str, Any]) -> list[str]:
     out += table(
         ["domain", "steps FF / FF-EXPD / relaxed", "cost FF / FF-EXPD / relaxed / optimal",
          "time FF (ms)", "time FF-EXPD (ms, ×FF)", "time relaxed (ms, ×FF)",
-         "exact table / compressed / rollouts", "oracle capped", "fallbacks"],
+         "exact table / compressed / rollouts", "oracle: problems / capped", "fallbacks"],
         [[r["domain"],
           f"{fmt(r['ff_steps'], 1)} / {fmt(r['expd_steps'], 1)} / {fmt(r['relaxed_steps'], 1)}",
           f"{fmt(r['ff_cost'], 1)} / {fmt(r['expd_cost'], 1)} / {fmt(r['relaxed_cost'], 1)} / "
@@ -371,9 +372,11 @@ def report(results: dict[str, Any]) -> list[str]:
           f"{fmt(_ms(r['expd_time_s']), 1)} ({fmt(_ratio(r, 'expd'), 1)}×)",
           f"{fmt(_ms(r['relaxed_time_s']), 1)} ({fmt(_ratio(r, 'relaxed'), 1)}×)",
           f"{_pc(r['exact_share'])} / {_pc(r['compressed_share'])} / "
-          f"{_pc(r['rollout_share'])}", str(r["oracle_capped"]), str(r["fallbacks"])]
+          f"{_pc(r['rollout_share'])}", f"{r['n_oracle']} / {r['oracle_capped']}",
+          str(r["fallbacks"])]
          for r in syn])
-    out += [""]
+    out += ["", "Means over every problem, except the optimal cost (over the problems with an "
+            "oracle). Times include FF-EXPD's set-up (features, exact tables).", ""]
     for r in syn:
         better = r["p_theta"] is not None and r["expd_theta"] > r["ff_theta"] \
             and r["p_theta"] < 0.001
@@ -381,7 +384,9 @@ def report(results: dict[str, Any]) -> list[str]:
             r["expd_theta_on_oracle"] >= r["oracle_all_theta"]
         fast = None if not r["ff_time_s"] else r["expd_time_s"] <= 3 * r["ff_time_s"]
         out.append(f"* {r['domain']}: FF-EXPD θ above FF with p < 0.001: {check(better)}; "
-                   f"at or above the all-optimal oracle: {check(at_oracle)}; search time at "
+                   f"at or above the all-optimal oracle: {check(at_oracle)} (FF-EXPD "
+                   f"{fmt(r['expd_theta_on_oracle'], 4)} vs {fmt(r['oracle_all_theta'], 4)} "
+                   f"on the {r['n_oracle']} problems with an oracle); search time at "
                    f"most 3× FF's: {check(fast)}; completion: "
                    + ("rollouts" if r["rollout_share"] == 1 else
                       "the relaxed plan" if not r["rollout_share"] else "mixed")
