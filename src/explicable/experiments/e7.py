@@ -272,6 +272,7 @@ def plot(results: dict[str, Any], path: Any) -> None:
                          yerr=[_nan(r[f"{m}_ratio_std"]) for r in rows],
                          marker=markers.get(d, "o"), capsize=2, color=color, lw=0.8,
                          label=f"{d} {'θ' if m == 'theta' else 'β'}")
+    ax1.set_xticks(sorted({r["k"] for r in results["prediction"]}))
     ax1.set_xlabel("maximum number of hidden errands k")
     ax1.set_ylabel("predicted / ground truth")
     ax1.set_title("E7: prediction")
@@ -280,10 +281,13 @@ def plot(results: dict[str, Any], path: Any) -> None:
     width = 0.2
     bars = (("ff", "FF", "#7f7f7f"), ("expd", "FF-EXPD", "#1f77b4"),
             ("relaxed", "FF-EXPD relaxed completion", "#9467bd"),
-            ("oracle_all", "all-optimal oracle", "#2ca02c"))
+            ("oracle_all", "all-optimal oracle (its problems)", "#2ca02c"))
     for j, (key, label, color) in enumerate(bars):
         ax2.bar([i + (j - 1.5) * width for i in range(len(syn))],
                 [_nan(r[f"{key}_theta"]) for r in syn], width, color=color, label=label)
+    ax2.scatter([i + 1.5 * width for i in range(len(syn))],
+                [_nan(r["expd_theta_on_oracle"]) for r in syn], marker="_", s=300,
+                color="black", zorder=3, label="FF-EXPD on the oracle's problems")
     ax2.set_xticks(range(len(syn)))
     ax2.set_xticklabels([r["domain"] for r in syn])
     ax2.set_ylim(0, 1)
