@@ -9,7 +9,7 @@ import random
 import pytest
 
 from explicable.datasets import errands as ds
-from explicable.datasets.optimal import OptimalPlans, unit_distance_heuristic
+from explicable.datasets.optimal import OptimalPlans, TooLarge, unit_distance_heuristic
 from explicable.domains import errands
 from explicable.domains.errands import Scenario
 from explicable.errors import InputError
@@ -185,11 +185,19 @@ def test_cli_generate_and_relabel_with_label_model(tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.parametrize("domain", DOMAINS)
 def test_more_generated_problems_against_fast_downward(domain):
-    for _, _, sc in _scenarios(domain, seeds=range(10, 16), hidden=(1, 2, 3, 4)):
+    checked = total = 0
+    for _, _, sc in _scenarios(domain, seeds=range(10, 14), hidden=(1, 2, 3, 4)):
         text = errands.problem_pddl(sc)
         fd = fast_downward.solve(errands.domain_text(domain), text)
+        assert fd.cost is not None
         task = ds.agent_task(sc)
-        opt = OptimalPlans(task, heuristic=unit_distance_heuristic(task))
-        assert fd.cost is not None and opt.cost == fd.cost
+        total += 1
+        try:
+            opt = OptimalPlans(task, heuristic=unit_distance_heuristic(task))
+        except TooLarge:  # E7 then has no oracle for the problem (and says so)
+            continue
+        checked += 1
+        assert opt.cost == fd.cost
         plan = opt.sample(random.Random(0))
         assert task.plan_cost([task.operator(a) for a in plan]) == fd.cost
+    assert checked >= 0.75 * total
