@@ -1,6 +1,6 @@
 """Benchmark of the CRF layer (not a test).
 
-Trains a :class:`explicable.crf.estimator.SequenceCRF` on synthetic rover-like sequences (action name,
+Trains a :class:`explicable.crf.sequence.SequenceCRF` on synthetic rover-like sequences (action name,
 arguments and about 40 state atoms per item, label pairs driven by the action and the
 previous label), then times, on the same 30-item sequences:
 
@@ -20,7 +20,8 @@ import time
 
 import pycrfsuite
 
-from explicable.crf.estimator import SequenceCRF, cross_validate
+from explicable.crf.sequence import SequenceCRF
+from explicable.crf.tuning import choose_regularization
 
 LABELS = ["START/COLLECT", "START/OBSERVE", "COLLECT/COLLECT", "COLLECT/STORE", "STORE/COLLECT",
           "STORE/OBSERVE", "STORE/-", "OBSERVE/OBSERVE", "OBSERVE/COLLECT", "OBSERVE/-",
@@ -68,14 +69,14 @@ def main() -> None:
     data = [make_sequence(rng, rng.randint(10, 30)) for _ in range(args.plans)]
     xs, ys = [x for x, _ in data], [y for _, y in data]
     t0 = time.perf_counter()
-    cv = cross_validate(xs, ys, seed=args.seed) if args.cv else None
+    cv = choose_regularization(xs, ys, seed=args.seed) if args.cv else None
     t1 = time.perf_counter()
     crf = SequenceCRF(c1=0.05, c2=0.01).fit(xs, ys)
     t2 = time.perf_counter()
     print(f"training on {args.plans} sequences ({sum(len(x) for x in xs)} items): "
           f"{t2 - t1:.2f} s" + (f"; cross-validation of c1/c2 {t1 - t0:.2f} s "
                                 f"(chose c1={cv.c1}, c2={cv.c2})" if cv else ""))
-    dec = crf.decoder
+    dec = crf.decoder_
     tagger = pycrfsuite.Tagger()
     tagger.open_inmemory(crf.to_bytes())
 

@@ -90,7 +90,7 @@ def main() -> None:
     if not tests:
         raise SystemExit("no test plans of 25-35 actions")
     n_actions = statistics.mean(len(r.plan) for r in tests)
-    tagger = model.crf._tagger  # CRFsuite's own tagger of the same model
+    tagger = model.crf_.tagger_  # CRFsuite's own tagger of the same model
 
     cold, first, warm, task_warm, feat, tag = [], [], [], [], [], []
     for r in tests:
@@ -102,7 +102,7 @@ def main() -> None:
         t0 = time.perf_counter()
         model.predict(r)
         cold.append(time.perf_counter() - t0)
-        items = extract_sequence(r, model.features)
+        items = extract_sequence(r, model.features_)
         for _ in range(args.repeat):
             t0 = time.perf_counter()
             model.predict(r)
@@ -113,7 +113,7 @@ def main() -> None:
             task_warm.append(time.perf_counter() - t0)
             _clear_problem_caches()
             t0 = time.perf_counter()
-            extract_sequence(r, model.features)
+            extract_sequence(r, model.features_)
             feat.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
             tagger.tag(items)

@@ -14,12 +14,9 @@ import pycrfsuite
 import pytest
 
 from explicable.crf.decode import ModelFormatError, ModelWeights, ViterbiDecoder
-from explicable.crf.estimator import (
-    LabelModel,
-    SequenceCRF,
-    cross_validate,
-    fold_ids,
-)
+from explicable.crf.estimator import LabelModel
+from explicable.crf.sequence import SequenceCRF
+from explicable.crf.tuning import choose_regularization, fold_ids
 from explicable.errors import InputError
 from explicable.labels.measures import beta, theta
 from explicable.labels.pairs import LabelPair, pair
@@ -149,7 +146,7 @@ def test_weights_read_from_model_file_match_crfsuite_dump(trained):
     tagger = pycrfsuite.Tagger()
     tagger.open_inmemory(trained.to_bytes())
     info = tagger.info()
-    w = trained.decoder.weights
+    w = trained.decoder_.weights
     assert list(w.labels) == tagger.labels()
     assert {a: str(i) for a, i in w.attributes.items()} == info.attributes
     lid = {name: i for i, name in enumerate(w.labels)}
@@ -165,7 +162,7 @@ def test_weights_read_from_model_file_match_crfsuite_dump(trained):
 
 
 def test_state_scores_are_bit_identical_to_crfsuite_order(trained):
-    dec = trained.decoder
+    dec = trained.decoder_
     rng = random.Random(11)
     for _ in range(200):
         items = [random_item(rng) for _ in range(rng.randint(1, 8))]
@@ -185,7 +182,7 @@ def test_state_scores_are_bit_identical_to_crfsuite_order(trained):
 
 
 def test_viterbi_equals_crfsuite_tagger_on_random_sequences(trained):
-    dec = trained.decoder
+    dec = trained.decoder_
     rng = random.Random(5)
     differing_from_argmax = 0
     for _ in range(1500):
@@ -194,15 +191,15 @@ def test_viterbi_equals_crfsuite_tagger_on_random_sequences(trained):
             if rng.random() < 0.5:
                 item[f"tok{rng.randint(0, 9)}"] = 1.0
         ours = dec.decode(x)
-        assert ours == trained.tag(x)
+        assert ours == trained.predict_single(x)
         greedy = [dec.labels[i] for i in dec.state_scores(x).argmax(1)]
         differing_from_argmax += ours != greedy
     assert differing_from_argmax > 100       # the transitions matter in these cases
-    assert dec.decode([]) == trained.tag([]) == []
+    assert dec.decode([]) == trained.predict_single([]) == []
 
 
 def test_viterbi_equals_tagger_for_list_nested_and_empty_items(trained):
-    dec = trained.decoder
+    dec = trained.decoder_
     rng = random.Random(2)
     for _ in range(300):
         x = []
@@ -216,14 +213,14 @@ def test_viterbi_equals_tagger_for_list_nested_and_empty_items(trained):
                 x.append({"kind": rng.choice(["x", "y"]), f"a{rng.randint(0, 40)}": True})
             else:
                 x.append({"nest": {f"tok{rng.randint(0, 9)}": 2.0}, "tok3": 0.5})
-        assert dec.decode(x) == trained.tag(x)
+        assert dec.decode(x) == trained.predict_single(x)
 
 
 def test_sequence_crf_accepts_any_label_strings():
     xs = [[["w=a"], ["w=b"]], [["w=b"], ["w=a"], ["w=a"]]] * 5
     ys = [["B-X", "I-X"], ["I-X", "B-X", "B-X"]] * 5
     crf = SequenceCRF(c2=0.001).fit(xs, ys)
-    assert crf.decoder.decode([["w=a"], ["w=b"]]) == crf.tag([["w=a"], ["w=b"]]) == ["B-X", "I-X"]
+    assert crf.decoder_.decode([["w=a"], ["w=b"]]) == crf.predict_single([["w=a"], ["w=b"]]) == ["B-X", "I-X"]
 
 
 def test_sequence_crf_input_checks():
@@ -232,7 +229,7 @@ def test_sequence_crf_input_checks():
     with pytest.raises(ValueError, match="2 items but 1 labels"):
         SequenceCRF().fit([[{"a": 1}, {"b": 1}]], [["X"]])
     with pytest.raises(ValueError):
-        SequenceCRF(c1=-1)
+        SequenceCRF(c1=-1).fit([[{"a": 1}]], [["X"]])
     with pytest.raises(ModelFormatError):
         SequenceCRF.from_bytes(b"lCRF" + b"\0" * 60)
 
@@ -247,7 +244,7 @@ def test_training_is_deterministic():
     assert a != c
     again = SequenceCRF.from_bytes(a)
     x = xs[0]
-    assert again.tag(x) == again.decoder.decode(x)
+    assert again.predict_single(x) == again.decoder_.decode(x)
 
 
 # -- incremental decoding: θ and β of prefix + suffix ---------------------------------------
@@ -309,10 +306,10 @@ def token_sequences(rng, count):
 
 
 def test_incremental_equals_tagger_and_measures_for_a_trained_model(trained):
-    dec = trained.decoder
+    dec = trained.decoder_
     rng = random.Random(9)
     for x in token_sequences(rng, 400):
-        want = measures_of(trained.tag(x))
+        want = measures_of(trained.predict_single(x))
         cut = rng.randint(1, len(x))
         assert dec.prefix(x[:cut]).finish(x[cut:]) == want
 
@@ -357,13 +354,13 @@ def test_suffix_messages_give_the_forward_result():
 
 
 def test_suffix_messages_for_a_trained_model(trained):
-    dec = trained.decoder
+    dec = trained.decoder_
     rng = random.Random(11)
     for x in token_sequences(rng, 300):
         cut = rng.randint(1, len(x))
         msg = dec.suffix_messages(dec.state_scores(x[cut:]))
-        assert dec.prefix(x[:cut]).finish_messages(msg) == measures_of(trained.tag(x))
-        assert dec.prefix(x[:cut]).finish_theta(msg) == measures_of(trained.tag(x))[0]
+        assert dec.prefix(x[:cut]).finish_messages(msg) == measures_of(trained.predict_single(x))
+        assert dec.prefix(x[:cut]).finish_theta(msg) == measures_of(trained.predict_single(x))[0]
 
 
 def test_prepended_messages_equal_the_suffix_messages():
@@ -419,25 +416,25 @@ def test_fold_ids_are_balanced_and_seeded():
 def test_cross_validation_prefers_a_sensible_regularisation():
     rng = random.Random(4)
     xs, ys = structured_data(rng, 90, ALPHABET[:6], chain=False)
-    res = cross_validate(xs, ys, grid=[(50.0, 50.0), (0.01, 0.01)], k=3, seed=0,
+    res = choose_regularization(xs, ys, grid=[(50.0, 50.0), (0.01, 0.01)], k=3, seed=0,
                          max_iterations=60)
     assert [(a, b) for a, b, _ in res.scores] == [(50.0, 50.0), (0.01, 0.01)]
     heavy, light = res.scores[0][2], res.scores[1][2]
     assert light > heavy + 0.2           # over-regularised: little better than a constant
     assert (res.c1, res.c2) == (0.01, 0.01)
-    again = cross_validate(xs, ys, grid=[(50.0, 50.0), (0.01, 0.01)], k=3, seed=0,
+    again = choose_regularization(xs, ys, grid=[(50.0, 50.0), (0.01, 0.01)], k=3, seed=0,
                            max_iterations=60)
     assert again == res
     with pytest.raises(ValueError, match="needs at least"):
-        cross_validate(xs[:2], ys[:2], k=3)
+        choose_regularization(xs[:2], ys[:2], k=3)
 
 
 def test_cross_validation_parallel_equals_serial():
     rng = random.Random(6)
     xs, ys = structured_data(rng, 30, ALPHABET[:4])
     grid = [(0.0, 0.1), (0.1, 0.01)]
-    a = cross_validate(xs, ys, grid=grid, k=2, seed=3, max_iterations=30)
-    b = cross_validate(xs, ys, grid=grid, k=2, seed=3, max_iterations=30, n_jobs=2)
+    a = choose_regularization(xs, ys, grid=grid, k=2, seed=3, max_iterations=30)
+    b = choose_regularization(xs, ys, grid=grid, k=2, seed=3, max_iterations=30, n_jobs=2)
     assert a == b
 
 
@@ -449,11 +446,11 @@ def test_label_model_learns_the_labelling_scheme(model):
     for r in tests:
         assert model.predict(r) == r.labels
         assert model.predict_measures(r) == (theta(r.labels), beta(r.labels))
-    assert model.cv_result is not None
-    assert len(model.cv_result.scores) == 4
-    assert model.cv_result.c1 == model.crf.c1 and model.cv_result.c2 == model.crf.c2
-    assert set(model.labels) == {lp.key() for lp in RULE.values()} | {"START/COLLECT"}
-    assert model.tasks == tuple(sorted(TASKS))
+    assert model.regularization_ is not None
+    assert len(model.regularization_.scores) == 4
+    assert model.regularization_.c1 == model.crf_.c1 and model.regularization_.c2 == model.crf_.c2
+    assert set(model.labels_) == {lp.key() for lp in RULE.values()} | {"START/COLLECT"}
+    assert model.tasks_ == tuple(sorted(TASKS))
 
 
 def test_save_load_gives_the_same_predictions(model, tmp_path):
@@ -470,9 +467,9 @@ def test_save_load_gives_the_same_predictions(model, tmp_path):
     head = json.loads(path.read_text())
     assert head["format"] == "explicable-crf-model" and head["version"] == 1
     assert head["tasks"] == sorted(TASKS) and head["features"] == "plan,progress"
-    assert head["labels"] == model.labels and head["featurizer"] == "custom"
-    assert head["hyperparameters"]["c1"] == model.crf.c1
-    assert loaded.crf.to_bytes() == model.crf.to_bytes()
+    assert head["labels"] == model.labels_ and head["featurizer"] == "custom"
+    assert head["hyperparameters"]["c1"] == model.crf_.c1
+    assert loaded.crf_.to_bytes() == model.crf_.to_bytes()
     loaded.save(tmp_path / "again.json")
     assert (tmp_path / "again.json").read_bytes() == path.read_bytes()
 
@@ -485,14 +482,14 @@ def test_same_seed_gives_the_same_model_file(records, tmp_path):
 
 def test_fixed_hyperparameters_skip_cross_validation(records):
     m = LabelModel(featurizer=toy_featurizer, c1=0.3, c2=0.02).fit(records[:10])
-    assert m.cv_result is None and (m.crf.c1, m.crf.c2) == (0.3, 0.02)
+    assert m.regularization_ is None and (m.crf_.c1, m.crf_.c2) == (0.3, 0.02)
     m = LabelModel(featurizer=toy_featurizer, cv=False).fit(records[:10])
-    assert m.cv_result is None and (m.crf.c1, m.crf.c2) == (0.05, 0.01)
+    assert m.regularization_ is None and (m.crf_.c1, m.crf_.c2) == (0.05, 0.01)
     m = LabelModel(featurizer=toy_featurizer, c2=0.01, seed=2).fit(records[:12])
-    assert m.cv_result is not None and len(m.cv_result.scores) == 3
-    assert all(b == 0.01 for _, b, _ in m.cv_result.scores)
+    assert m.regularization_ is not None and len(m.regularization_.scores) == 3
+    assert all(b == 0.01 for _, b, _ in m.regularization_.scores)
     m = LabelModel(featurizer=toy_featurizer, c1=0.0, seed=2).fit(records[:12])
-    assert m.cv_result is None and (m.crf.c1, m.crf.c2) == (0.0, 0.01)
+    assert m.regularization_ is None and (m.crf_.c1, m.crf_.c2) == (0.0, 0.01)
 
 
 def test_tasks_mismatch_is_an_input_error(model):
@@ -523,10 +520,10 @@ def test_training_input_errors(records):
     bad_feats = LabelModel(featurizer=lambda r: toy_featurizer(r)[:-1], cv=False)
     with pytest.raises(InputError, match="items for"):
         bad_feats.fit(records[:3])
+    with pytest.raises(InputError):  # parameters are checked by fit (scikit-learn's way)
+        LabelModel(c1=-0.5, featurizer=toy_featurizer).fit(records[:3])
     with pytest.raises(InputError):
-        LabelModel(c1=-0.5)
-    with pytest.raises(InputError):
-        LabelModel(features=" , ")
+        LabelModel(features=" , ").fit(records[:3])
 
 
 def test_augment_hook_adds_training_sequences(records):
@@ -537,7 +534,7 @@ def test_augment_hook_adds_training_sequences(records):
         yield list(items[:cut]) + tail, labels
 
     m = LabelModel(featurizer=toy_featurizer, cv=False).fit(records[:20], augment=state_free)
-    assert m.n_sequences == 40
+    assert m.n_sequences_ == 40
     r = make_record(random.Random(8), 50)
     items = toy_featurizer(r)
     bare = items[:1] + [{k: v for k, v in it.items() if k.startswith("name=")}
@@ -594,21 +591,18 @@ def test_item_scores_fast_path_matches_state_scores():
 
     import pycrfsuite  # noqa: F401
 
-    from explicable.crf.estimator import SequenceCRF
-
     rng = _random.Random(3)
     xs = [[{f"a{rng.randint(0, 9)}": 1.0, f"b{rng.randint(0, 4)}": rng.random()}
            for _ in range(6)] for _ in range(30)]
     ys = [[rng.choice("xyz") for _ in range(6)] for _ in range(30)]
     crf = SequenceCRF(c1=0.0, c2=0.1).fit(xs, ys)
-    dec = crf.decoder
+    dec = crf.decoder_
     for item in (x for seq in xs[:10] for x in seq):
         assert np.allclose(dec.item_scores(item), dec.state_scores([item])[0])
     assert np.allclose(dec.item_scores({"unknown": 1.0}), 0.0)
 
 
 def test_parallel_feature_extraction_gives_the_same_model(tmp_path):
-    from explicable.crf.estimator import LabelModel
     from explicable.datasets.rover import generate
     from explicable.features import tail_augmenter
 

@@ -61,7 +61,7 @@ def test_cached_prefix_scores_equal_labelling_the_whole_sequence(model):
     sc = scenarios(1, 2)[0]
     task = scenario_task(sc)
     goal = task.goal_from_atoms(public_goal(sc))
-    fz = featurizer_for(task, goal, m.features)
+    fz = featurizer_for(task, goal, m.features_)
     plan = ff.solve(task).plan
     # with β in the weights the prefix states keep β's summary; θ only: θ̂ alone
     for weights, measured in (("theta=1,beta=1", 2), ("theta=1", 1)):
@@ -79,7 +79,7 @@ def test_cached_prefix_scores_equal_labelling_the_whole_sequence(model):
             for item in items[1:]:
                 item.pop("END", None)
             items += fz.suffix(relaxed)
-            full = m.decoder.measures(items)
+            full = m.decoder_.measures(items)
             assert np.allclose(ev.measures(node, relaxed)[:measured], full[:measured])
         with pytest.raises(ValueError, match="θ-only") if measured == 1 else nullcontext():
             node.payload.finish(())

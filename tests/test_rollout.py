@@ -100,7 +100,7 @@ def test_rollout_labelling_equals_labelling_the_whole_plan(model):
     labelling of the complete plan (plan so far + rollout, every feature)."""
     for sc in scenarios(3, 50, (2, 5)):
         task, goal, ev = evaluator(model, sc, lookahead=False, weights="theta=1")
-        fz = featurizer_for(task, goal, model.features)
+        fz = featurizer_for(task, goal, model.features_)
         node = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
         checked = 0
         for op in ff.solve(task).plan[:-1]:
@@ -109,13 +109,13 @@ def test_rollout_labelling_equals_labelling_the_whole_plan(model):
                         ev.child_payload(node, op, state))
             _, messages = ev.rollouts.get(state)
             whole = node.plan() + ev.rollouts.plan(state)
-            want = model.decoder.measures(fz.plan_items(whole))
+            want = model.decoder_.measures(fz.plan_items(whole))
             # θ only: the prefix state keeps no β summary, the messages count θ
             assert node.payload.finish_theta(messages) == pytest.approx(want[0])
             prefix = fz.plan_items(node.plan())  # β too, from a prefix state that has it
             for item in prefix[1:]:
                 item.pop("END", None)
-            assert np.allclose(model.decoder.prefix(prefix).finish_messages(messages), want)
+            assert np.allclose(model.decoder_.prefix(prefix).finish_messages(messages), want)
             h, _ = ev.evaluate(node)
             n = len(whole)
             assert h == pytest.approx(len(whole) - node.depth + (1 - want[0]) * n)
@@ -132,7 +132,7 @@ def test_lookahead_is_the_best_of_the_node_and_its_helpful_children(model):
     for sc in scenarios(4, 70, (3, 6)):
         task, goal, ev = evaluator(model, sc)
         _, _, plain = evaluator(model, sc, lookahead=False)
-        fz = featurizer_for(task, goal, model.features)
+        fz = featurizer_for(task, goal, model.features_)
         w = ev.weights["theta"]
         node = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
         for op in ff.solve(task).plan[:-1]:
@@ -144,7 +144,7 @@ def test_lookahead_is_the_best_of_the_node_and_its_helpful_children(model):
                 state = task.apply(node.state, o)
                 if task.is_goal(state):
                     whole = node.plan() + [o]
-                    theta_hat = model.decoder.measures(fz.plan_items(whole))[0]
+                    theta_hat = model.decoder_.measures(fz.plan_items(whole))[0]
                     children.append(1 + w * (1 - theta_hat) * len(whole))
                 else:
                     child = Node(state, node, o, node.g + 1, node.depth + 1,
@@ -235,13 +235,13 @@ def test_step_scores_equal_the_scores_of_the_whole_step_item(model, monkeypatch)
             return [{"h*=dec": 1.0} for _ in range(len(context.ops) + 1)]
 
     monkeypatch.setitem(base._REGISTRY, "test.echo", Echo)  # registered for this test
-    dec = model.decoder
+    dec = model.decoder_
     rng = random.Random(4)
     checked = 0
     for sc in scenarios(6, 61, (1, 6)):
         task = scenario_task(sc)
         goal = task.goal_from_atoms(public_goal(sc))
-        for config in (model.features, "plan.action,test.echo"):
+        for config in (model.features_, "plan.action,test.echo"):
             fz = Featurizer(task, goal, config)
             state = task.init
             for _ in range(25):

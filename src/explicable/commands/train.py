@@ -79,6 +79,9 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("no records (the dataset is empty)", args.data)
     if args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, not {args.jobs}")
+    for name, v in (("c1", args.c1), ("c2", args.c2)):
+        if v is not None and v < 0:
+            raise InputError(f"--{name} must be a number >= 0, not {v!r}")
     model = LabelModel(features=str(config), c1=args.c1, c2=args.c2, cv=not args.no_cv,
                        n_jobs=args.jobs,
                        seed=args.seed)
@@ -90,8 +93,8 @@ def run(args: argparse.Namespace) -> int:
         raise blame(exc, args.data, lines) from None
     model.save(args.out)
     if not args.quiet:
-        crf = model.crf
-        sys.stdout.write(f"trained on {len(records)} plans ({model.n_sequences} sequences), "
-                         f"{len(model.labels)} label pairs, features {config}, "
+        crf = model.crf_
+        sys.stdout.write(f"trained on {len(records)} plans ({model.n_sequences_} sequences), "
+                         f"{len(model.labels_)} label pairs, features {config}, "
                          f"c1={crf.c1:g} c2={crf.c2:g} -> {args.out}\n")
     return 0

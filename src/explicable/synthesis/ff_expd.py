@@ -169,8 +169,8 @@ class ExpdEvaluator:
         self.task = task
         self.weights = parse_weights(weights)
         self.relaxation = Relaxation(task)
-        self.featurizer = featurizer_for(task, public_goal, model.features)
-        self.decoder = model.decoder
+        self.featurizer = featurizer_for(task, public_goal, model.features_)
+        self.decoder = model.decoder_
         self._suffix_cache: dict[tuple[int, ...], Any] = {}
         #: per operator, the label scores of its state-free item inside / at the end of a
         #: suffix, when the state-free extractors describe each action on its own
