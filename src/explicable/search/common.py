@@ -1,10 +1,12 @@
-"""What every planner shares: the result type, search limits and plan extraction."""
+"""What every planner shares: the result type, search limits, search nodes and the
+:class:`Evaluator` protocol of FF's search."""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 from explicable.model.task import Operator
 
@@ -81,3 +83,24 @@ class Node:
             node = node.parent
         out.reverse()
         return out
+
+
+class Evaluator(Protocol):
+    """Scores the nodes of FF's search (:func:`explicable.search.ff.solve`). ``payload``
+    carries per-path data (e.g. FF-EXPD's labelling of the plan so far): the root's is
+    ``root_payload(state)``, a child's ``child_payload(parent, op, state)``.
+
+    An evaluator may also have ``on_fallback()``, called before the complete best-first
+    search replaces a failed hill-climbing."""
+
+    def root_payload(self, state: int) -> Any:
+        """The payload of the search's root."""
+        ...
+
+    def child_payload(self, parent: Node, op: Operator, state: int) -> Any:
+        """The payload of ``parent``'s child by ``op`` (in ``state``)."""
+        ...
+
+    def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
+        """``(h, helpful actions)``; ``h = inf`` marks a dead end."""
+        ...

@@ -1,7 +1,7 @@
 """FF: enforced hill-climbing with the FF heuristic and helpful actions, falling back to a
 complete greedy best-first search when hill-climbing fails (Hoffmann & Nebel 2001).
 
-The search is written against an :class:`Evaluator`, so FF-EXPD
+The search is written against an :class:`~explicable.search.common.Evaluator`, so FF-EXPD
 (:mod:`explicable.synthesis.ff_expd`) reuses it with a heuristic that also depends on the
 path to a node (the plan so far).
 """
@@ -11,25 +11,11 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Sequence
 from heapq import heappop, heappush
-from typing import Any, Protocol
+from typing import Any
 
 from explicable.heuristics.relaxed import INF, Relaxation, helpful
 from explicable.model.task import Operator, Task
-from explicable.search.common import LimitReached, Limits, Node, SearchResult
-
-
-class Evaluator(Protocol):
-    """Scores search nodes. ``payload`` carries per-path data (e.g. a labelling prefix)."""
-
-    def root_payload(self, state: int) -> Any: ...
-
-    def child_payload(self, parent: Node, op: Operator, state: int) -> Any: ...
-
-    def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
-        """``(h, helpful actions)``; ``h = inf`` marks a dead end."""
-        ...
-
-    # optional: ``on_fallback()``, called before the complete search replaces hill-climbing
+from explicable.search.common import Evaluator, LimitReached, Limits, Node, SearchResult
 
 
 class FFEvaluator:

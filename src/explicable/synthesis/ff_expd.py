@@ -78,6 +78,7 @@ from typing import Any
 
 import numpy as np
 
+from explicable.crf.estimator import LabelModel
 from explicable.errors import InputError
 from explicable.features import featurizer_for
 from explicable.features.base import FeatureContext, Slot, TaskCache
@@ -160,7 +161,7 @@ OP_ROWS: Slot[dict[str, tuple[Any, dict[tuple[int, bool], Any]]]] = Slot(
 class ExpdEvaluator:
     """The FF-EXPD node evaluator (see the module docstring)."""
 
-    def __init__(self, task: Task, model: Any, public_goal: int,
+    def __init__(self, task: Task, model: LabelModel, public_goal: int,
                  weights: Mapping[str, float] | str | None = None, h_cost: str = "split",
                  suffix: str = "rollout", lookahead: bool = True, policies: int = 1,
                  fallback_lookahead: bool = False):
@@ -443,7 +444,7 @@ class _Guarded(ExpdEvaluator):
         return h, list(self.task.applicable(node.state))
 
 
-def solve(task: Task, model: Any, public_goal: int | Sequence[str] | None = None,
+def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None = None,
           weights: Mapping[str, float] | str | None = None, time_limit: float | None = None,
           node_limit: int | None = None, best_improvement: bool = True,
           h_cost: str = "split", suffix: str = "rollout", lookahead: bool = True,

@@ -20,11 +20,22 @@ node costs one feature item per state no rollout has visited before.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Protocol
 
+from explicable.crf.decode import SuffixMessages, ViterbiDecoder
+from explicable.features import Featurizer
 from explicable.model.task import Operator, Task
 
 _UNKNOWN = object()
+
+
+class SplitEstimate(Protocol):
+    """What guides a rollout: FF-EXPD's split estimate of a state (``(h*_G, the private
+    goal facts' extra)``, None where unknown or a dead end)."""
+
+    def split(self, state: int) -> tuple[int, int] | None:
+        """The estimate of ``state``."""
+        ...
 
 
 class Rollouts:
@@ -36,8 +47,9 @@ class Rollouts:
     policy's rollouts of the same task, whose estimates, successors and label scores this
     one uses too (its own rollouts stay its own)."""
 
-    def __init__(self, task: Task, public: Any, featurizer: Any, decoder: Any,
-                 reverse: bool = False, share: Rollouts | None = None):
+    def __init__(self, task: Task, public: SplitEstimate, featurizer: Featurizer,
+                 decoder: ViterbiDecoder, reverse: bool = False,
+                 share: Rollouts | None = None):
         self.task = task
         self.public = public
         self.featurizer = featurizer
@@ -45,7 +57,7 @@ class Rollouts:
         self.reverse = reverse
         #: state -> (length, backward messages or None when the state is a goal), or None
         #: when no rollout could be made from it
-        self._done: dict[int, tuple[int, Any] | None] = {}
+        self._done: dict[int, tuple[int, SuffixMessages | None] | None] = {}
         #: state -> (its rollout's first operator, the state after it)
         self._next: dict[int, tuple[Operator, int]] = {}
         #: state -> [(estimate, operator, next state)] of its successors with a known
