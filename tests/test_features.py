@@ -234,7 +234,7 @@ def test_rover_record_task_equals_the_scenario_task():
     import dataclasses
     import json
 
-    from explicable.features import _rover_task
+    from explicable.features.grounding import rover_task as _rover_task
 
     rng = random.Random(6)
     for _ in range(20):

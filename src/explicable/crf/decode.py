@@ -47,6 +47,8 @@ from typing import Any
 
 import numpy as np
 
+from explicable.labels.pairs import LabelPair
+
 #: one item: ``{attribute: value}`` or attribute names
 Item = Mapping[str, Any] | Iterable[str]
 
@@ -149,8 +151,6 @@ class LabelStructure:
     @classmethod
     def from_keys(cls, keys: Sequence[str]) -> LabelStructure:
         """From label keys such as ``START/COLLECT`` (see ``LabelPair.key``)."""
-        from explicable.labels.pairs import LabelPair
-
         ids: dict[frozenset[str], int] = {frozenset(): 0}
         cur, nxt, single = [], [], []
         for key in keys:

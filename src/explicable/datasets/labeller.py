@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from explicable.errors import InputError
 from explicable.heuristics.layers import RelaxedLayers
 from explicable.heuristics.relaxed import INF
+from explicable.labels.measures import theta
 from explicable.labels.pairs import START, LabelPair, pair, valid_task_name
 from explicable.model.ground import ground_texts, sas_text
 from explicable.model.simulate import validate
@@ -300,6 +301,4 @@ class ModelBasedLabeller:
 
     def explicable_share(self, plan: Sequence[str]) -> float:
         """``θ`` of ``plan`` under this labeller."""
-        from explicable.labels.measures import theta
-
         return theta(self.label(plan))

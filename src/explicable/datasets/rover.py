@@ -23,6 +23,7 @@ from explicable.domains.rover.state import initial_state
 from explicable.domains.rover.template import scenario_task
 from explicable.errors import InputError, NoPlanError
 from explicable.labels.records import Record
+from explicable.search import ff
 
 PLANNERS = ("ff", "optimal")
 
@@ -37,8 +38,6 @@ def plan_for(scenario: Scenario, planner: str = "ff", rng: random.Random | None 
     """A plan for the agent goal ``G'``: the project's FF, or (``optimal``) an optimal plan
     drawn uniformly at random with ``rng``."""
     if planner == "ff":
-        from explicable.search import ff
-
         result = ff.solve(scenario_task(scenario, "agent"))
         if result.plan is None:
             raise NoPlanError(f"FF found no plan for the scenario {scenario.to_json()}")

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from explicable.errors import InputError
+from explicable.model.ground import read_text
 
 _HERE = Path(__file__).parent
 
@@ -36,6 +37,4 @@ def domain_path(domain: str, base_dir: str | Path | None = None) -> Path:
 
 def domain_text(domain: str, base_dir: str | Path | None = None) -> str:
     """The PDDL text of a record's ``domain``."""
-    from explicable.model.ground import read_text
-
     return read_text(domain_path(domain, base_dir), "domain")

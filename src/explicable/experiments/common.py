@@ -17,9 +17,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from explicable.crf.estimator import LabelModel
+from explicable.datasets.rover_human import label_plan
+from explicable.domains.rover.scenario import TASKS, problem_pddl, public_goal
+from explicable.domains.rover.template import scenario_task
 from explicable.labels.measures import beta, theta
 from explicable.labels.pairs import LabelPair
 from explicable.labels.records import Record
+from explicable.search import ff
+from explicable.synthesis import ff_expd
 
 #: the features of every model of a reproduce run
 FEATURES = ("plan", "progress")
@@ -55,8 +61,6 @@ class ModelRef:
         """The model (``LabelModel.load`` of the bytes, once per process)."""
         model = _LOADED.get(self.digest)
         if model is None:
-            from explicable.crf.estimator import LabelModel
-
             fd, tmp = tempfile.mkstemp(prefix="explicable-model-")
             try:
                 with os.fdopen(fd, "wb") as fh:
@@ -89,8 +93,6 @@ def predicted(model: Any, record: Record) -> tuple[float, float]:
 
 def rover_record(scenario: Any, plan: Sequence[str], rid: str) -> Record:
     """An unlabelled dataset record of a rover plan for ``scenario`` (goal ``G'``)."""
-    from explicable.domains.rover.scenario import TASKS, problem_pddl, public_goal
-
     return Record(id=rid, domain="rover", plan=list(plan), tasks=list(TASKS),
                   problem=problem_pddl(scenario), scenario=scenario.to_json(),
                   public_goal=public_goal(scenario), labels=None, source=None)
@@ -98,30 +100,22 @@ def rover_record(scenario: Any, plan: Sequence[str], rid: str) -> Record:
 
 def rover_truth(scenario: Any, plan: Sequence[str]) -> tuple[float, float]:
     """Ground-truth ``(θ, β)`` of a rover plan: the simulated human's labels (spec 3.2)."""
-    from explicable.datasets.rover_human import label_plan
-
     return measures(label_plan(scenario, list(plan)))
 
 
 def rover_task(scenario: Any) -> Any:
     """The grounded task of ``scenario`` with the agent's goal ``G'``."""
-    from explicable.domains.rover.template import scenario_task
-
     return scenario_task(scenario, "agent")
 
 
 def ff_plan(task: Any, time_limit: float | None = None) -> Any:
     """FF's :class:`~explicable.search.common.SearchResult` for ``task``."""
-    from explicable.search import ff
-
     return ff.solve(task, time_limit=time_limit)
 
 
 def expd_weights(name: str) -> dict[str, float]:
     """FF-EXPD's weights: ``theta`` (θ only, E3), ``beta`` (β only, E4) or ``default``
     (:mod:`explicable.synthesis.ff_expd`'s documented default, E6)."""
-    from explicable.synthesis import ff_expd
-
     table = {"theta": ff_expd.THETA_ONLY, "beta": ff_expd.BETA_ONLY,
              "default": ff_expd.DEFAULT_WEIGHTS}
     return dict(table[name])
@@ -132,8 +126,6 @@ def expd_plan(task: Any, model: Any, public_goal: Sequence[str], weights: dict[s
               lookahead: bool = True, policies: int = 1, fallback_lookahead: bool = False
               ) -> Any:
     """FF-EXPD's :class:`~explicable.search.common.SearchResult` for ``task``."""
-    from explicable.synthesis import ff_expd
-
     return ff_expd.solve(task, model, list(public_goal), weights=dict(weights),
                          time_limit=time_limit, node_limit=node_limit, lookahead=lookahead,
                          policies=policies, fallback_lookahead=fallback_lookahead)

@@ -18,8 +18,11 @@ import re
 from pathlib import Path
 from typing import Any
 
+from explicable.domains import domain_text
 from explicable.errors import InputError
 from explicable.labels.records import Record
+from explicable.model.ground import ground_texts
+from explicable.model.simulate import trajectory
 
 _ATOM = re.compile(r"\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)")
 _CELL = re.compile(r"l(\d+)\Z")
@@ -39,9 +42,6 @@ def plan_states(record: Record, base_dir: str | Path | None, where: str | Path |
     problem. :class:`InputError` (naming ``where``:``line``) when the plan does not run."""
     if not record.problem:
         return None
-    from explicable.domains import domain_text
-    from explicable.model.ground import ground_texts
-    from explicable.model.simulate import trajectory
 
     try:
         task = ground_texts(domain_text(record.domain, base_dir), record.problem,

@@ -15,6 +15,7 @@ from pathlib import Path
 from explicable.domains.blocks.scenario import Scenario, domain_text, stacks_of_atoms
 from explicable.errors import InputError
 from explicable.fileio import atomic_write_bytes
+from explicable.labels.measures import theta
 from explicable.labels.records import Record
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import trajectory
@@ -125,8 +126,6 @@ def draw(record: Record, path: str | Path, index: int | None = None) -> None:
         head += f" - tower of {scenario.height}, heavy blocks shaded (lift cost " \
                 f"{scenario.heavy_cost})"
     if labels:
-        from explicable.labels.measures import theta
-
         head += f", θ = {theta(labels):.2f}"
     fig.suptitle(head, fontsize=10)
     fig.tight_layout()
