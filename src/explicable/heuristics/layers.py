@@ -272,10 +272,28 @@ class RelaxedLayers:
                     ) -> tuple[list[int], list[int], list[tuple[int, int]] | None, int]:
         """:meth:`explore`'s fields without building the object, the relaxed plan as an
         unsorted list of ``(layer, operator)`` (its length is ``h^FF``)."""
-        goal = self.goal
         state |= self.always  # derived defaults reached in every relaxed state
-        pre_of, adds, costs = self._pre_of(state), self.adds, self.costs
-        remaining = self.n_pre[:]
+        fact_layer, act_layer, current, nxt, later, last, moves_done = self._start(state)
+        sweep = self._sweep_unit if self.unit else self._sweep
+        sweep(self._pre_of(state), self.n_pre[:], fact_layer, act_layer, current, nxt, later,
+              last)
+        if not moves_done:
+            pres = self.pres
+            for a in self.pure_ops:
+                act_layer[a] = fact_layer[pres[a][0]]
+        chosen, needed = self._extract(state, self.goal, fact_layer, act_layer)
+        if len(act_layer) != self.n_ops:
+            act_layer = act_layer[: self.n_ops]
+        return fact_layer, act_layer, chosen, needed
+
+    def _start(self, state: int) -> tuple[list[int], list[int], list[int], list[int],
+                                          dict[int, tuple[int, ...]], int, bool]:
+        """Layer 0 of the exploration from ``state``: the fact and operator layers known
+        before the sweep (the transport variables' distance tables give their facts' layers
+        at once), the facts at layer 0 and at layer 1 (effects of operators without a
+        precondition), the transport facts of the later layers and the last such layer,
+        and whether the transport moves' layers are set already."""
+        adds, costs = self.adds, self.costs
         if len(self.moves) == 1:
             # one transport variable: start from its precomputed layers
             m, mv = self.moves[0]
@@ -303,7 +321,6 @@ class RelaxedLayers:
         for f in iter_bits(state & self.relevant & ~self.pure_mask):
             fact_layer[f] = 0
             current.append(f)
-        layer = 0
         nxt: list[int] = []
         for a in self.no_pre:
             act_layer[a] = 0
@@ -315,24 +332,40 @@ class RelaxedLayers:
                     else:
                         fact_layer[g] = 0
                         current.append(g)
-        if self.unit:  # no axioms: nothing joins the current layer
-            while current or nxt or layer < last:
-                layer1 = layer + 1
-                for f in current:
-                    for a in pre_of[f]:
-                        r = remaining[a] - 1
-                        remaining[a] = r
-                        if not r:
-                            act_layer[a] = layer
-                            for g in adds[a]:
-                                if fact_layer[g] == UNREACHED:
-                                    fact_layer[g] = layer1
-                                    nxt.append(g)
-                layer = layer1
-                current = nxt
-                nxt = []
-                if layer in later:
-                    current.extend(later[layer])
+        return fact_layer, act_layer, current, nxt, later, last, moves_done
+
+    def _sweep_unit(self, pre_of: list[tuple[int, ...]], remaining: list[int],
+                    fact_layer: list[int], act_layer: list[int], current: list[int],
+                    nxt: list[int], later: dict[int, tuple[int, ...]], last: int) -> None:
+        """The layered fixpoint when every action costs 1 (no axioms): each layer's facts
+        make the operators whose last precondition they are applicable at that layer."""
+        adds = self.adds
+        layer = 0
+        while current or nxt or layer < last:
+            layer1 = layer + 1
+            for f in current:
+                for a in pre_of[f]:
+                    r = remaining[a] - 1
+                    remaining[a] = r
+                    if not r:
+                        act_layer[a] = layer
+                        for g in adds[a]:
+                            if fact_layer[g] == UNREACHED:
+                                fact_layer[g] = layer1
+                                nxt.append(g)
+            layer = layer1
+            current = nxt
+            nxt = []
+            if layer in later:
+                current.extend(later[layer])
+
+    def _sweep(self, pre_of: list[tuple[int, ...]], remaining: list[int],
+               fact_layer: list[int], act_layer: list[int], current: list[int],
+               nxt: list[int], later: dict[int, tuple[int, ...]], last: int) -> None:
+        """The layered fixpoint with axioms: an axiom's effect joins the layer of its last
+        condition (it is appended to the layer being swept)."""
+        adds, costs = self.adds, self.costs
+        layer = 0
         while current or nxt or layer < last:
             i = 0
             while i < len(current):
@@ -358,14 +391,6 @@ class RelaxedLayers:
             nxt = []
             if layer in later:
                 current.extend(later[layer])
-        if not moves_done:
-            pres = self.pres
-            for a in self.pure_ops:
-                act_layer[a] = fact_layer[pres[a][0]]
-        chosen, needed = self._extract(state, goal, fact_layer, act_layer)
-        if len(act_layer) != self.n_ops:
-            act_layer = act_layer[: self.n_ops]
-        return fact_layer, act_layer, chosen, needed
 
     def _extract(self, state: int, goal: int, fact_layer: list[int], act_layer: list[int]
                  ) -> tuple[list[tuple[int, int]] | None, int]:

@@ -12,7 +12,7 @@ over).
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -79,70 +79,87 @@ class Record:
         for k in ("id", "domain", "plan", "tasks"):
             if k not in obj:
                 raise fail(f"missing key {k!r}")
-        rid, domain = obj["id"], obj["domain"]
-        if not isinstance(rid, str) or not rid:
-            raise fail("'id' must be a non-empty string")
-        if not isinstance(domain, str) or not domain:
-            raise fail("'domain' must be a non-empty string")
-        plan = obj["plan"]
-        if not isinstance(plan, list) or not all(isinstance(a, str) and a.strip() for a in plan):
-            raise fail("'plan' must be a list of actions like \"(navigate l1 l2)\"")
-        tasks = obj["tasks"]
-        if not isinstance(tasks, list) or not all(isinstance(t, str) for t in tasks):
-            raise fail("'tasks' must be a list of task names")
-        for t in tasks:
-            if not valid_task_name(t) or t == START:
-                raise fail(f"invalid task name {t!r} in 'tasks' (letters, digits, '_', '.', "
-                           f"'-'; not '-' alone, not {START})")
-        if len(set(tasks)) != len(tasks):
-            raise fail("'tasks' lists a task twice")
-        problem = obj.get("problem")
-        if problem is not None and not isinstance(problem, str):
-            raise fail("'problem' must be PDDL text (a string) or null")
-        scenario = obj.get("scenario")
-        if scenario is not None and not isinstance(scenario, dict):
-            raise fail("'scenario' must be an object or null")
-        public_goal = obj.get("public_goal", [])
-        if public_goal is None:
-            public_goal = []
-        if not isinstance(public_goal, list) or not all(isinstance(a, str) for a in public_goal):
-            raise fail("'public_goal' must be a list of atoms")
-        source = obj.get("source")
-        if source is not None and not isinstance(source, str):
-            raise fail("'source' must be a string or null")
-        score = obj.get("score")
-        if score is not None and (isinstance(score, bool) or not isinstance(score, int | float)
-                                  or not 1 <= score <= 10):
-            raise fail(f"'score' must be a number from 1 to 10 or null, not {score!r}")
-
-        labels = None
+        rid, domain, plan, tasks = obj["id"], obj["domain"], obj["plan"], obj["tasks"]
+        _check_required(rid, domain, plan, tasks, fail)
+        problem, scenario, public_goal, source, score = _optional_fields(obj, fail)
         raw = obj.get("labels")
-        if raw is not None:
-            if not isinstance(raw, list):
-                raise fail("'labels' must be a list of label pairs")
-            if len(raw) != len(plan) + 1:
-                raise fail(f"{len(raw)} label pairs for {len(plan)} actions "
-                           f"(expected {len(plan) + 1}: one for a_0 and one per action)")
-            allowed = set(tasks)
-            labels = []
-            for i, item in enumerate(raw):
-                try:
-                    lp = LabelPair.from_json(item)
-                except InputError as exc:
-                    raise fail(f"label {i}: {exc.message}") from None
-                unknown = (lp.current | lp.next) - allowed - {START}
-                if unknown:
-                    raise fail(f"label {i}: task(s) {', '.join(sorted(unknown))} not in "
-                               f"'tasks' {tasks}")
-                if i == 0 and lp.current != {START}:
-                    raise fail(f"label 0 (a_0) must have the current label [\"{START}\"]")
-                if (i > 0 and START in lp.current) or START in lp.next:
-                    raise fail(f"label {i}: {START} may only be the current label of a_0")
-                labels.append(lp)
+        labels = None if raw is None else _labels(raw, plan, tasks, fail)
         extra = {k: v for k, v in obj.items() if k not in STANDARD_KEYS}
         return cls(id=rid, domain=domain, plan=list(plan), tasks=list(tasks), problem=problem,
                    scenario=scenario, public_goal=list(public_goal), labels=labels,
                    source=source, score=score, extra=extra)
+
+
+def _check_required(rid: object, domain: object, plan: object, tasks: object,
+                    fail: Callable[[str], InputError]) -> None:
+    """The checks of a line's ``id``, ``domain``, ``plan`` and ``tasks``."""
+    if not isinstance(rid, str) or not rid:
+        raise fail("'id' must be a non-empty string")
+    if not isinstance(domain, str) or not domain:
+        raise fail("'domain' must be a non-empty string")
+    if not isinstance(plan, list) or not all(isinstance(a, str) and a.strip() for a in plan):
+        raise fail("'plan' must be a list of actions like \"(navigate l1 l2)\"")
+    if not isinstance(tasks, list) or not all(isinstance(t, str) for t in tasks):
+        raise fail("'tasks' must be a list of task names")
+    for t in tasks:
+        if not valid_task_name(t) or t == START:
+            raise fail(f"invalid task name {t!r} in 'tasks' (letters, digits, '_', '.', "
+                       f"'-'; not '-' alone, not {START})")
+    if len(set(tasks)) != len(tasks):
+        raise fail("'tasks' lists a task twice")
+
+
+def _optional_fields(obj: Mapping[str, Any], fail: Callable[[str], InputError]
+                     ) -> tuple[str | None, dict | None, list, str | None, float | None]:
+    """A line's checked ``problem``, ``scenario``, ``public_goal`` ([] when absent or
+    null), ``source`` and ``score``."""
+    problem = obj.get("problem")
+    if problem is not None and not isinstance(problem, str):
+        raise fail("'problem' must be PDDL text (a string) or null")
+    scenario = obj.get("scenario")
+    if scenario is not None and not isinstance(scenario, dict):
+        raise fail("'scenario' must be an object or null")
+    public_goal = obj.get("public_goal", [])
+    if public_goal is None:
+        public_goal = []
+    if not isinstance(public_goal, list) or not all(isinstance(a, str) for a in public_goal):
+        raise fail("'public_goal' must be a list of atoms")
+    source = obj.get("source")
+    if source is not None and not isinstance(source, str):
+        raise fail("'source' must be a string or null")
+    score = obj.get("score")
+    if score is not None and (isinstance(score, bool) or not isinstance(score, int | float)
+                              or not 1 <= score <= 10):
+        raise fail(f"'score' must be a number from 1 to 10 or null, not {score!r}")
+    return problem, scenario, public_goal, source, score
+
+
+def _labels(raw: object, plan: list[str], tasks: list[str],
+            fail: Callable[[str], InputError]) -> list[LabelPair]:
+    """A line's checked ``labels``: one pair for ``a_0`` and one per action, over
+    ``tasks``, with ``START`` only as ``a_0``'s current label."""
+    if not isinstance(raw, list):
+        raise fail("'labels' must be a list of label pairs")
+    if len(raw) != len(plan) + 1:
+        raise fail(f"{len(raw)} label pairs for {len(plan)} actions "
+                   f"(expected {len(plan) + 1}: one for a_0 and one per action)")
+    allowed = set(tasks)
+    labels = []
+    for i, item in enumerate(raw):
+        try:
+            lp = LabelPair.from_json(item)
+        except InputError as exc:
+            raise fail(f"label {i}: {exc.message}") from None
+        unknown = (lp.current | lp.next) - allowed - {START}
+        if unknown:
+            raise fail(f"label {i}: task(s) {', '.join(sorted(unknown))} not in "
+                       f"'tasks' {tasks}")
+        if i == 0 and lp.current != {START}:
+            raise fail(f"label 0 (a_0) must have the current label [\"{START}\"]")
+        if (i > 0 and START in lp.current) or START in lp.next:
+            raise fail(f"label {i}: {START} may only be the current label of a_0")
+        labels.append(lp)
+    return labels
 
 
 def dumps_record(record: Record) -> str:
