@@ -77,6 +77,7 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"cannot create the output folder: {exc.strerror}", out) from None
+    note = log or (lambda msg: None)
     plan = selected(only)
     results: dict[str, Any] = {"settings": {"quick": settings.quick, "seed": settings.seed,
                                             "jobs": settings.jobs}}
@@ -86,28 +87,13 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
                             "plots": {}, "experiments": {},
                             "ran": tuple(sorted(n for _, names in plan for n in names))}
     start = time.perf_counter()
-
-    def note(msg: str) -> None:
-        if log is not None:
-            log(msg)
-
     with Executor(settings) as ex:
         info["backend"] = ex.backend
-        need = [n for n in registry.preparations()
-                if any(n in exp.needs(names) for exp, names in plan)]
-        note("preparing in parallel: " + ", ".join(need))
-        prep = dict(zip(need, ex.map(_prep, [(n, settings) for n in need], "prep",
-                                     "E1 and models"), strict=True))
-        for name, (value, secs) in prep.items():
-            info["wall_s"][name] = secs
-            if isinstance(value, ModelRef):
-                path = out / "models" / f"{name.split()[0]}.crfmodel"
-                path.parent.mkdir(parents=True, exist_ok=True)
-                atomic_write_bytes(path, value.data)
+        prepared = _prepare(ex, settings, plan, out, info["wall_s"], note)
         for exp, names in plan:
             note(f"{'/'.join(names)}: {exp.description}")
             t0 = time.perf_counter()
-            o = exp.run(Context(settings, ex, {n: prep[n][0] for n in exp.needs(names)},
+            o = exp.run(Context(settings, ex, {n: prepared[n] for n in exp.needs(names)},
                                 names))
             secs = time.perf_counter() - t0
             results.update(o.results)
@@ -115,7 +101,6 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
             info["experiments"].update(o.info)
             for n in o.results:  # with the experiment's own preparations' time
                 info["wall_s"][n] = info["wall_s"].get(n, 0.0) + secs
-
     errors = check_results(results, registry.schema())
     if errors:  # a bug, not a user's error: fail loudly
         raise RuntimeError("results do not match the schema: " + "; ".join(errors))
@@ -130,3 +115,23 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
     info["total_s"] = time.perf_counter() - start
     atomic_write_text(out / "report.md", render(results, info, sections))
     return results
+
+
+def _prepare(ex: Executor, settings: Settings, plan: list[tuple[Experiment, tuple[str, ...]]],
+             out: Path, wall_s: dict[str, float], note: Callable[[str], None]
+             ) -> dict[str, Any]:
+    """The preparations the ``plan`` needs, run in parallel (their times into ``wall_s``);
+    trained models are saved under ``out/models/``."""
+    need = [n for n in registry.preparations()
+            if any(n in exp.needs(names) for exp, names in plan)]
+    note("preparing in parallel: " + ", ".join(need))
+    done = ex.map(_prep, [(n, settings) for n in need], "prep", "E1 and models")
+    prepared = {}
+    for name, (value, secs) in zip(need, done, strict=True):
+        wall_s[name] = secs
+        prepared[name] = value
+        if isinstance(value, ModelRef):
+            path = out / "models" / f"{name.split()[0]}.crfmodel"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_bytes(path, value.data)
+    return prepared
