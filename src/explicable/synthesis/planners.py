@@ -132,9 +132,9 @@ def _lama(req: PlanRequest) -> PlanOutcome:
     return PlanOutcome(res.plan, res.cost, res.expanded, res.time_s, res.solvable)
 
 
-register(Planner("ff", "FF: enforced hill-climbing with helpful actions, greedy best-first "
-                 "fallback (default)", _ff))
-register(Planner("ff-expd", "FF-EXPD: FF with the learned explicability in its heuristic "
+register(Planner("ff", "FF, enforced hill-climbing with helpful actions and a greedy "
+                 "best-first fallback (default)", _ff))
+register(Planner("ff-expd", "FF-EXPD, FF with the learned explicability in its heuristic "
                  "(needs --model)", _ff_expd, needs_model=True))
 register(Planner("opt", "Fast Downward's A* with an admissible heuristic (--search)", _opt))
 register(Planner("astar", "in-process A* with h^max", _astar))
