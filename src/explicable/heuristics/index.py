@@ -9,12 +9,13 @@ a grid); :func:`clear` forgets them.
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import Any
 
 from explicable.model.task import Task, iter_bits
 
 #: the most indexes kept (then all are forgotten)
-_MAX_KEPT = 256
+_MAX_KEPT = 32
 _KEPT: dict[tuple[int, int], tuple[Task, RelaxationIndex]] = {}
 
 
@@ -49,6 +50,7 @@ class RelaxationIndex:
     graphs' distance tables) that :mod:`explicable.heuristics.layers` fills."""
 
     def __init__(self, task: Task):
+        self._task = task
         pres: list[tuple[int, ...]] = [op.pre_facts for op in task.operators]
         adds: list[tuple[int, ...]] = [op.add_facts for op in task.operators]
         costs = [1] * len(pres)
@@ -71,40 +73,19 @@ class RelaxationIndex:
                 self.owner.append(op.index)
         self.pres, self.adds, self.costs = pres, adds, costs
         self.n_ops = len(task.operators)
-        adders: list[list[int]] = [[] for _ in task.facts]
-        for a, add in enumerate(adds):
-            for f in add:
-                adders[f].append(a)
-        self.adders = [tuple(x) for x in adders]
+        self.n_pre = [len(pre) for pre in pres]
         pre_of: list[list[int]] = [[] for _ in task.facts]
+        #: the facts some precondition mentions
+        pre_union = 0
         for a, pre in enumerate(pres):
             for f in pre:
                 pre_of[f].append(a)
+                pre_union |= 1 << f
         self.pre_of = pre_of
+        self.pre_union = pre_union
         self.no_pre = [a for a, p in enumerate(pres) if not p]
-        self.schemas = tuple(op.schema for op in task.operators)
-        fv = task.fact_var
-        transport = []
-        for op in task.operators:
-            pre = op.pre_facts
-            if len(pre) == 1:
-                v = fv[pre[0]]
-                transport.append(any(fv[f] == v for f in op.add_facts))
-            else:
-                pre_vars = {fv[f] for f in pre}
-                transport.append(len(pre_vars) == 1
-                                 and pre_vars <= {fv[f] for f in op.add_facts})
-        self.transport = tuple(transport)
-        #: the bit set of each operator's and axiom's added facts, and its precondition size
-        self.add_masks = [sum(1 << f for f in add) for add in adds]
-        self.pre_masks = [sum(1 << f for f in pre) for pre in pres]
-        #: the facts some precondition mentions
-        self.pre_union = 0
-        for m in self.pre_masks:
-            self.pre_union |= m
         #: (operator, the relevant part of its effect) -> those facts, in effect order
         self.some_adds: dict[tuple[int, int], tuple[int, ...]] = {}
-        self.n_pre = [len(pre) for pre in pres]
         #: (variable, its moves, its relevant facts) -> :class:`~.layers.Moves`
         self.moves: dict[tuple[int, tuple[int, ...], int], Any] = {}
         #: fact -> (the facts relevant for it, the bit set of the achievers of those)
@@ -113,6 +94,49 @@ class RelaxationIndex:
         #: each has one precondition fact, on the variable, and costs 1, and the facts
         #: they add off the variable (see :meth:`RelaxedLayers._find_transport`)
         self.var_achievers: dict[tuple[int, int], tuple[tuple[int, ...], bool, int]] = {}
+
+    # the parts only the unit-cost layers need are built on first use: h^FF of a task
+    # seen once (e.g. a blocks problem with its own lifting costs) does not pay for them
+
+    @cached_property
+    def adders(self) -> list[tuple[int, ...]]:
+        """Per fact, the actions that add it."""
+        adders: list[list[int]] = [[] for _ in self._task.facts]
+        for a, add in enumerate(self.adds):
+            for f in add:
+                adders[f].append(a)
+        return [tuple(x) for x in adders]
+
+    @cached_property
+    def schemas(self) -> tuple[str, ...]:
+        """Each operator's schema name."""
+        return tuple(op.schema for op in self._task.operators)
+
+    @cached_property
+    def transport(self) -> tuple[bool, ...]:
+        """Per operator, whether it is a transport operator (see the class docstring)."""
+        fv = self._task.fact_var
+        transport = []
+        for op in self._task.operators:
+            pre = op.pre_facts
+            if len(pre) == 1:
+                v = fv[pre[0]]
+                transport.append(any(fv[f] == v for f in op.add_facts))
+            else:
+                pre_vars = {fv[f] for f in pre}
+                transport.append(len(pre_vars) == 1
+                                 and pre_vars <= {fv[f] for f in op.add_facts})
+        return tuple(transport)
+
+    @cached_property
+    def add_masks(self) -> list[int]:
+        """The bit set of each action's added facts."""
+        return [sum(1 << f for f in add) for add in self.adds]
+
+    @cached_property
+    def pre_masks(self) -> list[int]:
+        """The bit set of each action's precondition facts."""
+        return [sum(1 << f for f in pre) for pre in self.pres]
 
     def relevance(self, goal: int) -> tuple[int, int]:
         """The facts relevant for ``goal`` (backwards through the achievers'
