@@ -10,17 +10,10 @@ import os
 import sys
 from pathlib import Path
 
+from explicable.commands.argtypes import whole_number
 from explicable.errors import InputError
 
-
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, not {n}")
-    return n
+_positive_int = whole_number(1, "must be at least 1")
 
 
 def _number(low: float, what: str):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import importlib
 
+from explicable.commands.argtypes import whole_number
 from explicable.console import busy, progress
 from explicable.errors import InputError
 from explicable.labels.records import Record, write_dataset
@@ -18,14 +19,7 @@ def _grid(text: str) -> tuple[int, int]:
     return int(parts[0]), int(parts[1])
 
 
-def _count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, not {n}")
-    return n
+_count = whole_number(0, "must be >= 0")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
