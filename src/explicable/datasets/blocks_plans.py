@@ -75,7 +75,7 @@ def explicable_optimal(task: Task, state: int | None = None) -> tuple[str, ...]:
 
 
 def plan_cost(task: Task, plan: tuple[str, ...]) -> int:
-    return sum(task.operator(a).cost for a in plan)  # type: ignore[union-attr]
+    return sum(op.cost for op in task.plan_operators(plan))  # type: ignore[union-attr]
 
 
 def analyse(task: Task) -> Analysis:
@@ -122,8 +122,8 @@ def detours(task: Task, bases: list[tuple[str, ...]], rng: random.Random, count:
         cut = rng.randrange(len(base))
         state = task.init
         prefix = list(base[:cut])
-        for a in prefix:
-            state = task.apply(state, task.operator(a))  # type: ignore[arg-type]
+        for op in task.plan_operators(prefix):
+            state = task.apply(state, op)  # type: ignore[arg-type]
         for _ in range(rng.randint(1, max_steps)):
             ops = sorted(task.applicable(state), key=lambda o: o.name)
             op = ops[rng.randrange(len(ops))]

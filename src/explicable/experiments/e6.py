@@ -63,7 +63,7 @@ def problem_task(item: tuple[Any, ModelRef, Sizes, dict[str, float]],
         row[f"{name}_steps"] = len(plan)
         row[f"{name}_explicable"] = sum(1 for lp in labels[1:] if lp.current)
         row[f"{name}_theta"] = theta(labels)
-        row[f"{name}_cost"] = task.plan_cost([task.operator(a) for a in plan])
+        row[f"{name}_cost"] = task.plan_cost(task.plan_operators(plan))
         row[f"{name}_plan"] = " ".join(plan)
     row["opt_time_s"], row["expd_time_s"] = opt.time_s, res.time_s
     return row

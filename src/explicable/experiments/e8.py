@@ -106,7 +106,7 @@ def blocks_task(item: tuple[Any, ModelRef, Sizes], seed: int) -> Row:
     res = expd_plan(task, ref.get(), public_goal(prob.scenario), expd_weights("default"),
                     sizes.expd_time_limit, sizes.expd_node_limit)
     plan = plan_names(res) or list(opt.plan)
-    row["expd_cost"] = task.plan_cost([task.operator(a) for a in plan])
+    row["expd_cost"] = task.plan_cost(task.plan_operators(plan))
     row["expd_theta"] = labeller(prob).explicable_share(plan)
     return row
 
