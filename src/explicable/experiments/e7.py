@@ -34,12 +34,16 @@ from __future__ import annotations
 
 import functools
 import random
+import time
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from explicable.datasets.candidates import TopPlans, top_plans
 from explicable.domains import errands as domains
+from explicable.errors import NoPlanError
 from explicable.experiments.common import (
     ModelRef,
     expd_weights,
@@ -52,13 +56,14 @@ from explicable.experiments.common import (
 )
 from explicable.experiments.protocol import Context, Outcome, Section
 from explicable.experiments.report import check, fmt, fmt_p, table
-from explicable.experiments.runner import Executor, Settings, Sizes, task_seed
+from explicable.experiments.runner import Executor, Settings, Sizes, progress, task_seed
 from explicable.experiments.schema import E7_PREDICTION_KEYS, E7_SYNTHESIS_KEYS
 from explicable.experiments.stats import mean, paired_t
+from explicable.features.task_progress import MAX_STATES, table_sizes
 
 DOMAINS = domains.NAMES
 #: the feature configuration of every E7 model
-FEATURES = "plan,progress"
+FEATURES = "plan,progress,progress.tasks"
 #: the ablation without the exact tables (``e1_ablation``): what a domain whose exact
 #: tables do not exist gets
 RELAXED_FEATURES = "plan,progress.relaxed"
@@ -69,6 +74,10 @@ WEIGHTS = "theta"
 SEARCH: dict[str, Any] = {"lookahead": True, "policies": 2, "fallback_lookahead": False}
 #: the per-problem measures averaged into a domain's synthesis row
 PLANNERS = ("ff", "expd", "relaxed")
+#: the per-problem key that carries a problem's scenario from the first pass to K*
+SCENARIO = "scenario_json"
+#: K* calls at once (threads: its searches wait on system calls far more than they compute)
+KSTAR_THREADS = 4
 
 
 @dataclass(frozen=True)
@@ -122,15 +131,25 @@ def _theta(labels: Any) -> float:
     return measures(labels)[0]
 
 
-def _exact_info(task: Any, goal_atoms: list[str]) -> tuple[bool, bool]:
-    """Whether the progress features' exact table of the public goal exists for the
-    task's initial state, and whether it is compressed (a transport variable)."""
+def exact_info(task: Any, goal_atoms: list[str], max_states: int = MAX_STATES
+               ) -> dict[str, Any]:
+    """Whether the progress features' exact tables exist for the task's initial state
+    (each explores at most ``max_states`` states, else it is declined and the features fall
+    back to the relaxed ones): the public goal's (``exact_table``, compressed by a transport
+    variable: ``exact_compressed``, its states ``exact_states``) and every goal group's
+    (``progress.tasks``: ``group_tables``, the largest's states ``group_states``)."""
     from explicable.heuristics.exact import ExactDistances
     from explicable.heuristics.layers import RelaxedLayers
 
     goal = task.goal_from_atoms(goal_atoms)
-    table = ExactDistances(task, goal, RelaxedLayers(task, goal))
-    return table(task.init) is not None, table.transport is not None
+    table = ExactDistances(task, goal, RelaxedLayers(task, goal), max_states)
+    ok = table(task.init) is not None
+    groups = table_sizes(task, goal, max_states)
+    sizes = [n for n in groups.values() if n is not None]
+    return {"exact_table": ok, "exact_compressed": table.transport is not None,
+            "exact_states": len(table.dist) if ok else None,
+            "group_tables": all(n is not None for n in groups.values()),
+            "group_states": max(sizes) if sizes else None}
 
 
 def problem_task(item: tuple[str, int, Sizes, ModelRef], seed: int) -> dict[str, Any]:
@@ -150,7 +169,8 @@ def problem_task(item: tuple[str, int, Sizes, ModelRef], seed: int) -> dict[str,
         return measures(human.label(plan))
 
     row: dict[str, Any] = {"domain": domain, "problem": index, "hidden": len(scn.hidden)}
-    row["exact_table"], row["exact_compressed"] = _exact_info(task, public)
+    row.update(exact_info(task, public))
+    row[SCENARIO] = scn.to_json()  # for K*'s pass (run pops it)
     ff = ff_plan(task)
     plans: dict[str, list[str] | None] = {"ff": plan_names(ff)}
     if plans["ff"] is None:

@@ -91,6 +91,12 @@ class Sizes:
     e7_problems: int = 60
     e7_all_cap: int = 500
     e7_oracle_nodes: int = 100_000
+    #: E7's 1.25x rung and top-k + EXPD-SELECT (K*, plans of cost <= kstar_quality x
+    #: optimal, one call per problem): K*'s cap on plans, its search time limit (seconds),
+    #: the cheapest plans labelled as candidates
+    e7_kstar_max_plans: int = 300
+    e7_kstar_time_limit: float = 5.0
+    e7_kstar_candidates: int = 100
     #: E8: E3-like rover problems whose optimal plans are explained (1..e8_max_hidden
     #: hidden goals), and E3-like scenarios drawn for the obfuscation (kept as in E3)
     e8_rover: int = 20
@@ -109,12 +115,13 @@ QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_g
               e2_candidates=10, e3_trials=2, e3_problems=20, oracle_plans=10,
               kstar_candidates=100, blocks_train=500, e7_train=60, e7_cv=False, e7_test=12,
               e7_ks=(1, 2, 3), e7_problems=20, e7_all_cap=200, e7_oracle_nodes=30_000,
-              e8_rover=3, e8_max_hidden=3, e8_obfuscate=20)
+              e7_kstar_max_plans=200, e7_kstar_candidates=50, e8_rover=3, e8_max_hidden=3, e8_obfuscate=20)
 TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, model_train=30,
              e2_goals=3, e2_candidates=3, e3_trials=1, e3_problems=4, e3_keep_below=1.01,
              oracle_plans=3, kstar_max_plans=300, kstar_candidates=20, expd_node_limit=5_000,
              blocks_train=30, e6_problems=2, e7_train=12, e7_test=3, e7_ks=(1, 2),
-             e7_problems=2, e7_all_cap=20, e7_oracle_nodes=20_000, e8_rover=1,
+             e7_problems=2, e7_all_cap=20, e7_oracle_nodes=20_000, e7_kstar_max_plans=50,
+             e7_kstar_candidates=10, e8_rover=1,
              e8_max_hidden=2, e8_obfuscate=4)
 PRESETS = {"full": FULL, "quick": QUICK, "tiny": TINY}
 

@@ -18,7 +18,8 @@ Entry points:
 The package's modules: :mod:`.base` (the plug-in protocol, the registry, the typed per-task
 cache), :mod:`.config`, :mod:`.grounding` (a record's task), :mod:`.cache`,
 :mod:`.featurizer`, :mod:`.augment`, and the built-in extractors :mod:`.plan` and
-:mod:`.progress`. This package registers the built-in extractors and gathers the public
+:mod:`.progress` (with :mod:`.task_progress`, ``progress.tasks``, the exact distance to each
+goal group; not in a family, E7's domains name it). This package registers the built-in extractors and gathers the public
 API.
 """
 
@@ -45,6 +46,7 @@ from explicable.features.featurizer import (
 from explicable.features.grounding import ground_record
 from explicable.features.plan import ActionFeatures, StateFeatures
 from explicable.features.progress import ProgressFeatures
+from explicable.features.task_progress import TaskProgressFeatures
 
 __all__ = [
     "DEFAULT", "FAMILIES", "Extractor", "FeatureConfig", "FeatureContext", "Featurizer",
@@ -57,3 +59,4 @@ register_extractor("plan.action", ActionFeatures, "plan")
 register_extractor("plan.state", StateFeatures, "plan")
 register_extractor("progress", ProgressFeatures, "progress")
 register_extractor("progress.relaxed", lambda: ProgressFeatures(exact=False))
+register_extractor("progress.tasks", TaskProgressFeatures)
