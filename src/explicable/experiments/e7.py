@@ -90,7 +90,7 @@ class DomainModels(ModelRef):
 
 def train_domain_models(domain: str, settings: Settings) -> DomainModels:
     """A preparation: ``domain``'s model on ``e7_train`` labelled plans with 1-3 hidden
-    errands, and with ``e1_ablation`` the ``plan,progress.relaxed`` model on the same
+    errands, and with ``e7_ablation`` the ``plan,progress.relaxed`` model on the same
     plans."""
     from explicable.datasets import errands
     from explicable.experiments.e1 import train_model
@@ -101,7 +101,7 @@ def train_domain_models(domain: str, settings: Settings) -> DomainModels:
     cv = sz.cv and sz.e7_cv
     main = ModelRef.from_model(train_model(train, FEATURES, seed, cv=cv))
     relaxed = ModelRef.from_model(train_model(train, RELAXED_FEATURES, seed, cv=cv)) \
-        if sz.e1_ablation else None
+        if sz.e7_ablation else None
     return DomainModels(main.data, main.digest, relaxed)
 
 
@@ -217,6 +217,91 @@ def problem_task(item: tuple[str, int, Sizes, ModelRef], seed: int) -> dict[str,
     return row
 
 
+def kstar_plans(scenario: dict[str, Any], sizes: Sizes, rid: str) -> TopPlans | None:
+    """K*'s plans of cost at most ``kstar_quality`` x optimal for an E7 scenario (JSON),
+    cheapest first, at most ``e7_kstar_max_plans`` within ``e7_kstar_time_limit`` seconds
+    (None when the time limit came before its first plan)."""
+    scn = domains.Scenario.from_json(scenario)
+    try:
+        return top_plans(domains.domain_text(scn.domain), domains.problem_pddl(scn),
+                         quality=sizes.kstar_quality, max_plans=sizes.e7_kstar_max_plans,
+                         time_limit=sizes.e7_kstar_time_limit, domain_name=scn.domain,
+                         problem_name=rid)
+    except NoPlanError:
+        return None
+
+
+class _Predictions:
+    """``predict_measures`` once per record, timing the model's work (EXPD-SELECT by θ̂
+    and by β̂ over the same candidates)."""
+
+    def __init__(self, model: Any):
+        self.model = model
+        self.cache: dict[str, tuple[float, float]] = {}
+        self.time_s = 0.0
+
+    def predict_measures(self, record: Any) -> tuple[float, float]:
+        if record.id not in self.cache:
+            t0 = time.perf_counter()
+            self.cache[record.id] = predicted(self.model, record)
+            self.time_s += time.perf_counter() - t0
+        return self.cache[record.id]
+
+
+def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, str],
+                seed: int) -> dict[str, Any]:
+    """One problem's 1.25x rung and top-k + EXPD-SELECT from K*'s plans ``res``: the
+    per-problem columns ``kstar_*``, ``oracle_q125_*`` (the best ground truth over the
+    cheapest ``e7_kstar_candidates`` plans and every optimal one: a lower bound of the best
+    within the bound when K* had more), ``topk_*`` (the candidate of highest predicted θ)
+    and ``topkb_*`` (of highest predicted β); costs in the agent's model, ratios to K*'s
+    optimal cost."""
+    from explicable.datasets import errands
+    from explicable.synthesis import select
+
+    scenario, res, sizes, ref, rid = item
+    if res is None:
+        return {"kstar_plans": 0, "kstar_time_limit_hit": True, "kstar_cap_hit": False}
+    scn = domains.Scenario.from_json(scenario)
+    human = errands.labeller(scn)
+    best = res.costs[0]
+    n_opt = sum(1 for c in res.costs if c == best)
+    truth: dict[int, tuple[float, float]] = {}
+
+    def measured(i: int) -> tuple[float, float]:
+        if i not in truth:
+            truth[i] = measures(human.label(list(res.plans[i])))
+        return truth[i]
+
+    def best_of(indices: range, m: int) -> int:  # ties: the cheapest
+        return max(indices, key=lambda i: (measured(i)[m], -i))
+
+    out: dict[str, Any] = {"kstar_plans": len(res.plans), "kstar_time_s": res.time_s,
+                           "kstar_time_limit_hit": res.time_limit_hit,
+                           "kstar_cap_hit": res.cap_hit, "kstar_optimal_cost": best}
+    near = range(max(n_opt, min(sizes.e7_kstar_candidates, len(res.plans))))
+    out["oracle_q125_plans"] = len(near)
+    out["oracle_q125_capped"] = len(near) < len(res.plans) or not res.complete
+    for m, name in ((0, "theta"), (1, "beta")):
+        i = best_of(near, m)
+        out[f"oracle_q125_{name}"] = measured(i)[m]
+        out[f"oracle_q125_{name}_cost_ratio"] = res.costs[i] / best
+    k = min(sizes.e7_kstar_candidates, len(res.plans))
+    records = [errands.make_record(f"{rid}-{i:04d}", scn, list(res.plans[i]), source="kstar")
+               for i in range(k)]
+    memo = _Predictions(ref.get())
+    out["topk_candidates"] = k
+    for pre, by in (("topk", "theta"), ("topkb", "beta")):
+        i = select.expd_select(memo, records, by).index
+        out[f"{pre}_theta"], out[f"{pre}_beta"] = measured(i)
+        out[f"{pre}_steps"] = len(res.plans[i])
+        out[f"{pre}_cost"] = res.costs[i]
+        out[f"{pre}_cost_ratio"] = res.costs[i] / best
+    out["topk_select_time_s"] = memo.time_s
+    out["topk_time_s"] = res.time_s + memo.time_s
+    return out
+
+
 def _expd(task: Any, model: Any, public: list[str], weights: dict[str, float], sz: Sizes,
           suffix: str, search: dict[str, Any]) -> Any:
     from explicable.synthesis import ff_expd
@@ -247,7 +332,34 @@ def _domain_row(domain: str, rows: list[dict[str, Any]]) -> dict[str, Any]:
     out["p_theta_oracle"] = significant(paired_t([r["expd_theta"] for r in with_oracle],
                                                  [r["oracle_all_theta"] for r in with_oracle]).p)
     out["oracle_capped"] = sum(1 for r in with_oracle if r["oracle_all_capped"])
+    # the 1.25x rung and top-k + EXPD-SELECT, over the problems K* planned for
+    ks = [r for r in rows if r.get("kstar_plans")]
+    out["n_kstar"] = len(ks)
+    out["kstar_plans"] = rounded(mean([r["kstar_plans"] for r in ks]), 4)
+    out["kstar_capped"] = sum(1 for r in ks if r["kstar_cap_hit"])
+    out["kstar_timeouts"] = sum(1 for r in rows if r.get("kstar_time_limit_hit"))
+    for key in ("oracle_q125_theta", "oracle_q125_beta", "oracle_q125_plans",
+                "oracle_q125_theta_cost_ratio", "topk_theta", "topk_beta", "topk_steps",
+                "topk_cost", "topk_cost_ratio", "topkb_theta", "topkb_beta",
+                "topkb_cost_ratio"):
+        out[key.replace("_theta_cost", "_cost")] = rounded(mean([r[key] for r in ks]))
+    out["oracle_q125_capped"] = sum(1 for r in ks if r["oracle_q125_capped"])
+    out["topk_time_s"] = rounded(mean([r["topk_time_s"] for r in ks]), 5)
+    out["expd_theta_on_kstar"] = rounded(mean([r["expd_theta"] for r in ks]))
+    out["expd_cost_ratio"] = rounded(mean([r["expd_cost"] / r["kstar_optimal_cost"]
+                                           for r in ks]))
+    out["p_theta_q125"] = significant(paired_t([r["expd_theta"] for r in ks],
+                                               [r["oracle_q125_theta"] for r in ks]).p)
+    for m in ("theta", "beta"):
+        out[f"p_topk_{m}"] = significant(paired_t([r[f"topk_{m}"] for r in ks],
+                                                  [r[f"expd_{m}"] for r in ks]).p)
+    out["p_topkb_beta"] = significant(paired_t([r["topkb_beta"] for r in ks],
+                                               [r["expd_beta"] for r in ks]).p)
     out["exact_share"] = rounded(mean([float(r["exact_table"]) for r in rows]), 4)
+    out["group_exact_share"] = rounded(mean([float(r["group_tables"]) for r in rows]), 4)
+    sizes = [n for r in rows for n in (r["exact_states"], r["group_states"]) if n is not None]
+    out["exact_states_max"] = max(sizes) if sizes else None
+    out["exact_limit"] = MAX_STATES
     out["compressed_share"] = rounded(mean([float(r["exact_compressed"]) for r in rows]), 4)
     out["rollout_share"] = rounded(mean([float(r["expd_suffix"] == "rollout") for r in rows]),
                                    4)
@@ -264,6 +376,17 @@ def run(ex: Executor, sizes: Sizes, models: Mapping[str, DomainModels]) -> dict[
             for d in DOMAINS}
     probs = [(d, i, sizes, main[d]) for d in DOMAINS for i in range(sizes.e7_problems)]
     rows = ex.map(problem_task, probs, "E7", "E7 synthesis")
+    rids = [f"e7-{r['domain']}-{r['problem']:03d}" for r in rows]
+    with ThreadPoolExecutor(max_workers=KSTAR_THREADS) as pool:
+        found = list(progress(pool.map(kstar_plans, [r[SCENARIO] for r in rows],
+                                       [sizes] * len(rows), rids),
+                              len(rows), "E7 K*", ex.enabled))
+    ladders = ex.map(ladder_task, [(r[SCENARIO], res, sizes, main[r["domain"]], rid)
+                                   for r, res, rid in zip(rows, found, rids, strict=True)],
+                     "E7-ladder", "E7 top-k + select")
+    for r, ladder in zip(rows, ladders, strict=True):
+        r.update(ladder)
+        del r[SCENARIO]
     synthesis = [_domain_row(d, [r for r in rows if r["domain"] == d]) for d in DOMAINS]
     return {"prediction": prediction, "synthesis": synthesis, "problems": rows}
 
@@ -416,6 +539,97 @@ def report(results: dict[str, Any]) -> list[str]:
                       "the relaxed plan" if not r["rollout_share"] else "mixed")
                    + ("" if r["exact_share"] == 1 else
                       f"; exact tables on {_pc(r['exact_share'])} of the problems"))
+    out += ["", "### Oracle ladder and top-k + EXPD-SELECT (K*)", ""] + ladder_lines(syn)
+    out += ["", "### Exact tables (item 5 of the issue)", ""] + exact_lines(results)
+    return out
+
+
+def ladder_lines(syn: list[dict[str, Any]]) -> list[str]:
+    """The oracle ladder (best of random optimal plans, of all optimal plans, within 1.25x
+    the optimal cost) beside FF, FF-EXPD and top-k + EXPD-SELECT, per domain."""
+    out = ["K* (`explicable candidates`) gives each problem's plans of cost at most 1.25× "
+           "optimal in the agent's model, cheapest first, up to `e7_kstar_max_plans` within "
+           "`e7_kstar_time_limit` seconds. Top-k + EXPD-SELECT: of the cheapest "
+           "`e7_kstar_candidates`, the plan of highest predicted θ (and, for β, of highest "
+           "predicted β); its time is K*'s plus the model's labelling. The 1.25× rung: the "
+           "best ground truth over those candidates and every optimal plan K* found (a lower "
+           "bound of the best within 1.25× when K* had more). Over the problems K* planned "
+           "for; p values are paired t-tests.", ""]
+    out += table(
+        ["domain", "K* problems", "θ FF", "θ FF-EXPD", "θ top-k + select", "p (top-k vs "
+         "FF-EXPD)", "θ best of random optimal / all optimal", "θ best within 1.25×",
+         "p (FF-EXPD vs 1.25×)", "cost ratio FF-EXPD / top-k / 1.25× oracle",
+         "time FF-EXPD / top-k (s)", "K* plans (capped, timed out)"],
+        [[r["domain"], str(r["n_kstar"]), fmt(r["ff_theta"]), fmt(r["expd_theta_on_kstar"]),
+          fmt(r["topk_theta"]), fmt_p(r["p_topk_theta"]),
+          f"{fmt(r['oracle_theta'])} / {fmt(r['oracle_all_theta'])}",
+          fmt(r["oracle_q125_theta"]), fmt_p(r["p_theta_q125"]),
+          f"{fmt(r['expd_cost_ratio'])} / {fmt(r['topk_cost_ratio'])} / "
+          f"{fmt(r['oracle_q125_cost_ratio'])}",
+          f"{fmt(r['expd_time_s'], 4)} / {fmt(r['topk_time_s'], 4)}",
+          f"{fmt(r['kstar_plans'], 1)} ({r['kstar_capped']}, {r['kstar_timeouts']})"]
+         for r in syn])
+    out += [""]
+    out += table(["domain", "β FF", "β FF-EXPD", "β top-k + select (by β̂)", "p (vs FF-EXPD)",
+                  "β best within 1.25×", "cost ratio top-k (by β̂)"],
+                 [[r["domain"], fmt(r["ff_beta"]), fmt(r["expd_beta"]), fmt(r["topkb_beta"]),
+                   fmt_p(r["p_topkb_beta"]), fmt(r["oracle_q125_beta"]),
+                   fmt(r["topkb_cost_ratio"])] for r in syn])
+    out += ["", "The 'θ FF' and 'β' columns are over every problem, the others over the K* "
+            "problems. 'Capped': K* stopped at its cap on plans (more may lie within 1.25×); "
+            "'timed out': at its time limit (with none, the problem has no K* plans).", ""]
+    for r in syn:
+        if not r["n_kstar"]:
+            out.append(f"* {r['domain']}: K* found no plans within its limits")
+            continue
+        at = r["expd_theta_on_kstar"] >= r["oracle_q125_theta"] - 1e-9
+        out.append(f"* {r['domain']}: FF-EXPD θ at or above the 1.25× oracle: {check(at)} "
+                   f"({fmt(r['expd_theta_on_kstar'], 4)} vs {fmt(r['oracle_q125_theta'], 4)}, "
+                   f"FF-EXPD's cost {fmt(r['expd_cost_ratio'], 3)}× optimal); top-k + "
+                   f"EXPD-SELECT θ {fmt(r['topk_theta'], 4)} vs FF-EXPD's "
+                   f"{fmt(r['expd_theta_on_kstar'], 4)} (p {fmt_p(r['p_topk_theta'])}), "
+                   f"{fmt(r['topk_time_s'], 3)} s against {fmt(r['expd_time_s'], 3)} s a "
+                   "problem (reported, no target)")
+    return out
+
+
+def exact_lines(results: dict[str, Any]) -> list[str]:
+    """Per domain: whether the progress features' exact tables existed (else: declined
+    above the size limit, and what the relaxed features and completion get)."""
+    out = []
+    pred = results["prediction"]
+    for r in results["synthesis"]:
+        d = r["domain"]
+        whole, groups = r["exact_share"], r["group_exact_share"]
+        limit = f"{r['exact_limit']:,}"
+        if whole == 1 and groups == 1:
+            text = (f"exact tables existed on every problem (the public goal's and each "
+                    f"goal group's; the largest explored {r['exact_states_max']:,} states, "
+                    f"the limit is {limit})")
+        else:
+            text = (f"**exact tables declined** on some problems: the public goal's table "
+                    f"existed on {_pc(whole)} of them, every goal group's on {_pc(groups)} "
+                    f"(a projection with more than {limit} states is not searched; the "
+                    "features then carry only the relaxed distances)")
+        rel = [x for x in pred if x["domain"] == d
+               and x["relaxed_theta_ratio_mean"] is not None]
+        if rel:
+            lo_t = min(x["relaxed_theta_ratio_mean"] for x in rel)
+            hi_t = max(x["relaxed_theta_ratio_mean"] for x in rel)
+            sd_t = max(x["relaxed_theta_ratio_std"] for x in rel)
+            bs = [x for x in rel if x["relaxed_beta_ratio_mean"] is not None]
+            beta = "" if not bs else (
+                f", β ratio {fmt(min(x['relaxed_beta_ratio_mean'] for x in bs))}-"
+                f"{fmt(max(x['relaxed_beta_ratio_mean'] for x in bs))} (std ≤ "
+                f"{fmt(max(x['relaxed_beta_ratio_std'] for x in bs))})")
+            acc = min(x["relaxed_label_accuracy"] for x in rel)
+            text += (f". Without any exact table (`{RELAXED_FEATURES}`): θ ratio "
+                     f"{fmt(lo_t)}-{fmt(hi_t)} (std ≤ {fmt(sd_t)}){beta}, label accuracy "
+                     f"≥ {fmt(acc)}")
+        text += (f"; FF-EXPD with the relaxed-plan completion: θ {fmt(r['relaxed_theta'])} "
+                 f"(FF {fmt(r['ff_theta'])}, FF-EXPD {fmt(r['expd_theta'])}, p against FF "
+                 f"{fmt_p(r['p_relaxed_theta'])})")
+        out.append(f"* {d}: {text}.")
     return out
 
 

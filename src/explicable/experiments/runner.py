@@ -97,6 +97,8 @@ class Sizes:
     e7_kstar_max_plans: int = 300
     e7_kstar_time_limit: float = 5.0
     e7_kstar_candidates: int = 100
+    #: E7: also train the ablation without exact tables (``plan,progress.relaxed``)
+    e7_ablation: bool = True
     #: E8: E3-like rover problems whose optimal plans are explained (1..e8_max_hidden
     #: hidden goals), and E3-like scenarios drawn for the obfuscation (kept as in E3)
     e8_rover: int = 20
@@ -121,7 +123,7 @@ TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, mod
              oracle_plans=3, kstar_max_plans=300, kstar_candidates=20, expd_node_limit=5_000,
              blocks_train=30, e6_problems=2, e7_train=12, e7_test=3, e7_ks=(1, 2),
              e7_problems=2, e7_all_cap=20, e7_oracle_nodes=20_000, e7_kstar_max_plans=50,
-             e7_kstar_candidates=10, e8_rover=1,
+             e7_kstar_candidates=10, e7_ablation=False, e8_rover=1,
              e8_max_hidden=2, e8_obfuscate=4)
 PRESETS = {"full": FULL, "quick": QUICK, "tiny": TINY}
 

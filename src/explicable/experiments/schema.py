@@ -46,7 +46,15 @@ E7_SYNTHESIS_KEYS = (
     "relaxed_steps", "ff_cost", "expd_cost", "relaxed_cost", "ff_time_s", "expd_time_s",
     "relaxed_time_s", "n_oracle", "optimal_cost", "oracle_theta", "oracle_beta",
     "oracle_all_theta", "oracle_all_beta", "oracle_capped", "expd_theta_on_oracle",
-    "p_theta_oracle", "exact_share", "compressed_share", "rollout_share", "fallbacks")
+    "p_theta_oracle", "exact_share", "compressed_share", "rollout_share", "fallbacks",
+    # the progress features' exact tables: per goal group too, the largest, the limit
+    "group_exact_share", "exact_states_max", "exact_limit",
+    # the 1.25x oracle rung and top-k + EXPD-SELECT from K* (issue 15), over n_kstar problems
+    "n_kstar", "kstar_plans", "kstar_capped", "kstar_timeouts", "oracle_q125_theta",
+    "oracle_q125_beta", "oracle_q125_plans", "oracle_q125_cost_ratio", "oracle_q125_capped",
+    "expd_theta_on_kstar", "expd_cost_ratio", "p_theta_q125", "topk_theta", "topk_beta",
+    "p_topk_theta", "p_topk_beta", "topk_steps", "topk_cost", "topk_cost_ratio",
+    "topk_time_s", "topkb_theta", "topkb_beta", "p_topkb_beta", "topkb_cost_ratio")
 
 #: experiment -> (row keys, is a list of rows)
 KEYS: dict[str, tuple[tuple[str, ...], bool]] = {
@@ -57,7 +65,8 @@ KEYS: dict[str, tuple[tuple[str, ...], bool]] = {
 }
 #: integer-valued keys (never null)
 INTEGER_KEYS = {"k", "n", "n_skipped", "n_goals", "trial", "n_problems", "oracle_all_capped",
-                "n_oracle", "oracle_capped", "fallbacks"}
+                "n_oracle", "oracle_capped", "fallbacks", "n_kstar", "kstar_capped",
+                "kstar_timeouts", "oracle_q125_capped", "exact_limit"}
 #: string-valued keys (never null)
 STRING_KEYS = {"domain"}
 

@@ -93,6 +93,10 @@ def blocks_task(scenario_json: str) -> Task:
     return template.replace(init=template.state_from_atoms(blocks_scenario.initial_atoms(sc)))
 
 
+#: the problem name under which records' problems are grounded (errors name the record)
+_PROBLEM = "record problem"
+
+
 def ground_record(record: Any, base_dir: str | Path | None = None) -> tuple[Task, int]:
     """The grounded task of a record (its ``problem``, i.e. the agent's goal ``G'``) and the
     public goal's bit set (``record.public_goal``; the problem's goal when it is empty).
@@ -108,8 +112,16 @@ def ground_record(record: Any, base_dir: str | Path | None = None) -> tuple[Task
         if not record.problem:
             raise InputError(f"record {record.id!r} has no 'problem' (PDDL text); features "
                              "need it")
-        task = ground_texts(domain_text(record.domain, base_dir), record.problem,
-                            domain_name=str(record.domain), problem_name=f"record {record.id}")
+        # one name for every record's problem, so the records of one problem (candidate
+        # plans, a dataset's plans) share one grounding (cached on the texts and names) and
+        # so the per-task caches of the features; errors name the record
+        try:
+            task = ground_texts(domain_text(record.domain, base_dir), record.problem,
+                                domain_name=str(record.domain), problem_name=_PROBLEM)
+        except InputError as exc:
+            if exc.where != _PROBLEM:
+                raise
+            raise type(exc)(exc.message, f"record {record.id}", exc.line) from None
     try:
         goal = task.goal_from_atoms(record.public_goal) if record.public_goal else task.goal
     except InputError as exc:
