@@ -138,11 +138,22 @@ def test_tiny_e7_run(tmp_path):
         assert r["oracle_all_theta"] >= r["oracle_theta"] - 1e-9
         assert min(r["ff_cost"], r["expd_cost"]) >= r["optimal_cost"] - 1e-9
     assert syn[2]["rollout_share"] == 0.0  # the building's costs: no rollouts
+    for r in syn:  # the 1.25x rung and top-k + EXPD-SELECT from K*, the exact tables
+        assert r["n_kstar"] == 2 and r["kstar_timeouts"] == 0
+        assert 0 < r["kstar_plans"] <= 50 and 0 <= r["kstar_capped"] <= 2
+        assert 1.0 <= r["oracle_q125_cost_ratio"] <= 1.25 and 1.0 <= r["topk_cost_ratio"] <= 1.25
+        assert r["expd_cost_ratio"] >= 1.0 - 1e-9
+        assert r["oracle_q125_theta"] >= r["topk_theta"] - 1e-9
+        assert 0.0 <= r["p_topk_theta"] <= 1.0 or r["p_topk_theta"] is None
+        assert r["exact_share"] == r["group_exact_share"] == 1.0
+        assert 0 < r["exact_states_max"] <= r["exact_limit"]
     for name in ("e7.png", "e7.csv", "e7_prediction.csv", "e7_problems.csv",
                  "models/household.crfmodel", "models/building.crfmodel"):
         assert (out / name).stat().st_size > 0, name
     report = (out / "report.md").read_text()
     assert "## E7" in report and "![E7](e7.png)" in report and "## E1" not in report
+    assert "### Oracle ladder and top-k + EXPD-SELECT (K*)" in report
+    assert report.count("exact tables existed on every problem") == 3
 
 
 def test_bad_flags_are_one_line_errors(tmp_path, capsys):

@@ -3,15 +3,16 @@
 
 Per domain:
 
-* **Prediction (E1-style).** A CRF (``plan,progress``, trained as E1 trains) learns from
-  ``e7_train`` labelled plans with 1-3 hidden errands
+* **Prediction (E1-style).** A CRF (:data:`FEATURES`: the plan features, the progress
+  features and ``progress.tasks``, the exact distance to each goal group; trained as E1
+  trains) learns from ``e7_train`` labelled plans with 1-3 hidden errands
   (:func:`explicable.datasets.errands.generate`: FF's plans after a short random prefix,
   labelled by the model-based human of spec 3.4 with one task per goal predicate); for
   each ``k`` of ``e7_ks`` it is tested on ``e7_test`` fresh plans with ``1..k`` hidden
   errands: the ratios ``θ̂/θ`` and ``β̂/β`` and the label-pair accuracy, as E1. With
-  ``e1_ablation`` (the full run) a second model without the exact distances
-  (``plan,progress.relaxed``: what a domain whose exact tables do not exist gets) is
-  measured on the same test plans (``relaxed_*``).
+  ``e7_ablation`` a second model without any exact distance (``plan,progress.relaxed``:
+  what a domain whose exact tables do not exist gets) is measured on the same test plans
+  (``relaxed_*``).
 * **Synthesis (E3-style).** ``e7_problems`` fresh problems with ``1..max(e7_ks)`` hidden
   errands: FF's plan; FF-EXPD with E3's θ-only weights and search
   (:data:`explicable.experiments.e3_e4.SEARCH`); FF-EXPD with the relaxed-plan completion
@@ -23,9 +24,18 @@ Per domain:
   Ground truth is the model-based human. FF-EXPD is compared with FF and with the
   all-optimal oracle by paired two-sided t-tests over the problems. Every problem is kept
   (no filter on FF's predicted θ, unlike E3). Also recorded per problem: whether the
-  progress features' exact table for the public goal exists (and is compressed by a
-  transport variable) and which completion FF-EXPD used (rollouts need compressed tables
-  and unit costs, :mod:`explicable.synthesis.ff_expd`).
+  progress features' exact tables exist (:func:`exact_info`: the public goal's, compressed
+  by a transport variable or not, and each goal group's, with their sizes; a table whose
+  projection exceeds the features' limit is declined) and which completion FF-EXPD used
+  (rollouts need compressed tables and unit costs, :mod:`explicable.synthesis.ff_expd`).
+* **The 1.25x rung and top-k + EXPD-SELECT (K*).** One K* call per problem
+  (:func:`kstar_plans`, :mod:`explicable.datasets.candidates`: plans of cost at most
+  ``kstar_quality`` x optimal, cheapest first, at most ``e7_kstar_max_plans`` within
+  ``e7_kstar_time_limit`` seconds; the calls run in threads, K* waits on its child
+  processes). :func:`ladder_task`: the best ground truth over the cheapest
+  ``e7_kstar_candidates`` plans and every optimal one (the 1.25x rung), and the candidate
+  of highest predicted θ (``topk_*``) and β (``topkb_*``), its time K*'s plus the model's
+  labelling. The caps hit are counted.
 
 When FF-EXPD finds no plan within its limits, FF's plan stands in (a fallback, counted).
 """
@@ -62,9 +72,13 @@ from explicable.experiments.stats import mean, paired_t
 from explicable.features.task_progress import MAX_STATES, table_sizes
 
 DOMAINS = domains.NAMES
-#: the feature configuration of every E7 model
+#: the feature configuration of every E7 model: with ``progress.tasks`` (the exact distance
+#: to each goal group, :mod:`explicable.features.task_progress`), since each task of these
+#: domains is a goal group and a next label is the nearest unfinished one; without it the
+#: warehouse's β ratios had std 0.22-0.26 in the full run (two carriers: the relaxed
+#: nearest-atom distances tie or mislead about which order is nearer)
 FEATURES = "plan,progress,progress.tasks"
-#: the ablation without the exact tables (``e1_ablation``): what a domain whose exact
+#: the ablation without the exact tables (``e7_ablation``): what a domain whose exact
 #: tables do not exist gets
 RELAXED_FEATURES = "plan,progress.relaxed"
 ABLATION_KEYS = ("theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean", "beta_ratio_std",
@@ -83,7 +97,7 @@ KSTAR_THREADS = 4
 @dataclass(frozen=True)
 class DomainModels(ModelRef):
     """A domain's model (the bytes the run saves as ``models/<domain>.crfmodel``) and the
-    ablation's model trained on the same plans (None without ``e1_ablation``)."""
+    ablation's model trained on the same plans (None without ``e7_ablation``)."""
 
     relaxed: ModelRef | None = None
 
@@ -395,7 +409,8 @@ def run(ex: Executor, sizes: Sizes, models: Mapping[str, DomainModels]) -> dict[
 
 def plot(results: dict[str, Any], path: Any) -> None:
     """E7's figure: per domain, the E1-style ratios by ``k`` (left) and mean θ of FF,
-    FF-EXPD, FF-EXPD with the relaxed completion and the all-optimal oracle (right)."""
+    FF-EXPD, FF-EXPD with the relaxed completion, top-k + EXPD-SELECT and the oracle
+    ladder's all-optimal and 1.25x rungs (right)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -421,22 +436,27 @@ def plot(results: dict[str, Any], path: Any) -> None:
     ax1.set_title("E7: prediction")
     ax1.legend(fontsize=6, ncol=2, loc="best")
     syn = results["synthesis"]
-    width = 0.2
+    width = 0.13
     bars = (("ff", "FF", "#7f7f7f"), ("expd", "FF-EXPD", "#1f77b4"),
             ("relaxed", "FF-EXPD relaxed completion", "#9467bd"),
-            ("oracle_all", "all-optimal oracle (its problems)", "#2ca02c"))
+            ("topk", "top-k + EXPD-SELECT (K* problems)", "#ff7f0e"),
+            ("oracle_all", "all-optimal oracle (its problems)", "#2ca02c"),
+            ("oracle_q125", "best within 1.25x (K* problems)", "#98df8a"))
     for j, (key, label, color) in enumerate(bars):
-        ax2.bar([i + (j - 1.5) * width for i in range(len(syn))],
-                [_nan(r[f"{key}_theta"]) for r in syn], width, color=color, label=label)
+        ax2.bar([i + (j - 2.5) * width for i in range(len(syn))],
+                [_nan(r.get(f"{key}_theta")) for r in syn], width, color=color, label=label)
     ax2.scatter([i + 1.5 * width for i in range(len(syn))],
-                [_nan(r["expd_theta_on_oracle"]) for r in syn], marker="_", s=300,
+                [_nan(r["expd_theta_on_oracle"]) for r in syn], marker="_", s=200,
                 color="black", zorder=3, label="FF-EXPD on the oracle's problems")
+    ax2.scatter([i + 2.5 * width for i in range(len(syn))],
+                [_nan(r.get("expd_theta_on_kstar")) for r in syn], marker="_", s=200,
+                color="#d62728", zorder=3, label="FF-EXPD on the K* problems")
     ax2.set_xticks(range(len(syn)))
     ax2.set_xticklabels([r["domain"] for r in syn])
-    ax2.set_ylim(0, 1)
+    ax2.set_ylim(0, 1.3)
     ax2.set_ylabel("mean θ (ground truth)")
     ax2.set_title("E7: synthesis")
-    ax2.legend(fontsize=7, loc="lower right")
+    ax2.legend(fontsize=6, loc="upper center", ncol=2)
     fig.tight_layout()
     save_figure(fig, path)
 
