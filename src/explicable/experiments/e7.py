@@ -478,7 +478,10 @@ def report(results: dict[str, Any]) -> list[str]:
            "and stowing packages, an office building whose stairs cost the robot 5 and the "
            "human 1. The human knows the public goal; the robot's goal adds hidden errands. "
            "Ground truth: the model-based human of spec 3.4 in the domain's human view, one "
-           "task per goal predicate.", "", "### Prediction (E1-style)", ""]
+           "task per goal predicate.", "", "### Prediction (E1-style)", "",
+           f"Features `{FEATURES}` (`progress.tasks`: the exact distance to each goal "
+           "group, i.e. to each task's part of the public goal); L1/L2 by cross-validation "
+           "on the training plans where the run's sizes say so (`e7_cv`).", ""]
     head = ["domain", "k", "n", "θ ratio (mean ± std)", "β ratio (mean ± std)",
             "label accuracy", "mean θ of the test plans"]
     ablation = any(r["relaxed_theta_ratio_mean"] is not None for r in results["prediction"])
@@ -498,7 +501,8 @@ def report(results: dict[str, Any]) -> list[str]:
     out += table(head, rows)
     if ablation:
         out += ["", "'Without h*': the same training and test plans, features "
-                "`plan,progress.relaxed` (no exact distances), what a domain whose exact "
+                "`plan,progress.relaxed` (no exact distance at all: neither `h*` nor "
+                "`progress.tasks`), what a domain whose exact "
                 "tables do not exist (too large a projection) gets."]
 
     def ok(r: dict[str, Any], m: str) -> bool:
