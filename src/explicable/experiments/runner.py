@@ -115,9 +115,10 @@ class Sizes:
 FULL = Sizes()
 QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_goals=10,
               e2_candidates=10, e3_trials=2, e3_problems=20, oracle_plans=10,
-              kstar_candidates=100, blocks_train=500, e7_train=60, e7_cv=False, e7_test=12,
+              kstar_candidates=100, blocks_train=500, e7_train=100, e7_cv=False, e7_test=12,
               e7_ks=(1, 2, 3), e7_problems=20, e7_all_cap=200, e7_oracle_nodes=30_000,
-              e7_kstar_max_plans=200, e7_kstar_candidates=50, e8_rover=3, e8_max_hidden=3, e8_obfuscate=20)
+              e7_kstar_max_plans=200, e7_kstar_candidates=50, e7_ablation=False, e8_rover=3,
+              e8_max_hidden=3, e8_obfuscate=20)
 TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, model_train=30,
              e2_goals=3, e2_candidates=3, e3_trials=1, e3_problems=4, e3_keep_below=1.01,
              oracle_plans=3, kstar_max_plans=300, kstar_candidates=20, expd_node_limit=5_000,
