@@ -34,19 +34,33 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The command line's parser, with every sub-command, or with ``only`` that one (its
+    module alone is imported: ``explicable plan`` does not pay for the others' imports)."""
     parser = _Parser(prog="explicable", description=__doc__.split(":")[0])
     parser.add_argument("--version", action="version", version=f"explicable {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for name in COMMANDS:
+    for name in COMMANDS if only is None else (only,):
         importlib.import_module(f"explicable.commands.{name}").register(sub)
     return parser
 
 
+def requested_command(argv: list[str]) -> str | None:
+    """The sub-command ``argv`` names (its first word that is not an option), if it is one
+    of :data:`COMMANDS`; None otherwise (no word, ``--help``, an unknown name)."""
+    for word in argv:
+        if word in ("-h", "--help", "--version"):
+            return None
+        if not word.startswith("-"):
+            return word if word in COMMANDS else None
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(requested_command(argv))
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -11,12 +11,10 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from explicable.crf.estimator import LabelModel
 from explicable.errors import InputError
 from explicable.model.task import Task
 from explicable.search import astar, fast_downward, ff
 from explicable.search.common import SearchResult
-from explicable.synthesis import ff_expd
 
 #: Fast Downward's exit codes that are answers, not failures (unsolvable, time or memory)
 _FD_ANSWERS = (12, 22, 23)
@@ -102,6 +100,11 @@ OBFUSCATE_INFO = ("objective", "length_bound", "ff_length", "guard")
 
 
 def _ff_expd(req: PlanRequest) -> PlanOutcome:
+    # lazy: the learned model brings CRFsuite, joblib and NumPy, which the other planners
+    # (and ``explicable plan``'s start-up) do not need
+    from explicable.crf.estimator import LabelModel
+    from explicable.synthesis import ff_expd
+
     o = req.options
     model = LabelModel.load(o["model"])
     public: Sequence[str] | None = o.get("public_goal")
