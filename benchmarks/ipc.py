@@ -3,11 +3,12 @@
 Usage::
 
     .venv/bin/python benchmarks/ipc.py BENCH_DIR [--domains a,b,...] [--first N]
-        [--time-limit S] [--planners ff,opt,...] [--out RESULTS.jsonl]
+        [--skip K] [--time-limit S] [--planners ff,opt,...] [--out RESULTS.jsonl]
 
 ``BENCH_DIR`` is a local copy of the collection of Fast Downward's benchmarks
 (``aibasel/downward-benchmarks``, one folder a domain); the project neither ships nor
-downloads it. The first ``N`` problems (by file name) of each chosen domain are run with
+downloads it. The first ``N`` problems (by file name) of each chosen domain, less the first
+``K`` of them with ``--skip K`` (``--first 10 --skip 5``: problems 6 to 10), are run with
 each planner, one run at a time, as separate processes (time limit ``S`` for the search,
 4 GiB each):
 
@@ -70,14 +71,15 @@ EXE = str(Path(sys.executable).with_name("explicable"))
 PYPERPLAN = str(Path(sys.executable).with_name("pyperplan"))
 
 
-def problems(bench: Path, domain: str, first: int) -> list[tuple[Path, Path]]:
-    """The first ``first`` (domain file, problem file) pairs of a domain folder."""
+def problems(bench: Path, domain: str, first: int, skip: int = 0) -> list[tuple[Path, Path]]:
+    """The first ``first`` (domain file, problem file) pairs of a domain folder, without the
+    first ``skip`` of them."""
     folder = bench / domain
     if not folder.is_dir():
         raise InputError(f"no domain folder {domain!r}", bench)
     names = sorted((p for p in folder.glob("*.pddl") if "domain" not in p.name), key=_natural)
     out = []
-    for p in names[:first]:
+    for p in names[skip:first]:
         prefix = p.stem.split("-")[0]
         for cand in (f"domain_{p.name}", f"domain-{p.name}", f"{prefix}-domain.pddl",
                      "domain.pddl"):
@@ -304,6 +306,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("bench", metavar="BENCH_DIR")
     ap.add_argument("--domains", default=",".join(DEFAULT_DOMAINS))
     ap.add_argument("--first", type=int, default=4, metavar="N")
+    ap.add_argument("--skip", type=int, default=0, metavar="K",
+                    help="leave out the first K of the first N problems (to run the rest)")
     ap.add_argument("--time-limit", type=float, default=20.0, metavar="S")
     ap.add_argument("--planners", default=",".join(DEFAULT_PLANNERS),
                     help="of " + ", ".join(PLANNERS))
@@ -324,12 +328,13 @@ def main(argv: list[str] | None = None) -> int:
     domains = [d for d in args.domains.split(",") if d]
     planners = [p for p in args.planners.split(",") if p]
     unknown = [p for p in planners if p not in PLANNERS]
-    if unknown or args.first <= 0 or args.time_limit <= 0:
-        print(f"error: unknown planner(s) {unknown} or bad --first/--time-limit",
+    if unknown or args.first <= 0 or args.time_limit <= 0 or not 0 <= args.skip < args.first:
+        print(f"error: unknown planner(s) {unknown} or bad --first/--skip/--time-limit",
               file=sys.stderr)
         return 2
     try:
-        work = [(d, dom, prob) for d in domains for dom, prob in problems(bench, d, args.first)]
+        work = [(d, dom, prob) for d in domains for dom, prob in problems(bench, d, args.first,
+                                                                       args.skip)]
     except InputError as exc:
         print(exc, file=sys.stderr)
         return 2
@@ -353,7 +358,8 @@ def main(argv: list[str] | None = None) -> int:
     if out:
         out.close()
     print()
-    print(f"IPC benchmark: {len(work)} problems, first {args.first} of {len(domains)} "
+    print(f"IPC benchmark: {len(work)} problems, {args.skip + 1} to {args.first} of "
+          f"{len(domains)} "
           f"domains, {args.time_limit:g} s search limit, {MEMORY_MB} MiB; "
           f"{time.perf_counter() - start:.0f} s wall; {os.cpu_count()} CPUs")
     print(summarize(rows, planners, domains))
