@@ -49,13 +49,20 @@ class FFEvaluator:
 def solve(task: Task, time_limit: float | None = None, node_limit: int | None = None,
           evaluator: Evaluator | None = None, name: str = "ff",
           use_ehc: bool = True, first_improvement: bool = True,
-          fallback: str | None = None) -> SearchResult:
+          fallback: str | None = None, unit_fallback: bool = False) -> SearchResult:
     """Plan with FF (or, given ``evaluator``, with FF's search and that evaluator).
 
     ``fallback`` is the complete search run when hill-climbing fails: ``"lazy"`` (the
     default for FF's own heuristic: :func:`lazy_greedy_best_first` with helpful actions as
     preferred operators) or ``"eager"`` (:func:`greedy_best_first`, every successor
-    evaluated; the default with another ``evaluator``, whose values depend on the path)."""
+    evaluated; the default with another ``evaluator``, whose values depend on the path).
+
+    ``unit_fallback``: on a task with action costs, FF's own heuristic in the complete
+    fallback counts every action as 1 (as Fast Downward's ``lama-first``, whose heuristics
+    use ``cost_type=one``, and the original FF, which ignores costs): where hill-climbing
+    failed, finding a plan matters more than its cost, and relaxed plans priced by costs
+    that span orders of magnitude can mislead the greedy search (parcprinter-08 p06, costs
+    1 to 224,040: no plan in 60 s with costs, 51 expansions with unit costs)."""
     if fallback is None:
         fallback = "lazy" if evaluator is None else "eager"
     if fallback not in ("lazy", "eager"):
@@ -80,6 +87,9 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
             on_fallback = getattr(ev, "on_fallback", None)
             if on_fallback is not None:   # e.g. FF-EXPD leaves its lookahead to EHC
                 on_fallback()
+        if unit_fallback and evaluator is None and task.uses_costs:
+            ev = FFEvaluator(task, Relaxation(task, unit=True))
+            h0, _ = ev.evaluate(root)
         if fallback == "lazy":
             goal = lazy_greedy_best_first(task, ev, root, limits)
         else:

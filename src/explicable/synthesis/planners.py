@@ -85,7 +85,8 @@ def _outcome(result: SearchResult, info: dict[str, Any] | None = None) -> PlanOu
 
 
 def _ff(req: PlanRequest) -> PlanOutcome:
-    return _outcome(ff.solve(req.task, time_limit=req.time_limit, node_limit=req.node_limit))
+    return _outcome(ff.solve(req.task, time_limit=req.time_limit, node_limit=req.node_limit,
+                             unit_fallback=True))
 
 
 def _astar(req: PlanRequest) -> PlanOutcome:
