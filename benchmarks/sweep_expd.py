@@ -22,6 +22,12 @@ A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.synthesis.ff_
 ``fallback_lookahead=0|1`` (E3 uses ``policies=2,fallback_lookahead=1``) and ``best=1|0``
 (best- or first-improvement hill-climbing). Without ``--model`` a model is trained on 1,000
 generated plans first (about a minute).
+
+``--domain household|warehouse|building`` sweeps one of E7's domains instead, as E7 draws
+its problems (1-4 hidden errands, the model-based human as ground truth): the reference is
+then the best of *all* cost-optimal plans (``datasets/optimal.py``, capped at 200), and
+``cost`` is the plan's cost in the agent's model over the optimal cost. Without ``--model``
+a model is trained on 300 generated plans (no cross-validation); ``--save-model`` keeps it.
 """
 
 from __future__ import annotations
@@ -43,6 +49,96 @@ def _model(path: str | None):
     model = LabelModel()
     model.fit(generate(1000, max_hidden=3, min_hidden=1, seed=7), augment=tail_augmenter())
     return model
+
+
+def _domain_model(domain: str, path: str | None, save: str | None):
+    from explicable.crf.estimator import LabelModel
+    from explicable.datasets import errands
+    from explicable.experiments.e1 import train_model
+
+    if path:
+        return LabelModel.load(path)
+    model = train_model(errands.generate(domain, 300, max_hidden=3, min_hidden=1, seed=7),
+                        "plan,progress", 7, cv=False)
+    if save:
+        model.save(save)
+    return model
+
+
+def _parse(setting: str) -> tuple[dict, dict]:
+    """(solve's keyword options, the weights) of a setting."""
+    opts = dict(part.split("=", 1) for part in setting.split(",") if part)
+    kw = {"h_cost": opts.pop("h_cost", "split"),
+          "best_improvement": opts.pop("best", "1") == "1",
+          "suffix": opts.pop("suffix", "rollout"),
+          "lookahead": opts.pop("lookahead", "1") == "1",
+          "policies": int(opts.pop("policies", "1")),
+          "fallback_lookahead": opts.pop("fallback_lookahead", "0") == "1"}
+    for name in EXTRA_OPTIONS:
+        if name in opts:
+            kw[name] = float(opts.pop(name))
+    return kw, opts
+
+
+#: further numeric options of ff_expd.solve a setting may name
+EXTRA_OPTIONS = ("select_ratio",)
+
+
+def _sweep_domain(args) -> None:
+    """The sweep on one of E7's domains (module docstring)."""
+    from explicable.datasets import errands
+    from explicable.datasets.optimal import OptimalPlans, TooLarge, unit_distance_heuristic
+    from explicable.domains import errands as domains
+    from explicable.experiments.common import measures
+    from explicable.search import ff
+    from explicable.synthesis import ff_expd
+
+    model = _domain_model(args.domain, args.model, args.save_model)
+    rng = random.Random(args.seed)
+    problems = []
+    while len(problems) < args.problems:
+        scn = domains.generate(args.domain, rng, rng.randint(1, 4))
+        task = errands.agent_task(scn)
+        try:
+            opt = OptimalPlans(task, node_limit=30_000, heuristic=unit_distance_heuristic(task))
+        except TooLarge:
+            continue
+        if not opt.count:
+            continue
+        human = errands.labeller(scn)
+        every = opt.plans(200) or [opt.sample(rng) for _ in range(20)]
+        best = max(measures(human.label(p))[0] for p in every)
+        problems.append((scn, task, human, opt.cost, best))
+
+    def report(name: str, results: list) -> None:
+        th, co, ln, tm = [], [], [], []
+        for (_, task, human, cost, _), (res, t) in zip(problems, results, strict=True):
+            names = [op.name for op in res.plan]
+            th.append(measures(human.label(names))[0])
+            co.append(task.plan_cost(res.plan) / cost)
+            ln.append(len(names))
+            tm.append(t)
+        extra = ""
+        if name != "FF":
+            from explicable.experiments.stats import paired_t
+            extra = f" p(vs FF) {paired_t(th, ff_theta).p:.2g} ({statistics.fmean(tm) / ff_time:4.1f}x FF)"
+        print(f"{name:34s} θ {statistics.fmean(th):.4f} cost {statistics.fmean(co):.3f}x len "
+              f"{statistics.fmean(ln):5.1f} time {statistics.fmean(tm) * 1e3:6.1f} ms{extra}",
+              flush=True)
+        return th, tm
+
+    print(f"{args.domain}: {len(problems)} problems; all-optimal oracle θ "
+          f"{statistics.fmean(p[4] for p in problems):.4f}")
+    ff_runs = [_cpu(lambda t=p[1]: ff.solve(t)) for p in problems]
+    ff_time = statistics.fmean(t for _, t in ff_runs)
+    ff_theta: list = []
+    ff_theta.extend(report("FF", ff_runs)[0])
+    for setting in args.settings:
+        kw, weights = _parse(setting)
+        runs = [_cpu(partial(ff_expd.solve, task, model, list(scn.public),
+                             ff_expd.parse_weights(weights), **kw))
+                for scn, task, *_ in problems]
+        report(setting, runs)
 
 
 def _fewest_null_theta(scenario) -> float:
@@ -90,7 +186,13 @@ def main() -> None:
                     help="keep problems whose FF plan has a predicted θ below T (E3's 0.85)")
     ap.add_argument("--bound", action="store_true",
                     help="also the θ upper bound of the fewest-∅ plans")
+    ap.add_argument("--domain", choices=("household", "warehouse", "building"),
+                    help="sweep one of E7's domains instead of the rover")
+    ap.add_argument("--save-model", help="with --domain: save the trained model here")
     args = ap.parse_args()
+    if args.domain:
+        _sweep_domain(args)
+        return
 
     from explicable.datasets.rover_human import label_plan
     from explicable.domains.rover.scenario import generate_scenario, public_goal
@@ -133,18 +235,9 @@ def main() -> None:
     print(f"{'FF':34s} θ {th:.3f} β {be:.3f} len "
           f"{statistics.fmean(len(r.plan) for r, _ in runs):5.1f} time {ff_time * 1e3:6.1f} ms")
     for setting in args.settings:
-        opts = dict(part.split("=", 1) for part in setting.split(",") if part)
-        h_cost = opts.pop("h_cost", "split")
-        best = opts.pop("best", "1") == "1"
-        suffix = opts.pop("suffix", "rollout")
-        lookahead = opts.pop("lookahead", "1") == "1"
-        policies = int(opts.pop("policies", "1"))
-        fallback_lookahead = opts.pop("fallback_lookahead", "0") == "1"
+        kw, opts = _parse(setting)
         weights = ff_expd.parse_weights(opts)
-        runs = [_cpu(partial(ff_expd.solve, task, model, public_goal(sc), weights,
-                             best_improvement=best, h_cost=h_cost, suffix=suffix,
-                             lookahead=lookahead, policies=policies,
-                             fallback_lookahead=fallback_lookahead))
+        runs = [_cpu(partial(ff_expd.solve, task, model, public_goal(sc), weights, **kw))
                 for sc, task in zip(scenarios, tasks, strict=True)]
         th, be = measure([r.names for r, _ in runs])
         t = statistics.fmean(t for _, t in runs)

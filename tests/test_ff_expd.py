@@ -191,8 +191,9 @@ def test_split_cost_falls_back_to_the_relaxed_extra():
 
 
 def test_split_cost_needs_unit_costs(model):
-    """A task with non-unit costs (heavy blocks) falls back to h_FF; an unknown h_cost is
-    an input error."""
+    """A task with non-unit costs (heavy blocks) prices the relaxed completion with h_FF
+    (the split estimate counts actions; it guides only the rollouts there); an unknown
+    h_cost is an input error."""
     from explicable.datasets.blocks import test_problems
     from explicable.domains.blocks.template import agent_task
     from explicable.errors import InputError
@@ -201,6 +202,7 @@ def test_split_cost_needs_unit_costs(model):
     task = agent_task(test_problems()[0].scenario)
     assert any(op.cost != 1 for op in task.operators)
     ev = ff_expd.ExpdEvaluator(task, m, task.goal)
-    assert ev.h_cost == "ff" and ev.public is None
+    assert ev.h_cost == "ff" and ev.costs
+    assert ff_expd.ExpdEvaluator(task, m, task.goal, suffix="relaxed").public is None
     with pytest.raises(InputError, match="unknown h_cost"):
         ff_expd.ExpdEvaluator(task, m, task.goal, h_cost="magic")

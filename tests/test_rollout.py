@@ -202,8 +202,8 @@ def test_two_policies_score_a_node_by_the_better_completion(model):
 
 
 def test_relaxed_suffix_and_fallbacks(model):
-    """``suffix="relaxed"`` is the paper's π̄; tasks without the exact tables (non-unit
-    costs, ``h_cost="ff"``) fall back to it; an unknown suffix is an input error."""
+    """``suffix="relaxed"`` is the paper's π̄; tasks without the split estimate
+    (``h_cost="ff"``) fall back to it; an unknown suffix is an input error."""
     from explicable.datasets.blocks import test_problems
     from explicable.domains.blocks.template import agent_task
 
@@ -213,7 +213,9 @@ def test_relaxed_suffix_and_fallbacks(model):
     _, _, ev = evaluator(model, sc, h_cost="ff")
     assert ev.rollouts is None and ev.suffix == "relaxed"
     blocks = agent_task(test_problems()[0].scenario)
-    assert ff_expd.ExpdEvaluator(blocks, model, blocks.goal).suffix == "relaxed"
+    # action costs: rollouts down the unit-cost tables, priced in the agent's costs
+    assert ff_expd.ExpdEvaluator(blocks, model, blocks.goal).suffix == "rollout"
+    assert ff_expd.ExpdEvaluator(blocks, model, blocks.goal, suffix="relaxed").public is None
     with pytest.raises(InputError, match="unknown suffix"):
         evaluator(model, sc, suffix="magic")
     task = scenario_task(sc)

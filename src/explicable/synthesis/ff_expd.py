@@ -21,9 +21,17 @@ human would see and no progress to label, so its ``θ̂`` mostly ranks relaxed p
 completions; on E3's kind of problem (``benchmarks/sweep_expd.py --keep-below 0.85``)
 rollouts raised θ from 0.87 to 0.896-0.908 (the oracle's: 0.900-0.908) in less search
 time. Rollouts need the
-split estimate's tables; where they are missing (non-unit costs, too large a task, more
-than :data:`MAX_PRIVATE` private facts) or a descent fails, the node gets the relaxed
+split estimate's tables; where they are missing (too large a task, more than
+:data:`MAX_PRIVATE` private facts) or a descent fails, the node gets the relaxed
 completion.
+
+**Action costs.** The exact tables count actions (the human's unit-cost ``h*``), so with
+action costs they only guide the rollouts (fewest actions, cheaper actions first on ties),
+and a rollout's cost to go is its cost in the agent's model (:meth:`Rollouts.cost`); the
+relaxed completion is then priced by ``h_FF`` in the agent's costs. On E7's building
+(the robot's stairs cost 5, the human's 1) that raised FF-EXPD's θ from 0.581 (relaxed
+completion, no gain over FF's 0.593) to 0.657, above the all-optimal oracle's 0.634
+(``benchmarks/sweep_expd.py --domain building --problems 40 --seed 31``).
 
 **The lookahead** (``lookahead``, on by default with rollouts). A rollout is one greedy
 completion; with several hidden goals it can serve them in an order the human explains
@@ -184,11 +192,14 @@ class ExpdEvaluator:
             if got is None or got[0] is not self.decoder:
                 got = tables[key] = (self.decoder, {})
             self._op_rows = got[1]
-        self.public = _PublicDistance.create(task, public_goal, self.featurizer.cache) \
-            if h_cost == "split" else None
-        self.h_cost = "split" if self.public is not None else "ff"
         if suffix not in SUFFIXES:
             raise InputError(f"unknown suffix {suffix!r} (known: {', '.join(SUFFIXES)})")
+        #: whether some action costs other than 1: then the split estimate (in actions)
+        #: only guides the rollouts, and every cost to go is in the agent's costs
+        self.costs = any(op.cost != 1 for op in task.operators)
+        self.public = _PublicDistance.create(task, public_goal, self.featurizer.cache) \
+            if h_cost == "split" and (suffix == "rollout" or not self.costs) else None
+        self.h_cost = "split" if self.public is not None and not self.costs else "ff"
         self.rollouts = Rollouts(task, self.public, self.featurizer, self.decoder) \
             if suffix == "rollout" and self.public is not None \
             and self.public.private is not None else None
@@ -262,16 +273,19 @@ class ExpdEvaluator:
             if got is not None:
                 helpful_ops = self.rollouts.helpful(node.state)
                 if not (w["theta"] or w["beta"]):
-                    return w["cost"] * got[0], helpful_ops
-                h = self._rollout_h(node.payload, node.depth, got)
+                    return w["cost"] * self._to_go(self.rollouts, node.state, got), \
+                        helpful_ops
+                h = self._rollout_h(node.payload, node.depth, got,
+                                    self._to_go(self.rollouts, node.state, got))
                 for other in self.others:
                     more = other.get(node.state)
                     if more is not None:
-                        h = min(h, self._rollout_h(node.payload, node.depth, more))
+                        h = min(h, self._rollout_h(node.payload, node.depth, more,
+                                                   self._to_go(other, node.state, more)))
                 if self.lookahead:
                     h = min(h, self._look(node, helpful_ops))
                 return h, helpful_ops
-        if self.public is not None:
+        if self.public is not None and not self.costs:
             rp = self.relaxation.relaxed_plan_split(node.state, self.public.goal)
             if rp is None:
                 return INF, ()
@@ -290,17 +304,29 @@ class ExpdEvaluator:
             h = w["cost"] * h_cost
         return h, helpful(node.state, plan)
 
-    def _rollout_h(self, payload: Any, depth: int, got: tuple[int, Any]) -> float:
+    def _to_go(self, rollouts: Rollouts, state: int, got: tuple[int, Any]) -> float:
+        """The cost to go of ``state``'s rollout ``got``: its length, or with action costs
+        its cost in the agent's model."""
+        if not self.costs:
+            return got[0]
+        cost = rollouts.cost(state)
+        return INF if cost is None else cost
+
+    def _rollout_h(self, payload: Any, depth: int, got: tuple[int, Any],
+                   to_go: float | None = None) -> float:
         """``h`` of a node at ``depth`` with labelling ``payload`` whose completion is the
-        rollout ``got`` = (length, backward messages or None at a goal)."""
+        rollout ``got`` = (length, backward messages or None at a goal) of cost ``to_go``
+        (default: its length)."""
         length, messages = got
+        if to_go is None:
+            to_go = length
         if not self.weights["beta"]:  # θ only: the messages count the explicable actions
             measures = (payload.finish_theta(messages), 0.0)
         elif messages is None:
             measures = payload.finish(())
         else:
             measures = payload.finish_messages(messages)
-        return self._combine(length, depth + length, measures)
+        return self._combine(to_go, depth + length, measures)
 
     def _look(self, node: Node, ops: Sequence[Operator]) -> float:
         """The one-step lookahead: the least, over ``ops``, of the step's weighted cost plus
@@ -320,7 +346,8 @@ class ExpdEvaluator:
                 continue
             row = rollouts.row(node.state, op, state, last=got[0] == 0)
             best = min(best, self.weights["cost"] * op.cost
-                       + self._rollout_h(node.payload.extend_scores(row), node.depth + 1, got))
+                       + self._rollout_h(node.payload.extend_scores(row), node.depth + 1, got,
+                                         self._to_go(rollouts, state, got)))
         return best
 
     def on_fallback(self) -> None:
@@ -364,10 +391,9 @@ class _PublicDistance:
                 self.private.append((1 << f, table))
 
     @classmethod
-    def create(cls, task: Task, goal: int, cache: TaskCache) -> _PublicDistance | None:
-        """The estimator, or None when the task has non-unit costs (``h*`` is unit-cost)."""
-        if any(op.cost != 1 for op in task.operators):
-            return None
+    def create(cls, task: Task, goal: int, cache: TaskCache) -> _PublicDistance:
+        """The estimator of ``task`` (in actions: ``h*`` is unit-cost, whatever the task's
+        action costs)."""
         return cls(task, goal_model(FeatureContext(task, goal, [], [], cache)))
 
     def hstar(self, state: int) -> int | None:

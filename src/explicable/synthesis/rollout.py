@@ -10,6 +10,12 @@ the rollout has not visited yet (ties: a state whose rollout is already known, t
 operator order). With one private goal fact ``e = h*_{G+g}`` and the rollout is an optimal
 plan; with more it is a greedy tour of them.
 
+**Action costs.** The tables count actions (``h*`` is the human's unit-cost view), so in a
+task with action costs a rollout is a plan of fewest actions by the human's measure, not
+the agent's cheapest; among successors of equal estimate it takes the cheaper action
+first. Its cost in the agent's model (:meth:`Rollouts.cost`) is what FF-EXPD counts as the
+cost to go.
+
 Unlike a relaxed plan, a rollout is a sequence of applicable actions with states, so all the
 model's features, the state-based ones too, describe it. Each step's label scores are
 folded into backward Viterbi messages (:meth:`ViterbiDecoder.prepend_messages`), and a
@@ -64,6 +70,8 @@ class Rollouts:
         #: estimate
         self._succ: dict[int, list[tuple[tuple[int, int], Operator, int]]] = {}
         self._estimates: dict[int, tuple[int, int] | None] = {}
+        #: state -> the agent's cost of its rollout (alongside ``_done``)
+        self._costs: dict[int, int] = {}
         #: (state, operator index) -> label scores of that step's item when it is not a
         #: plan's last action: what the search's own prefix items need too
         self.rows: dict[tuple[int, int], Any] = {}
@@ -115,7 +123,7 @@ class Rollouts:
                 for e, op, s2 in self.successors(s):
                     if s2 in seen:
                         continue
-                    key = (e, s2 not in done or done[s2] is None, sign * op.index)
+                    key = (e, op.cost, s2 not in done or done[s2] is None, sign * op.index)
                     if best is None or key < best[0]:
                         best = (key, op, s2)
             if best is None:
@@ -125,20 +133,31 @@ class Rollouts:
             seen.add(s)
         else:
             end = done.setdefault(s, (0, None))
+            self._costs.setdefault(s, 0)
         if end is None:
             for s0, _, _ in chain:
                 done[s0] = None
             done[state] = None
             return None
         n, messages = end
+        cost = self._costs[s]
         dec = self.decoder
         for s0, op, s1 in reversed(chain):
             row = self.row(s0, op, s1, last=n == 0)
             messages = dec.prepend_messages(row, messages)
             n += 1
+            cost += op.cost
             done[s0] = (n, messages)
+            self._costs[s0] = cost
             self._next[s0] = (op, s1)
         return done[state]
+
+    def cost(self, state: int) -> int | None:
+        """The agent's cost of the rollout from ``state`` (its length when every action
+        costs 1); None when there is none."""
+        if self.get(state) is None:
+            return None
+        return self._costs[state]
 
     def row(self, state: int, op: Operator, after: int, last: bool = False) -> Any:
         """The label scores of the step ``op`` from ``state`` to ``after`` (``last``: the

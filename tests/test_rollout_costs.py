@@ -1,0 +1,81 @@
+"""Rollouts in a task with action costs (E7's building: the robot's stairs cost 5, the
+lift 1): real plans to the agent's goal whose cost FF-EXPD counts in the agent's model
+(checked against the simulator), of fewest actions with one hidden errand (checked
+against an exhaustive optimal search), and FF-EXPD's plans valid and deterministic."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+
+from explicable.datasets import errands
+from explicable.datasets.optimal import OptimalPlans
+from explicable.domains import errands as domains
+from explicable.experiments.e1 import train_model
+from explicable.model.simulate import validate
+from explicable.search import ff
+from explicable.synthesis import ff_expd
+
+
+@pytest.fixture(scope="module")
+def model():
+    train = errands.generate("building", 40, max_hidden=2, min_hidden=1, seed=5)
+    return train_model(train, "plan,progress", 5, cv=False)
+
+
+def problems(n, seed, hidden):
+    rng = random.Random(seed)
+    out = []
+    for _ in range(n):
+        scn = domains.generate("building", rng, hidden)
+        out.append((scn, errands.agent_task(scn)))
+    return out
+
+
+def test_building_has_costs_and_gets_rollouts(model):
+    (scn, task), = problems(1, 3, 2)
+    assert any(op.cost != 1 for op in task.operators)
+    ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(list(scn.public)))
+    assert ev.suffix == "rollout" and ev.costs
+    assert ev.h_cost == "ff"   # the split estimate counts actions: only the rollouts use it
+    relaxed = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(list(scn.public)),
+                                    suffix="relaxed")
+    assert relaxed.suffix == "relaxed" and relaxed.rollouts is None
+
+
+def test_rollout_cost_is_the_simulated_cost_and_length_is_fewest_actions(model):
+    checked = 0
+    for scn, task in problems(5, 11, 1):
+        ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(list(scn.public)))
+        fewest = OptimalPlans(task, unit=True).cost
+        state = task.init
+        for step, op in enumerate(ff.solve(task).plan):
+            length, _ = ev.rollouts.get(state)
+            ops = ev.rollouts.plan(state)
+            assert len(ops) == length
+            tail = [o.name for o in ops]
+            # the rollout from the initial state is a whole plan: the simulator's verdict
+            if step == 0:
+                check = validate(task, tail)
+                assert check.valid, check.reason
+                assert check.cost == ev.rollouts.cost(state) == task.plan_cost(ops)
+                # one hidden errand: the descent of h*_{G+g} is a plan of fewest actions
+                assert length == fewest
+                checked += 1
+            else:
+                assert ev.rollouts.cost(state) == task.plan_cost(ops)
+            state = task.apply(state, op)
+    assert checked == 5
+
+
+def test_ff_expd_plans_with_costs_are_valid_priced_and_deterministic(model):
+    for scn, task in problems(4, 17, 3):
+        public = list(scn.public)
+        res = ff_expd.solve(task, model, public, ff_expd.THETA_ONLY, policies=2)
+        check = validate(task, res.names)
+        assert check.valid, check.reason
+        assert res.cost == check.cost == task.plan_cost(res.plan)
+        assert res.info["suffix"] == "rollout"
+        again = ff_expd.solve(task, model, public, ff_expd.THETA_ONLY, policies=2)
+        assert again.names == res.names
