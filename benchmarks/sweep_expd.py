@@ -19,8 +19,11 @@ E3/E4 do (``--keep-below 0.85``; more scenarios are drawn until ``--problems`` a
 
 A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.synthesis.ff_expd`, plus
 ``h_cost=split|ff``, ``suffix=rollout|relaxed``, ``lookahead=1|0``, ``policies=1|2``,
-``fallback_lookahead=0|1`` (E3 uses ``policies=2,fallback_lookahead=1``) and ``best=1|0``
-(best- or first-improvement hill-climbing). Without ``--model`` a model is trained on 1,000
+``fallback_lookahead=0|1`` (E3 uses ``policies=2,fallback_lookahead=1``), ``best=1|0``
+(best- or first-improvement hill-climbing), ``alt=theta:8|theta:16;cost:0.5`` (further
+weight settings searched after the first, ``|`` between them, ``;`` between a setting's
+weights; the plan of highest predicted θ̂ within ``select_ratio`` × the first plan's cost is
+kept, default 1.25). Without ``--model`` a model is trained on 1,000
 generated plans first (about a minute).
 
 ``--domain household|warehouse|building`` sweeps one of E7's domains instead, as E7 draws
@@ -39,7 +42,7 @@ import time
 from functools import partial
 
 
-def _model(path: str | None):
+def _model(path: str | None, save: str | None = None):
     from explicable.crf.estimator import LabelModel
     from explicable.datasets.rover import generate
     from explicable.features import tail_augmenter
@@ -48,6 +51,8 @@ def _model(path: str | None):
         return LabelModel.load(path)
     model = LabelModel()
     model.fit(generate(1000, max_hidden=3, min_hidden=1, seed=7), augment=tail_augmenter())
+    if save:
+        model.save(save)
     return model
 
 
@@ -77,6 +82,9 @@ def _parse(setting: str) -> tuple[dict, dict]:
     for name in EXTRA_OPTIONS:
         if name in opts:
             kw[name] = float(opts.pop(name))
+    if "alt" in opts:
+        kw["alternatives"] = [dict(kv.split(":", 1) for kv in alt.split(";"))
+                              for alt in opts.pop("alt").split("|")]
     return kw, opts
 
 
@@ -188,7 +196,7 @@ def main() -> None:
                     help="also the θ upper bound of the fewest-∅ plans")
     ap.add_argument("--domain", choices=("household", "warehouse", "building"),
                     help="sweep one of E7's domains instead of the rover")
-    ap.add_argument("--save-model", help="with --domain: save the trained model here")
+    ap.add_argument("--save-model", help="save the trained model here")
     args = ap.parse_args()
     if args.domain:
         _sweep_domain(args)
@@ -203,7 +211,7 @@ def main() -> None:
     from explicable.search import ff
     from explicable.synthesis import ff_expd
 
-    model = _model(args.model)
+    model = _model(args.model, args.save_model)
     rng = random.Random(args.seed)
     scenarios = []
     while len(scenarios) < args.problems:

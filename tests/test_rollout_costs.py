@@ -12,6 +12,7 @@ import pytest
 from explicable.datasets import errands
 from explicable.datasets.optimal import OptimalPlans
 from explicable.domains import errands as domains
+from explicable.errors import InputError
 from explicable.experiments.e1 import train_model
 from explicable.model.simulate import validate
 from explicable.search import ff
@@ -79,3 +80,49 @@ def test_ff_expd_plans_with_costs_are_valid_priced_and_deterministic(model):
         assert res.info["suffix"] == "rollout"
         again = ff_expd.solve(task, model, public, ff_expd.THETA_ONLY, policies=2)
         assert again.names == res.names
+
+
+def test_final_choice_respects_the_cost_bound_and_picks_the_best_predicted(model):
+    """With alternative weights, the plan returned is the one of highest predicted θ̂ among
+    the plans within ``select_ratio`` × the first plan's cost (the predictions recomputed
+    here by labelling each plan whole), and the choice is deterministic. The first search
+    weighs cost only, so the alternatives (θ weighed) win on some problems."""
+    main = {"theta": 0.0}
+    alts = [{"theta": 4.0}, {"theta": 40.0, "cost": 0.1}]
+    chosen = []
+    for scn, task in problems(8, 23, 4):
+        public = list(scn.public)
+        first = ff_expd.solve(task, model, public, main)
+        res = ff_expd.solve(task, model, public, main, alternatives=alts, select_ratio=1.5)
+        assert validate(task, res.names).valid
+        assert res.cost <= 1.5 * first.cost + 1e-9
+        assert res.info["alternatives"] == 2
+        ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(public))
+        plans = [first.plan] + [ff_expd.solve(task, model, public, a).plan for a in alts]
+        within = [p for p in plans if task.plan_cost(p) <= 1.5 * first.cost + 1e-9]
+        best = max(ff_expd.predicted_measures(ev, p)[0] for p in within)
+        assert ff_expd.predicted_measures(ev, res.plan)[0] == pytest.approx(best)
+        assert res.info["predicted"][res.info["chosen"]] == pytest.approx(best, abs=1e-6)
+        chosen.append(res.info["chosen"])
+        again = ff_expd.solve(task, model, public, main, alternatives=alts, select_ratio=1.5)
+        assert again.names == res.names
+    assert 0 in chosen and any(chosen)
+    # a bound of 1: no plan dearer than the first; below 1: an input error
+    scn, task = problems(1, 23, 4)[0]
+    first = ff_expd.solve(task, model, list(scn.public), main)
+    res = ff_expd.solve(task, model, list(scn.public), main, alternatives=alts,
+                        select_ratio=1.0)
+    assert res.cost <= first.cost
+    with pytest.raises(InputError, match="cost bound"):
+        ff_expd.solve(task, model, list(scn.public), alternatives=alts, select_ratio=0.9)
+
+
+def test_predicted_measures_equal_the_models_labelling_of_the_record(model):
+    """The final choice's θ̂ of a whole plan is the model's own prediction for the plan's
+    record."""
+    for scn, task in problems(3, 29, 2):
+        plan = ff.solve(task).plan
+        ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(list(scn.public)))
+        got = ff_expd.predicted_measures(ev, plan)
+        want = model.predict_measures(errands.make_record("x", scn, [op.name for op in plan]))
+        assert got[0] == pytest.approx(want[0]) and got[1] == pytest.approx(want[1])

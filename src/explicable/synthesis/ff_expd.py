@@ -470,12 +470,48 @@ class _Guarded(ExpdEvaluator):
         return h, list(self.task.applicable(node.state))
 
 
+#: the final choice's default cost bound, relative to the first plan's cost
+SELECT_RATIO = 1.25
+
+
+def predicted_measures(evaluator: ExpdEvaluator, plan: Sequence[Operator]
+                       ) -> tuple[float, float]:
+    """``(θ̂, β̂)`` of a whole plan from the evaluator's initial state, labelled by its
+    model with every feature (what the final choice of :func:`solve` compares)."""
+    task = evaluator.task
+    states = [task.init]
+    for op in plan:
+        states.append(task.apply(states[-1], op))
+    items = evaluator.featurizer.items(list(plan), states)
+    return evaluator.decoder.start(items[0]).finish(items[1:])
+
+
+def _choose(evaluator: ExpdEvaluator, plans: Sequence[list[Operator]], by: int,
+            ratio: float) -> tuple[int, list[tuple[float, float] | None]]:
+    """The index of the plan of highest predicted measure ``by`` (0: θ̂, 1: β̂) among
+    ``plans`` whose cost is at most ``ratio`` × the first's (ties: the earlier), and each
+    plan's measures (None: over the bound, not labelled)."""
+    bound = ratio * evaluator.task.plan_cost(plans[0])
+    got: list[tuple[float, float] | None] = []
+    best = 0
+    for i, plan in enumerate(plans):
+        if evaluator.task.plan_cost(plan) > bound + 1e-9:
+            got.append(None)
+            continue
+        got.append(predicted_measures(evaluator, plan))
+        if got[i][by] > got[best][by]:  # type: ignore[index]
+            best = i
+    return best, got
+
+
 def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None = None,
           weights: Mapping[str, float] | str | None = None, time_limit: float | None = None,
           node_limit: int | None = None, best_improvement: bool = True,
           h_cost: str = "split", suffix: str = "rollout", lookahead: bool = True,
           policies: int = 1, fallback_lookahead: bool = False, objective: str = "explicable",
-          length_ratio: float = LENGTH_RATIO) -> SearchResult:
+          length_ratio: float = LENGTH_RATIO,
+          alternatives: Sequence[Mapping[str, float] | str] = (),
+          select_ratio: float = SELECT_RATIO) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -488,7 +524,14 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     are 0). Guard: FF plans first, and no plan longer than ``length_ratio`` × FF's is
     searched (nodes whose depth plus completion exceed it are dead ends); when the search
     finds none, FF's plan is returned (``info["guard"] == "ff"``). Plans reach the agent's
-    whole goal either way."""
+    whole goal either way.
+
+    ``alternatives``: further weight settings (as ``weights``) searched after the first,
+    with the same evaluator (its rollouts and label scores are kept, so a further search
+    costs far less than the first); the plan returned is the one of highest predicted θ̂
+    (β̂ when the main weights weigh β only) among those whose cost is at most
+    ``select_ratio`` × the first plan's, the first on ties (``info["chosen"]``: its index,
+    0 the first). Not with the obfuscating objective. Every search counts in ``time_s``."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
@@ -521,9 +564,19 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     setup = time.perf_counter() - start
     if time_limit is not None:
         time_limit = max(0.0, time_limit - setup)
+    if alternatives and obfuscate:
+        raise InputError("alternative weights apply to the explicable objective only")
+    if select_ratio < 1:
+        raise InputError("the final choice's cost bound must be at least 1 (x the first "
+                         "plan's cost)")
+    others = [parse_weights(a) for a in alternatives]
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
                       name="ff-expd", first_improvement=not best_improvement)
-    info = {**result.info, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
+    chosen: dict[str, Any] = {}
+    if others and result.plan is not None:
+        result, chosen = _alternatives(evaluator, result, others, looks, time_limit,
+                                       node_limit, best_improvement, select_ratio)
+    info = {**result.info, **chosen, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
             "suffix": evaluator.suffix, "lookahead": looks,
             "fallback_lookahead": evaluator.fallback_lookahead, "policies": evaluator.policies,
             "setup_s": setup, "objective": "obfuscate" if obfuscate else "explicable"}
@@ -535,3 +588,41 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
             result = replace(base, planner="ff-expd", expanded=base.expanded + result.expanded)
     # the evaluator's set-up (features, exact tables) is part of FF-EXPD's search time
     return replace(result, time_s=result.time_s + setup, info=info)
+
+
+def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
+                  others: list[dict[str, float]], looks: bool, time_limit: float | None,
+                  node_limit: int | None, best_improvement: bool, ratio: float
+                  ) -> tuple[SearchResult, dict[str, Any]]:
+    """The further searches of :func:`solve`'s ``alternatives`` and the final choice:
+    (the chosen result, its time and node counts those of every search, the info to
+    add)."""
+    main = evaluator.weights
+    plans: list[list[Operator]] = [list(first.plan or ())]
+    # (``time_limit`` is already what the set-up left)
+    spent, expanded, evaluated = first.time_s, first.expanded, first.evaluated
+    for w in others:
+        left = None if time_limit is None else time_limit - spent
+        if left is not None and left <= 0:
+            break
+        evaluator.weights = w
+        evaluator.lookahead = looks
+        got = ff.solve(evaluator.task, time_limit=left, node_limit=node_limit,
+                       evaluator=evaluator, name="ff-expd",
+                       first_improvement=not best_improvement)
+        spent += got.time_s
+        expanded += got.expanded
+        evaluated += got.evaluated
+        if got.plan is not None:
+            plans.append(list(got.plan))
+    evaluator.weights = main
+    t0 = time.perf_counter()
+    by = 1 if main["beta"] and not main["theta"] else 0
+    best, measures = _choose(evaluator, plans, by, ratio)
+    spent += time.perf_counter() - t0
+    plan = plans[best]
+    result = replace(first, plan=plan, cost=evaluator.task.plan_cost(plan),
+                     expanded=expanded, evaluated=evaluated, time_s=spent)
+    return result, {"chosen": best, "alternatives": len(plans) - 1,
+                    "select_ratio": ratio,
+                    "predicted": [None if m is None else round(m[by], 6) for m in measures]}
