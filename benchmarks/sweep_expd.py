@@ -14,6 +14,10 @@ cost over the agent's states, rover solver) for the plan with the fewest steps t
 shorten the optimal distance to the public goal (the simulated human's first rule; ties
 between tasks, its second source of ∅, are not counted), shortest among those.
 
+``--ladder`` adds E3's oracle ladder from K*'s plans of cost at most 1.25 × optimal (up to
+1,000 plans, 20 s each): the best of all optimal plans and the best of the cheapest 200
+within 1.25×, with the mean cost ratio of FF-EXPD's plans to the optimal cost beside.
+
 ``--keep-below T`` keeps only the problems whose FF plan has a predicted θ below ``T``, as
 E3/E4 do (``--keep-below 0.85``; more scenarios are drawn until ``--problems`` are kept).
 
@@ -78,7 +82,8 @@ def _parse(setting: str) -> tuple[dict, dict]:
           "suffix": opts.pop("suffix", "rollout"),
           "lookahead": opts.pop("lookahead", "1") == "1",
           "policies": int(opts.pop("policies", "1")),
-          "fallback_lookahead": opts.pop("fallback_lookahead", "0") == "1"}
+          "fallback_lookahead": opts.pop("fallback_lookahead", "0") == "1",
+          "detours": opts.pop("detours", "0") == "1"}
     for name in EXTRA_OPTIONS:
         if name in opts:
             kw[name] = float(opts.pop(name))
@@ -149,6 +154,34 @@ def _sweep_domain(args) -> None:
         report(setting, runs)
 
 
+def _ladder(scenarios, label_plan, theta) -> None:
+    """Print the all-optimal and 1.25x oracles' mean θ from K*'s plans (as E3's ladder)."""
+    from explicable.datasets.candidates import top_plans
+    from explicable.domains import BUILTIN
+    from explicable.domains.rover.scenario import problem_pddl
+    from explicable.errors import NoPlanError
+
+    every, near, ratio = [], [], []
+    domain = BUILTIN["rover"].read_text()
+    for i, sc in enumerate(scenarios):
+        try:
+            res = top_plans(domain, problem_pddl(sc), quality=1.25, max_plans=1000,
+                            time_limit=20.0, domain_name="rover", problem_name=f"p{i}")
+        except NoPlanError:
+            continue
+        best = res.costs[0]
+        values = [theta(label_plan(sc, p)) for p in res.plans[:max(200, sum(
+            1 for c in res.costs if c == best))]]
+        n_opt = sum(1 for c in res.costs if c == best)
+        every.append(max(values[:n_opt]))
+        j = max(range(len(values)), key=lambda k: (values[k], -k))
+        near.append(values[j])
+        ratio.append(res.costs[j] / best)
+    print(f"{'all optimal (K*)':34s} θ {statistics.fmean(every):.4f} ({len(every)} problems)")
+    print(f"{'within 1.25x (K*, cheapest 200)':34s} θ {statistics.fmean(near):.4f} cost "
+          f"{statistics.fmean(ratio):.3f}x", flush=True)
+
+
 def _fewest_null_theta(scenario) -> float:
     """θ of the plan with the fewest steps that do not shorten ``P`` (ties not counted):
     uniform-cost search on (such steps, length) over the agent's rover states."""
@@ -194,6 +227,8 @@ def main() -> None:
                     help="keep problems whose FF plan has a predicted θ below T (E3's 0.85)")
     ap.add_argument("--bound", action="store_true",
                     help="also the θ upper bound of the fewest-∅ plans")
+    ap.add_argument("--ladder", action="store_true",
+                    help="also the all-optimal and 1.25x oracles from K*'s plans")
     ap.add_argument("--domain", choices=("household", "warehouse", "building"),
                     help="sweep one of E7's domains instead of the rover")
     ap.add_argument("--save-model", help="save the trained model here")
@@ -233,6 +268,9 @@ def main() -> None:
         labels = [label_plan(sc, p) for p in random_optimal_plans(sc, 20, random.Random(1))]
         oracle_t.append(max(theta(x) for x in labels))
         oracle_b.append(max(beta(x) for x in labels))
+    optimal = [len(random_optimal_plans(sc, 1, random.Random(1))[0]) for sc in scenarios]
+    if args.ladder:
+        _ladder(scenarios, label_plan, theta)
     runs = [_cpu(lambda t=t: ff.solve(t)) for t in tasks]
     ff_time = statistics.fmean(t for _, t in runs)
     th, be = measure([r.names for r, _ in runs])
@@ -249,9 +287,11 @@ def main() -> None:
                 for sc, task in zip(scenarios, tasks, strict=True)]
         th, be = measure([r.names for r, _ in runs])
         t = statistics.fmean(t for _, t in runs)
-        print(f"{setting:34s} θ {th:.3f} β {be:.3f} len "
-              f"{statistics.fmean(len(r.plan) for r, _ in runs):5.1f} time {t * 1e3:6.1f} ms "
-              f"({t / ff_time:4.1f}x FF)", flush=True)
+        ratio = statistics.fmean(len(r.plan) / n for (r, _), n in zip(runs, optimal,
+                                                                       strict=True))
+        print(f"{setting:34s} θ {th:.4f} β {be:.4f} len "
+              f"{statistics.fmean(len(r.plan) for r, _ in runs):5.1f} cost {ratio:.3f}x "
+              f"time {t * 1e3:6.1f} ms ({t / ff_time:4.1f}x FF)", flush=True)
 
 
 if __name__ == "__main__":

@@ -216,6 +216,9 @@ class ExpdEvaluator:
         #: hill-climbing and, with ``fallback_lookahead``, in the complete fallback search
         self.lookahead = bool(lookahead) and self.rollouts is not None
         self.fallback_lookahead = bool(fallback_lookahead) and self.lookahead
+        #: hill-climbing considers every applicable action, not only those that lower the
+        #: rollouts' estimate (detours the human may explain better); set by :func:`solve`
+        self.detours = False
 
     def root_payload(self, state: int) -> Any:
         # θ only: the labelling's prefix states skip β's bookkeeping
@@ -284,6 +287,8 @@ class ExpdEvaluator:
                                                    self._to_go(other, node.state, more)))
                 if self.lookahead:
                     h = min(h, self._look(node, helpful_ops))
+                if self.detours:
+                    return h, list(self.task.applicable(node.state))
                 return h, helpful_ops
         if self.public is not None and not self.costs:
             rp = self.relaxation.relaxed_plan_split(node.state, self.public.goal)
@@ -511,7 +516,7 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
           policies: int = 1, fallback_lookahead: bool = False, objective: str = "explicable",
           length_ratio: float = LENGTH_RATIO,
           alternatives: Sequence[Mapping[str, float] | str] = (),
-          select_ratio: float = SELECT_RATIO) -> SearchResult:
+          select_ratio: float = SELECT_RATIO, detours: bool = False) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -560,6 +565,7 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
                     fallback_lookahead)
     if base is not None:
         evaluator.max_length = max(len(base.plan or ()), int(length_ratio * len(base.plan or ())))
+    evaluator.detours = bool(detours)
     looks = evaluator.lookahead  # before the fallback search turns it off
     setup = time.perf_counter() - start
     if time_limit is not None:
@@ -569,7 +575,7 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     if select_ratio < 1:
         raise InputError("the final choice's cost bound must be at least 1 (x the first "
                          "plan's cost)")
-    others = [parse_weights(a) for a in alternatives]
+    others = [_alternative(a) for a in alternatives]
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
                       name="ff-expd", first_improvement=not best_improvement)
     chosen: dict[str, Any] = {}
@@ -590,22 +596,39 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     return replace(result, time_s=result.time_s + setup, info=info)
 
 
+def _alternative(spec: Mapping[str, Any] | str) -> tuple[dict[str, float], bool]:
+    """``(weights, detours)`` of one of :func:`solve`'s alternatives: weights as
+    :func:`parse_weights` takes them, plus ``detours`` (1/0, true/false)."""
+    if isinstance(spec, str):
+        items = dict(part.split("=", 1) if "=" in part else (part, "")
+                     for part in filter(str.strip, spec.split(",")))
+    else:
+        items = dict(spec)
+    detours = items.pop("detours", False)
+    if isinstance(detours, str):
+        if detours.strip().lower() not in ("0", "1", "true", "false"):
+            raise InputError(f"detours must be 0 or 1, not {detours!r}")
+        detours = detours.strip().lower() in ("1", "true")
+    return parse_weights(items), bool(detours)
+
+
 def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
-                  others: list[dict[str, float]], looks: bool, time_limit: float | None,
+                  others: list[tuple[dict[str, float], bool]], looks: bool,
+                  time_limit: float | None,
                   node_limit: int | None, best_improvement: bool, ratio: float
                   ) -> tuple[SearchResult, dict[str, Any]]:
     """The further searches of :func:`solve`'s ``alternatives`` and the final choice:
     (the chosen result, its time and node counts those of every search, the info to
     add)."""
-    main = evaluator.weights
+    main, main_detours = evaluator.weights, evaluator.detours
     plans: list[list[Operator]] = [list(first.plan or ())]
     # (``time_limit`` is already what the set-up left)
     spent, expanded, evaluated = first.time_s, first.expanded, first.evaluated
-    for w in others:
+    for w, detours in others:
         left = None if time_limit is None else time_limit - spent
         if left is not None and left <= 0:
             break
-        evaluator.weights = w
+        evaluator.weights, evaluator.detours = w, detours
         evaluator.lookahead = looks
         got = ff.solve(evaluator.task, time_limit=left, node_limit=node_limit,
                        evaluator=evaluator, name="ff-expd",
@@ -615,7 +638,7 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
         evaluated += got.evaluated
         if got.plan is not None:
             plans.append(list(got.plan))
-    evaluator.weights = main
+    evaluator.weights, evaluator.detours = main, main_detours
     t0 = time.perf_counter()
     by = 1 if main["beta"] and not main["theta"] else 0
     best, measures = _choose(evaluator, plans, by, ratio)
