@@ -16,6 +16,7 @@ from explicable.errors import InputError
 from explicable.experiments.e1 import train_model
 from explicable.model.simulate import validate
 from explicable.search import ff
+from explicable.search.common import Node
 from explicable.synthesis import ff_expd
 
 
@@ -126,3 +127,27 @@ def test_predicted_measures_equal_the_models_labelling_of_the_record(model):
         got = ff_expd.predicted_measures(ev, plan)
         want = model.predict_measures(errands.make_record("x", scn, [op.name for op in plan]))
         assert got[0] == pytest.approx(want[0]) and got[1] == pytest.approx(want[1])
+
+
+def test_detours_widen_hill_climbing_to_every_applicable_action(model):
+    """With detours the evaluator offers every applicable action (not only those that lower
+    the rollouts' estimate); plans stay valid; a detour alternative is parsed from a string
+    too, and a bad value is an input error."""
+    (scn, task), = problems(1, 41, 3)
+    goal = task.goal_from_atoms(list(scn.public))
+    ev = ff_expd.ExpdEvaluator(task, model, goal)
+    root = ev.root_payload(task.init)
+    node = Node(task.init, None, None, 0, 0, root)
+    _, progress = ev.evaluate(node)
+    ev.detours = True
+    _, every = ev.evaluate(node)
+    applicable = list(task.applicable(task.init))
+    assert [op.index for op in every] == [op.index for op in applicable]
+    assert set(op.index for op in progress) < set(op.index for op in applicable)
+    res = ff_expd.solve(task, model, list(scn.public), ff_expd.THETA_ONLY, detours=True)
+    assert validate(task, res.names).valid
+    res = ff_expd.solve(task, model, list(scn.public), ff_expd.THETA_ONLY,
+                        alternatives=["theta=4,detours=1"])
+    assert validate(task, res.names).valid and res.info["alternatives"] == 1
+    with pytest.raises(InputError, match="detours"):
+        ff_expd.solve(task, model, list(scn.public), alternatives=["detours=maybe"])

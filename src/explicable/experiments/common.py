@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -123,12 +123,14 @@ def expd_weights(name: str) -> dict[str, float]:
 
 def expd_plan(task: Any, model: Any, public_goal: Sequence[str], weights: dict[str, float],
               time_limit: float | None, node_limit: int | None = None,
-              lookahead: bool = True, policies: int = 1, fallback_lookahead: bool = False
-              ) -> Any:
-    """FF-EXPD's :class:`~explicable.search.common.SearchResult` for ``task``."""
+              lookahead: bool = True, policies: int = 1, fallback_lookahead: bool = False,
+              alternatives: Sequence[Mapping[str, float]] = ()) -> Any:
+    """FF-EXPD's :class:`~explicable.search.common.SearchResult` for ``task``
+    (``alternatives``: :func:`explicable.synthesis.ff_expd.solve`'s final choice)."""
     return ff_expd.solve(task, model, list(public_goal), weights=dict(weights),
                          time_limit=time_limit, node_limit=node_limit, lookahead=lookahead,
-                         policies=policies, fallback_lookahead=fallback_lookahead)
+                         policies=policies, fallback_lookahead=fallback_lookahead,
+                         alternatives=alternatives)
 
 
 def plan_names(result: Any) -> list[str] | None:

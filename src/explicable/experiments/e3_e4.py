@@ -66,7 +66,7 @@ from explicable.experiments.runner import Executor, Sizes, progress
 from explicable.experiments.schema import E3_KEYS
 from explicable.experiments.stats import mean, paired_t
 from explicable.labels.records import Record
-from explicable.synthesis import select
+from explicable.synthesis import ff_expd, select
 
 #: the per-problem key that carries a kept problem's scenario from the first pass to K*
 SCENARIO = "scenario_json"
@@ -91,8 +91,11 @@ VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 #: Keeping the lookahead in the fallback search too gives 0.9007 for another 30 %, which
 #: leaves too thin a margin under 5× FF's time (4.7× in the worst trial of a full run).
 #: E4's β is above its oracle without either.
+#: E3 then searches once more with detours and keeps the plan of higher predicted θ̂
+#: within 1.25× the first's cost (:data:`explicable.synthesis.ff_expd.THETA_DETOURS`).
 SEARCH: dict[str, dict[str, Any]] = {
-    "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False},
+    "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False,
+           "alternatives": ff_expd.THETA_DETOURS},
     "E4": {"lookahead": True, "policies": 1, "fallback_lookahead": False},
 }
 

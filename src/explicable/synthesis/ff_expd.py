@@ -116,6 +116,13 @@ DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, 
 THETA_ONLY: dict[str, float] = {**DEFAULT_WEIGHTS, "theta": 4.0}
 BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta": 2.0}
 
+#: E3's final choice (:func:`solve`'s ``alternatives``): after the θ-only search, the same
+#: weights with detours (every applicable action a candidate in hill-climbing), the plan of
+#: higher predicted θ̂ within 1.25× the first plan's cost kept. On the sweep's 80 E3-like
+#: problems (``--seed 11``) θ 0.9101 -> 0.9149 (all optimal plans' best: 0.9152, within
+#: 1.25×: 0.9235) for 2.5× the search time.
+THETA_DETOURS: tuple[dict[str, float], ...] = ({**THETA_ONLY, "detours": 1.0},)
+
 #: the most private goal facts that get their own exact projection (see the module docstring)
 MAX_PRIVATE = 16
 #: the largest projected state space of one private fact's exact distances
