@@ -52,6 +52,17 @@ sharing the first's estimates and label scores), and a node's own ``h`` is the b
 the two completions (the lookahead's children use the first). On E3's problems it raises
 θ from 0.899 to 0.9004 (the oracle's: 0.9003) for about 12 % more search time; E3 uses it.
 
+**Detours and the final choice** (``detours``, ``alternatives``). Hill-climbing's
+candidates are the actions that lower the rollouts' estimate, so FF-EXPD never takes a
+step the estimate does not reward, and its plans are within a few percent of the optimal
+cost; yet the most explicable plans within 1.25× the optimal cost are slightly longer.
+``detours=1`` lets hill-climbing consider every applicable action (``2``: those that keep
+the estimate too). ``alternatives`` are further searches after the first (other weights,
+detours, lookahead) with the same evaluator, whose rollouts and label scores they reuse;
+the plan kept is the one of highest predicted θ̂ (β̂ for β-only weights) among those within
+``select_ratio`` × the first plan's cost. E3 adds one detour search
+(:data:`THETA_DETOURS`).
+
 **The cost-to-go** ``h_cost`` of the relaxed completion. ``"ff"`` is FF's ``h_FF`` for the
 agent's goal. ``"split"`` (the default) separates what the human knows from what they do
 not:
@@ -120,7 +131,8 @@ BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta"
 #: weights with detours (every applicable action a candidate in hill-climbing), the plan of
 #: higher predicted θ̂ within 1.25× the first plan's cost kept. On the sweep's 80 E3-like
 #: problems (``--seed 11``) θ 0.9101 -> 0.9149 (all optimal plans' best: 0.9152, within
-#: 1.25×: 0.9235) for 2.5× the search time.
+#: 1.25×: 0.9235) for 3.1× the search time; sideways steps only (``detours=2``) 0.9126
+#: for 1.8×, either without the lookahead 0.9132 / 0.9126 for 2.5× / 1.6×.
 THETA_DETOURS: tuple[dict[str, float], ...] = ({**THETA_ONLY, "detours": 1.0},)
 
 #: the most private goal facts that get their own exact projection (see the module docstring)
@@ -223,9 +235,10 @@ class ExpdEvaluator:
         #: hill-climbing and, with ``fallback_lookahead``, in the complete fallback search
         self.lookahead = bool(lookahead) and self.rollouts is not None
         self.fallback_lookahead = bool(fallback_lookahead) and self.lookahead
-        #: hill-climbing considers every applicable action, not only those that lower the
-        #: rollouts' estimate (detours the human may explain better); set by :func:`solve`
-        self.detours = False
+        #: which actions hill-climbing considers (:data:`DETOURS`): 0 those that lower the
+        #: rollouts' estimate, 1 every applicable one (detours the human may explain
+        #: better), 2 the sideways ones too; set by :func:`solve`
+        self.detours = 0
 
     def root_payload(self, state: int) -> Any:
         # θ only: the labelling's prefix states skip β's bookkeeping
@@ -294,8 +307,10 @@ class ExpdEvaluator:
                                                    self._to_go(other, node.state, more)))
                 if self.lookahead:
                     h = min(h, self._look(node, helpful_ops))
-                if self.detours:
+                if self.detours == 1:
                     return h, list(self.task.applicable(node.state))
+                if self.detours:
+                    return h, self.rollouts.helpful(node.state, slack=1)
                 return h, helpful_ops
         if self.public is not None and not self.costs:
             rp = self.relaxation.relaxed_plan_split(node.state, self.public.goal)
@@ -523,7 +538,7 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
           policies: int = 1, fallback_lookahead: bool = False, objective: str = "explicable",
           length_ratio: float = LENGTH_RATIO,
           alternatives: Sequence[Mapping[str, float] | str] = (),
-          select_ratio: float = SELECT_RATIO, detours: bool = False) -> SearchResult:
+          select_ratio: float = SELECT_RATIO, detours: int | str = 0) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -572,7 +587,7 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
                     fallback_lookahead)
     if base is not None:
         evaluator.max_length = max(len(base.plan or ()), int(length_ratio * len(base.plan or ())))
-    evaluator.detours = bool(detours)
+    evaluator.detours = _alternative({"detours": detours})[1]
     looks = evaluator.lookahead  # before the fallback search turns it off
     setup = time.perf_counter() - start
     if time_limit is not None:
@@ -603,24 +618,38 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     return replace(result, time_s=result.time_s + setup, info=info)
 
 
-def _alternative(spec: Mapping[str, Any] | str) -> tuple[dict[str, float], bool]:
-    """``(weights, detours)`` of one of :func:`solve`'s alternatives: weights as
-    :func:`parse_weights` takes them, plus ``detours`` (1/0, true/false)."""
+#: the detour modes of hill-climbing's candidates (:attr:`ExpdEvaluator.detours`): none
+#: (the actions that lower the rollouts' estimate), every applicable action, or the
+#: sideways ones too (those that raise the estimate by less than 1)
+DETOURS = {"0": 0, "none": 0, "false": 0, "1": 1, "all": 1, "true": 1, "2": 2,
+           "sideways": 2}
+
+
+def _alternative(spec: Mapping[str, Any] | str) -> tuple[dict[str, float], int, bool | None]:
+    """``(weights, detours, lookahead)`` of one of :func:`solve`'s alternatives: weights as
+    :func:`parse_weights` takes them, plus ``detours`` (a :data:`DETOURS` mode) and
+    ``lookahead`` (1/0; default: the first search's)."""
     if isinstance(spec, str):
-        items = dict(part.split("=", 1) if "=" in part else (part, "")
-                     for part in filter(str.strip, spec.split(",")))
+        items: dict[str, Any] = dict(part.split("=", 1) if "=" in part else (part, "")
+                                     for part in filter(str.strip, spec.split(",")))
     else:
         items = dict(spec)
-    detours = items.pop("detours", False)
-    if isinstance(detours, str):
-        if detours.strip().lower() not in ("0", "1", "true", "false"):
-            raise InputError(f"detours must be 0 or 1, not {detours!r}")
-        detours = detours.strip().lower() in ("1", "true")
-    return parse_weights(items), bool(detours)
+    detours = str(items.pop("detours", 0)).strip().lower()
+    if detours.endswith(".0"):
+        detours = detours[:-2]
+    if detours not in DETOURS:
+        raise InputError(f"detours must be one of {', '.join(DETOURS)}, not {detours!r}")
+    look = items.pop("lookahead", None)
+    if look is not None:
+        text = str(look).strip().lower().removesuffix(".0")
+        if text not in ("0", "1", "true", "false"):
+            raise InputError(f"lookahead must be 0 or 1, not {look!r}")
+        look = text in ("1", "true")
+    return parse_weights(items), DETOURS[detours], look
 
 
 def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
-                  others: list[tuple[dict[str, float], bool]], looks: bool,
+                  others: list[tuple[dict[str, float], int, bool | None]], looks: bool,
                   time_limit: float | None,
                   node_limit: int | None, best_improvement: bool, ratio: float
                   ) -> tuple[SearchResult, dict[str, Any]]:
@@ -631,12 +660,12 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
     plans: list[list[Operator]] = [list(first.plan or ())]
     # (``time_limit`` is already what the set-up left)
     spent, expanded, evaluated = first.time_s, first.expanded, first.evaluated
-    for w, detours in others:
+    for w, detours, look in others:
         left = None if time_limit is None else time_limit - spent
         if left is not None and left <= 0:
             break
         evaluator.weights, evaluator.detours = w, detours
-        evaluator.lookahead = looks
+        evaluator.lookahead = looks if look is None else look and looks
         got = ff.solve(evaluator.task, time_limit=left, node_limit=node_limit,
                        evaluator=evaluator, name="ff-expd",
                        first_improvement=not best_improvement)

@@ -185,9 +185,15 @@ class Rollouts:
         got = self._next.get(state)
         return None if got is None else got[0]
 
-    def helpful(self, state: int) -> list[Operator]:
+    def helpful(self, state: int, slack: int = 0) -> list[Operator]:
         """The operators that lower the estimate: the exact counterpart of FF's helpful
         actions. Possibly none (hill-climbing then looks past this node); on E3's problems
-        that chose better than adding the rollout's first step or every operator."""
+        that chose better than adding the rollout's first step or every operator. With
+        ``slack`` > 0, also those that raise the estimate by less than ``slack`` (1: the
+        sideways steps too)."""
         here = self.estimate(state)
-        return [op for e, op, _ in self.successors(state) if here is None or e < here]
+        if here is None:
+            return [op for _, op, _ in self.successors(state)]
+        bound = (here[0] + slack, here[1]) if slack else here
+        return [op for e, op, _ in self.successors(state)
+                if e < here or (slack and e[0] < bound[0])]
