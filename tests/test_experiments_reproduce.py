@@ -137,7 +137,7 @@ def test_tiny_e7_run(tmp_path):
         # cheaper than an optimal one
         assert r["oracle_all_theta"] >= r["oracle_theta"] - 1e-9
         assert min(r["ff_cost"], r["expd_cost"]) >= r["optimal_cost"] - 1e-9
-    assert syn[2]["rollout_share"] == 0.0  # the building's costs: no rollouts
+    assert syn[2]["rollout_share"] == 1.0  # the building's costs: rollouts priced in them
     for r in syn:  # the 1.25x rung and top-k + EXPD-SELECT from K*, the exact tables
         assert r["n_kstar"] == 2 and r["kstar_timeouts"] == 0
         assert 0 < r["kstar_plans"] <= 50 and 0 <= r["kstar_capped"] <= 2

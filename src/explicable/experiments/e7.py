@@ -27,7 +27,8 @@ Per domain:
   progress features' exact tables exist (:func:`exact_info`: the public goal's, compressed
   by a transport variable or not, and each goal group's, with their sizes; a table whose
   projection exceeds the features' limit is declined) and which completion FF-EXPD used
-  (rollouts need compressed tables and unit costs, :mod:`explicable.synthesis.ff_expd`).
+  (rollouts need compressed tables; with action costs they are priced in the
+  agent's costs, :mod:`explicable.synthesis.ff_expd`).
 * **The 1.25x rung and top-k + EXPD-SELECT (K*).** One K* call per problem
   (:func:`kstar_plans`, :mod:`explicable.datasets.candidates`: plans of cost at most
   ``kstar_quality`` x optimal, cheapest first, at most ``e7_kstar_max_plans`` within
