@@ -66,10 +66,15 @@ def expd_settings(facts: Mapping[str, Any]) -> list[str]:
         ahead += (f"; each node's own completion is the best of {search['policies']} "
                   "rollout policies (operator order and its reverse as the last "
                   "tie-break)")
+    alts = search.get("alternatives") or ()
+    if alts:
+        ahead += (f"; then {len(alts)} more search(es) with the same rollouts "
+                  f"(`{list(alts)}`; detours: every applicable action a candidate), the "
+                  "plan of highest predicted θ within 1.25× the first plan's cost kept")
     return [f"FF-EXPD weights: `{facts['weights']}`; the plan so far is "
-            "completed by a rollout down the exact distance tables (by FF's "
-            "relaxed plan where there are none, as with the blocks world's "
-            f"costs); {ahead}; fallbacks to FF's/OPT's plan (no FF-EXPD plan "
+            "completed by a rollout down the exact distance tables (priced in the "
+            "agent's costs where actions have costs; by FF's relaxed plan where there "
+            f"are no tables); {ahead}; fallbacks to FF's/OPT's plan (no FF-EXPD plan "
             f"within the limits): {facts.get('fallbacks', 0)}.", ""]
 
 
