@@ -15,12 +15,17 @@ from __future__ import annotations
 
 from heapq import heappop, heappush
 
+import numpy as np
+
 from explicable.heuristics.index import relaxation_index
 from explicable.model.task import Operator, Task, iter_bits
 
 INF = float("inf")
 #: integer action costs up to this use the bucket queue, larger ones a binary heap
 LARGE_COST = 100
+#: relaxed actions + facts from which the compiled kernels are used (below it the Python
+#: loops are as fast, and numba's import is not paid)
+COMPILED_SIZE = 2000
 
 
 class Relaxation:
@@ -32,7 +37,8 @@ class Relaxation:
     heuristic sees progress that costs nothing).
     """
 
-    def __init__(self, task: Task, unit: bool = False, plus_one: bool = False):
+    def __init__(self, task: Task, unit: bool = False, plus_one: bool = False,
+                 compiled: bool | None = None):
         self.task = task
         n_facts = len(task.facts)
         idx = relaxation_index(task)
@@ -60,6 +66,23 @@ class Relaxation:
             or any(c != int(c) for c in costs)
         #: the derived defaults reached in every relaxed state
         self._defaults = idx.always
+        if compiled is None:
+            compiled = len(pres) + n_facts >= COMPILED_SIZE
+        #: the numba kernels (:mod:`explicable.heuristics.compiled`), or None: pure Python
+        self.kernels = None
+        if compiled and all(c == int(c) for c in costs):
+            self.kernels = _kernels(idx, costs, relevant, self._large_costs)
+            self._goal_array = self._array(self.goal_facts)
+
+    def _bits(self, state: int) -> np.ndarray:
+        """``state`` as one uint8 a fact (the kernels' form)."""
+        n = self._n_facts
+        raw = np.frombuffer(state.to_bytes((n + 7) // 8 or 1, "little"), dtype=np.uint8)
+        return np.unpackbits(raw, count=n, bitorder="little")
+
+    @staticmethod
+    def _array(facts: tuple[int, ...]) -> np.ndarray:
+        return np.array(facts, dtype=np.int64)
 
     def _explore(self, state: int, goal_facts: tuple[int, ...], use_max: bool):
         """Fact costs and best supporters of the facts reached from ``state``; stops once
@@ -185,6 +208,10 @@ class Relaxation:
     def hmax(self, state: int, goal: int | None = None) -> float:
         """h^max of ``state`` (admissible); ``inf`` when the goal is relaxed-unreachable."""
         gf = self.goal_facts if goal is None else tuple(iter_bits(goal))
+        if self.kernels is not None:
+            g = self._goal_array if goal is None else self._array(gf)
+            cost, _, ok = self.kernels.explore(self._bits(state), g, True)
+            return int(cost[g].max(initial=0)) if ok else INF
         cost, _, ok = self._explore(state, gf, use_max=True)
         if not ok:
             return INF
@@ -192,6 +219,10 @@ class Relaxation:
 
     def hadd(self, state: int) -> float:
         """h^add of ``state``; ``inf`` when the goal is relaxed-unreachable."""
+        if self.kernels is not None:
+            g = self._goal_array
+            cost, _, ok = self.kernels.explore(self._bits(state), g, False)
+            return int(cost[g].sum()) if ok else INF
         cost, _, ok = self._explore(state, self.goal_facts, use_max=False)
         return sum(cost[f] for f in self.goal_facts) if ok else INF
 
@@ -201,6 +232,13 @@ class Relaxation:
         goal is relaxed-unreachable. Supporters are chosen by h^add; the actions are
         ordered by the h^add cost at which they became applicable."""
         gf = self.goal_facts if goal is None else tuple(iter_bits(goal))
+        if self.kernels is not None:
+            g = self._goal_array if goal is None else self._array(gf)
+            ok, total, order = self.kernels.relaxed_plan(self._bits(state), g)
+            if not ok:
+                return None
+            ops = self.task.operators
+            return float(total), [ops[o] for o in order.tolist()]
         cost, sup, ok = self._explore(state, gf, use_max=False)
         if not ok:
             return None
@@ -214,6 +252,14 @@ class Relaxation:
         the same exploration: ``(cost, actions, cost of the part)``; the part is a subset
         of the plan, so its cost is at most the whole's. None when unreachable."""
         gf = self.goal_facts
+        if self.kernels is not None:
+            flags = np.array([part >> f & 1 for f in gf], dtype=np.uint8)
+            ok, total, part_cost, order = self.kernels.relaxed_plan_split(
+                self._bits(state), self._goal_array, flags)
+            if not ok:
+                return None
+            ops = self.task.operators
+            return float(total), [ops[o] for o in order.tolist()], float(part_cost)
         cost, sup, ok = self._explore(state, gf, use_max=False)
         if not ok:
             return None
@@ -266,6 +312,16 @@ class Relaxation:
                 seen.add(op.index)
                 out.append(op)
         return out
+
+
+def _kernels(idx, costs: list, relevant: int, use_heap: bool):
+    """The compiled kernels of an index with these action costs (numba imported here)."""
+    from explicable.heuristics import compiled  # lazy: numba's import costs ~0.5 s
+
+    arrays = compiled.build(idx.pre_of, idx.adds, idx.pres, costs, idx.no_pre, idx.owner,
+                            list(iter_bits(relevant)), list(iter_bits(idx.always)),
+                            idx.n_ops)
+    return compiled.Kernels(arrays, use_heap)
 
 
 def goal_mask(facts: tuple[int, ...]) -> int:
