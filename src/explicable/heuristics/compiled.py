@@ -1,21 +1,22 @@
 """The delete relaxation's hot loops compiled with numba: the exploration (h^max / h^add
 costs and best supporters) and FF's relaxed-plan extraction.
 
-:class:`explicable.heuristics.relaxed.Relaxation` uses these kernels on tasks large enough
-for the compiled path to pay off, and its pure-Python loops on the others; both give the
-same values, supporters and relaxed plans (the same queue discipline and the same tie
-breaking: a bucket queue whose buckets are taken in insertion order, or a heap ordered by
+:class:`explicable.heuristics.relaxed.Relaxation` switches to these kernels once a process
+has spent a while in its pure-Python loops (or once they are loaded anyway); both give the
+same values, supporters and relaxed plans: the same queue discipline and the same tie
+breaking (a bucket queue whose buckets are taken in insertion order, or a heap ordered by
 ``(cost, fact)``). The kernels are compiled once a machine (``cache=True`` keeps them on
 disk) and numba is imported only when this module is, so small tasks and the command
 line's start-up never pay for it.
 
-The relaxation's index is passed as flat arrays (:class:`Arrays`, CSR form: the users of
-each fact, the preconditions and the effects of each relaxed action).
+A relaxation index is one ``int64`` array (:func:`pack`: a header of offsets, then the CSR
+arrays: the users of each fact, the effects and the preconditions of each relaxed action,
+costs, precondition counts, actions without preconditions, owners, relevant facts, derived
+defaults), so that a call passes few arguments: numba's dispatch costs about half a
+microsecond an argument. States come in as the bytes of their bit set.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -23,46 +24,62 @@ import numpy as np
 #: the cost of an unreached fact
 UNREACHED = np.int64(1) << 62
 
+#: what :func:`evaluate` computes
+HMAX, HADD, PLAN, SPLIT = 0, 1, 2, 3
+#: :func:`evaluate`'s status
+UNREACHABLE, OK, OVERFLOW = 0, 1, 2
 
-@dataclass(frozen=True)
-class Arrays:
-    """A relaxation index as arrays (every array ``int64`` unless said)."""
-
-    pre_of_ptr: np.ndarray   # per fact f: users pre_of_idx[pre_of_ptr[f]:pre_of_ptr[f+1]]
-    pre_of_idx: np.ndarray
-    add_ptr: np.ndarray      # per action a: its effects
-    add_idx: np.ndarray
-    pres_ptr: np.ndarray     # per action a: its precondition facts
-    pres_idx: np.ndarray
-    costs: np.ndarray
-    n_pre: np.ndarray
-    no_pre: np.ndarray
-    owner: np.ndarray        # the operator of each action, -1 for (negated) axioms
-    relevant: np.ndarray     # uint8 per fact: some precondition or the goal mentions it
-    defaults: np.ndarray     # uint8 per fact: the derived defaults reached in every state
-    n_ops: int
+# the header of a packed index: counts, then the start of each part
+_N_FACTS, _N_ACT, _N_OPS, _N_NOPRE = 0, 1, 2, 3
+_PRE_OF_PTR, _PRE_OF_IDX, _ADD_PTR, _ADD_IDX, _PRES_PTR, _PRES_IDX = 4, 5, 6, 7, 8, 9
+_COSTS, _N_PRE, _NO_PRE, _OWNER, _RELEVANT, _DEFAULTS, _N_ADDS = 10, 11, 12, 13, 14, 15, 16
+_HEADER = 17
 
 
-def csr(rows: list) -> tuple[np.ndarray, np.ndarray]:
-    """``(ptr, idx)`` of a list of integer sequences."""
-    ptr = np.zeros(len(rows) + 1, dtype=np.int64)
-    ptr[1:] = np.cumsum([len(r) for r in rows])
-    idx = np.fromiter((x for r in rows for x in r), dtype=np.int64, count=int(ptr[-1]))
+def _csr(rows: list) -> tuple[list[int], list[int]]:
+    ptr = [0]
+    idx: list[int] = []
+    for r in rows:
+        idx.extend(r)
+        ptr.append(len(idx))
     return ptr, idx
 
 
-def state_bits(state: int, n_facts: int) -> np.ndarray:
-    """The ``uint8`` per-fact array of a bit-set state."""
-    raw = np.frombuffer(state.to_bytes((n_facts + 7) // 8, "little"), dtype=np.uint8)
-    return np.unpackbits(raw, count=n_facts, bitorder="little")
+def pack(pre_of: list, adds: list, pres: list, costs: list, no_pre: list, owner: list,
+         relevant: list[int], defaults: list[int], n_ops: int) -> np.ndarray:
+    """One relaxation index as a packed ``int64`` array (``relevant``/``defaults``: lists
+    of facts)."""
+    n_facts, n_act = len(pre_of), len(pres)
+    rel = [0] * n_facts
+    for f in relevant:
+        rel[f] = 1
+    dflt = [0] * n_facts
+    for f in defaults:
+        dflt[f] = 1
+    pre_of_ptr, pre_of_idx = _csr(pre_of)
+    add_ptr, add_idx = _csr(adds)
+    pres_ptr, pres_idx = _csr(pres)
+    parts = [pre_of_ptr, pre_of_idx, add_ptr, add_idx, pres_ptr, pres_idx, list(costs),
+             [len(p) for p in pres], list(no_pre), list(owner), rel, dflt]
+    header = [n_facts, n_act, n_ops, len(no_pre)] + [0] * (len(parts) + 1)
+    header[_N_ADDS] = len(add_idx)
+    at = _HEADER
+    for i, part in enumerate(parts):
+        header[_PRE_OF_PTR + i] = at
+        at += len(part)
+    data = np.empty(at, dtype=np.int64)
+    data[:_HEADER] = header
+    for i, part in enumerate(parts):
+        start = header[_PRE_OF_PTR + i]
+        data[start:start + len(part)] = part
+    return data
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _push(heap, n, key):
     """Push ``key`` onto the binary min-heap ``heap[:n]`` (room for it assumed); the new
     size."""
     i = n
-    heap[i] = key
     while i > 0:
         parent = (i - 1) >> 1
         if heap[parent] <= key:
@@ -73,7 +90,7 @@ def _push(heap, n, key):
     return n + 1
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _pop(heap, n):
     """Pop the smallest key of ``heap[:n]``: ``(key, new n)``."""
     top = heap[0]
@@ -96,23 +113,33 @@ def _pop(heap, n):
 
 
 @numba.njit(cache=True, nogil=True)
-def explore(bits, goal, use_max, use_heap, n_slots, pre_of_ptr, pre_of_idx, add_ptr, add_idx,
-            costs, n_pre, no_pre, relevant, defaults):
-    """Fact costs and best supporters from the state ``bits`` (uint8 per fact), stopping
-    once every ``goal`` fact is reached: ``(cost, sup, reached, overflow)``; unreached
-    facts cost :data:`UNREACHED`. The same propagation as ``Relaxation._explore`` (bucket
-    queue of ``n_slots`` buckets; ``overflow`` when a cost needs more: call again with
-    more) or, with ``use_heap``, ``Relaxation._explore_heap``. (The queues never grow
-    inside the loop: arrays reassigned there would slow every access.)"""
-    n_facts = bits.shape[0]
-    n_act = costs.shape[0]
-    cost = np.full(n_facts, UNREACHED, dtype=np.int64)
-    sup = np.full(n_facts, -1, dtype=np.int64)
+def _explore(state, goal, use_max, use_heap, n_slots, d, cost, sup):
+    """Fill ``cost`` and ``sup`` (the best supporter) of the facts reached from ``state``
+    (the bytes of its bit set), stopping once every ``goal`` fact is reached; unreached
+    facts cost :data:`UNREACHED`. Returns :data:`OK`, :data:`UNREACHABLE` or
+    :data:`OVERFLOW` (a cost beyond the bucket queue's ``n_slots``: call again with more).
+    The same propagation as ``Relaxation._explore`` (bucket queue) or, with ``use_heap``,
+    ``Relaxation._explore_heap``. (The queues never grow inside the loops: arrays
+    reassigned there would slow every access.)"""
+    n_facts = d[_N_FACTS]
+    n_act = d[_N_ACT]
+    pre_of_ptr = d[_PRE_OF_PTR]
+    pre_of_idx = d[_PRE_OF_IDX]
+    add_ptr = d[_ADD_PTR]
+    add_idx = d[_ADD_IDX]
+    costs = d[_COSTS]
+    rel = d[_RELEVANT]
+    dflt = d[_DEFAULTS]
+    cost[:] = UNREACHED
+    sup[:] = -1
     is_goal = np.zeros(n_facts, dtype=np.uint8)
     for g in goal:
         is_goal[g] = 1
+    n_bytes = len(state)
     for f in range(n_facts):
-        if (bits[f] or defaults[f]) and (relevant[f] or is_goal[f]):
+        byte = f >> 3
+        on = byte < n_bytes and (state[byte] >> (f & 7)) & 1
+        if (on or d[dflt + f]) and (d[rel + f] or is_goal[f]):
             cost[f] = 0
     need = np.zeros(n_facts, dtype=np.uint8)
     left = 0
@@ -120,18 +147,22 @@ def explore(bits, goal, use_max, use_heap, n_slots, pre_of_ptr, pre_of_idx, add_
         if cost[g] != 0:
             need[g] = 1
             left += 1
-    remaining = n_pre.copy()
+    remaining = d[d[_N_PRE]:d[_N_PRE] + n_act].copy()
     acc = np.zeros(n_act, dtype=np.int64)
+    no_pre = d[d[_NO_PRE]:d[_NO_PRE] + d[_N_NOPRE]]
+    # every queue entry is a fact of the state or a strict improvement made by one
+    # action's only firing
+    cap = n_facts + d[_N_ADDS]
     if use_heap:
-        heap = np.empty(n_facts + add_idx.shape[0], dtype=np.int64)
+        heap = np.empty(cap, dtype=np.int64)
         n = 0
         for f in range(n_facts):
             if cost[f] == 0:
                 n = _push(heap, n, f)
         for a in no_pre:
-            c = costs[a]
-            for j in range(add_ptr[a], add_ptr[a + 1]):
-                g = add_idx[j]
+            c = d[costs + a]
+            for j in range(d[add_ptr + a], d[add_ptr + a + 1]):
+                g = d[add_idx + j]
                 if c < cost[g]:
                     cost[g] = c
                     sup[g] = a
@@ -147,8 +178,8 @@ def explore(bits, goal, use_max, use_heap, n_slots, pre_of_ptr, pre_of_idx, add_
                 left -= 1
                 if left == 0:
                     break
-            for j in range(pre_of_ptr[f], pre_of_ptr[f + 1]):
-                a = pre_of_idx[j]
+            for j in range(d[pre_of_ptr + f], d[pre_of_ptr + f + 1]):
+                a = d[pre_of_idx + j]
                 remaining[a] -= 1
                 if use_max:
                     if c > acc[a]:
@@ -156,17 +187,15 @@ def explore(bits, goal, use_max, use_heap, n_slots, pre_of_ptr, pre_of_idx, add_
                 else:
                     acc[a] += c
                 if remaining[a] == 0:
-                    nc = acc[a] + costs[a]
-                    for k in range(add_ptr[a], add_ptr[a + 1]):
-                        g = add_idx[k]
+                    nc = acc[a] + d[costs + a]
+                    for k in range(d[add_ptr + a], d[add_ptr + a + 1]):
+                        g = d[add_idx + k]
                         if nc < cost[g]:
                             cost[g] = nc
                             sup[g] = a
                             n = _push(heap, n, nc * n_facts + g)
-        return cost, sup, left == 0, False
-    # bucket queue: entries in one array, each bucket a linked list in insertion order
-    # (each entry is a fact of the state or a strict improvement by an action's one firing)
-    cap = n_facts + add_idx.shape[0]
+        return OK if left == 0 else UNREACHABLE
+    # bucket queue: the entries in one array, each bucket a linked list in insertion order
     q_fact = np.empty(cap, dtype=np.int64)
     q_next = np.empty(cap, dtype=np.int64)
     head = np.full(n_slots, -1, dtype=np.int64)
@@ -184,14 +213,14 @@ def explore(bits, goal, use_max, use_heap, n_slots, pre_of_ptr, pre_of_idx, add_
             tail[0] = n
             n += 1
     for a in no_pre:
-        c = costs[a]
-        for j in range(add_ptr[a], add_ptr[a + 1]):
-            g = add_idx[j]
+        c = d[costs + a]
+        for j in range(d[add_ptr + a], d[add_ptr + a + 1]):
+            g = d[add_idx + j]
             if c < cost[g]:
                 cost[g] = c
                 sup[g] = a
                 if c >= n_slots:
-                    return cost, sup, False, True
+                    return OVERFLOW
                 if c + 1 > n_buckets:
                     n_buckets = c + 1
                 q_fact[n] = g
@@ -212,8 +241,8 @@ def explore(bits, goal, use_max, use_heap, n_slots, pre_of_ptr, pre_of_idx, add_
                     left -= 1
                     if left == 0:
                         break
-                for j in range(pre_of_ptr[f], pre_of_ptr[f + 1]):
-                    a = pre_of_idx[j]
+                for j in range(d[pre_of_ptr + f], d[pre_of_ptr + f + 1]):
+                    a = d[pre_of_idx + j]
                     r = remaining[a] - 1
                     remaining[a] = r
                     if use_max:
@@ -222,14 +251,14 @@ def explore(bits, goal, use_max, use_heap, n_slots, pre_of_ptr, pre_of_idx, add_
                     else:
                         acc[a] += c
                     if r == 0:
-                        nc = acc[a] + costs[a]
-                        for k in range(add_ptr[a], add_ptr[a + 1]):
-                            g = add_idx[k]
+                        nc = acc[a] + d[costs + a]
+                        for k in range(d[add_ptr + a], d[add_ptr + a + 1]):
+                            g = d[add_idx + k]
                             if nc < cost[g]:
                                 cost[g] = nc
                                 sup[g] = a
                                 if nc >= n_slots:
-                                    return cost, sup, False, True
+                                    return OVERFLOW
                                 if nc + 1 > n_buckets:
                                     n_buckets = nc + 1
                                 q_fact[n] = g
@@ -242,23 +271,32 @@ def explore(bits, goal, use_max, use_heap, n_slots, pre_of_ptr, pre_of_idx, add_
                                 n += 1
             i = q_next[i]
         c += 1
-    return cost, sup, left == 0, False
+    return OK if left == 0 else UNREACHABLE
 
 
 @numba.njit(cache=True, nogil=True)
-def extract(bits, defaults, goal, cost, sup, pres_ptr, pres_idx, costs, owner, level, counted,
-            total):
+def _extract(state, goal, d, cost, sup, level, counted, total):
     """FF's backchaining from the ``goal`` facts through the supporters, as
     ``Relaxation._extract``: marks each chosen action's level (``level[a]``: the h^add
     cost at which it became applicable; -1 not chosen) and each counted operator
     (``counted``), both updated in place; returns ``total`` plus the chosen actions'
     cost (each operator counted once)."""
-    n_facts = bits.shape[0]
+    n_facts = d[_N_FACTS]
+    pres_ptr = d[_PRES_PTR]
+    pres_idx = d[_PRES_IDX]
+    costs = d[_COSTS]
+    owner = d[_OWNER]
+    dflt = d[_DEFAULTS]
+    n_bytes = len(state)
     seen = np.zeros(n_facts, dtype=np.uint8)
+    for f in range(n_facts):  # facts of the state (and the defaults) are never chased
+        byte = f >> 3
+        if (byte < n_bytes and (state[byte] >> (f & 7)) & 1) or d[dflt + f]:
+            seen[f] = 1
     stack = np.empty(n_facts, dtype=np.int64)
     top = 0
     for g in goal:
-        if not (bits[g] or defaults[g]) and not seen[g]:
+        if not seen[g]:
             seen[g] = 1
             stack[top] = g
             top += 1
@@ -268,18 +306,18 @@ def extract(bits, defaults, goal, cost, sup, pres_ptr, pres_idx, costs, owner, l
         a = sup[f]
         if level[a] >= 0:
             continue
-        ca = costs[a]
+        ca = d[costs + a]
         level[a] = cost[f] - ca
-        op = owner[a]
+        op = d[owner + a]
         if op >= 0:
             if counted[op]:
                 ca = 0  # another effect of an operator already counted
             else:
                 counted[op] = 1
         total += ca
-        for j in range(pres_ptr[a], pres_ptr[a + 1]):
-            p = pres_idx[j]
-            if not seen[p] and not (bits[p] or defaults[p]):
+        for j in range(d[pres_ptr + a], d[pres_ptr + a + 1]):
+            p = d[pres_idx + j]
+            if not seen[p]:
                 seen[p] = 1
                 stack[top] = p
                 top += 1
@@ -287,9 +325,10 @@ def extract(bits, defaults, goal, cost, sup, pres_ptr, pres_idx, costs, owner, l
 
 
 @numba.njit(cache=True, nogil=True)
-def ordered(level, owner, n_ops):
+def _ordered(level, d):
     """The chosen actions' operators by (level, action), each operator once."""
-    n_act = level.shape[0]
+    n_act = d[_N_ACT]
+    owner = d[_OWNER]
     k = 0
     for a in range(n_act):
         if level[a] >= 0:
@@ -302,11 +341,11 @@ def ordered(level, owner, n_ops):
             k += 1
     keys.sort()
     out = np.empty(k, dtype=np.int64)
-    taken = np.zeros(n_ops, dtype=np.uint8)
+    taken = np.zeros(d[_N_OPS], dtype=np.uint8)
     m = 0
     for i in range(k):
         a = keys[i] % n_act
-        op = owner[a]
+        op = d[owner + a]
         if op >= 0 and not taken[op]:
             taken[op] = 1
             out[m] = op
@@ -315,117 +354,97 @@ def ordered(level, owner, n_ops):
 
 
 @numba.njit(cache=True, nogil=True)
-def relaxed_plan(bits, goal, use_heap, n_slots, pre_of_ptr, pre_of_idx, add_ptr, add_idx, pres_ptr,
-                 pres_idx, costs, n_pre, no_pre, owner, relevant, defaults, n_ops):
-    """Exploration (h^add), extraction and ordering in one call: ``(reached, overflow,
-    cost, operator indices in order)``."""
-    cost, sup, ok, over = explore(bits, goal, False, use_heap, n_slots, pre_of_ptr,
-                                  pre_of_idx, add_ptr, add_idx, costs, n_pre, no_pre,
-                                  relevant, defaults)
-    if not ok:
-        return False, over, 0, np.empty(0, dtype=np.int64)
-    level = np.full(costs.shape[0], -1, dtype=np.int64)
-    counted = np.zeros(n_ops, dtype=np.uint8)
-    total = extract(bits, defaults, goal, cost, sup, pres_ptr, pres_idx, costs, owner, level,
-                    counted, 0)
-    return True, False, total, ordered(level, owner, n_ops)
+def _applicable(state, order, d):
+    """Per operator of ``order``, whether its precondition holds in ``state`` (FF's
+    helpful actions among a relaxed plan's operators)."""
+    pres_ptr = d[_PRES_PTR]
+    pres_idx = d[_PRES_IDX]
+    n_bytes = len(state)
+    out = np.zeros(order.shape[0], dtype=np.uint8)
+    for i in range(order.shape[0]):
+        op = order[i]
+        ok = 1
+        for j in range(d[pres_ptr + op], d[pres_ptr + op + 1]):
+            f = d[pres_idx + j]
+            byte = f >> 3
+            if byte >= n_bytes or not (state[byte] >> (f & 7)) & 1:
+                ok = 0
+                break
+        out[i] = ok
+    return out
 
 
 @numba.njit(cache=True, nogil=True)
-def relaxed_plan_split(bits, goal, part, use_heap, n_slots, pre_of_ptr, pre_of_idx, add_ptr, add_idx,
-                       pres_ptr, pres_idx, costs, n_pre, no_pre, owner, relevant, defaults,
-                       n_ops):
-    """The relaxed plan of ``goal`` with the cost of its part supporting the goal facts
-    flagged in ``part`` (uint8 per goal fact): ``(reached, overflow, cost, part's cost,
-    operator indices in order)``."""
-    cost, sup, ok, over = explore(bits, goal, False, use_heap, n_slots, pre_of_ptr,
-                                  pre_of_idx, add_ptr, add_idx, costs, n_pre, no_pre,
-                                  relevant, defaults)
-    if not ok:
-        return False, over, 0, 0, np.empty(0, dtype=np.int64)
-    level = np.full(costs.shape[0], -1, dtype=np.int64)
-    counted = np.zeros(n_ops, dtype=np.uint8)
-    sub = goal[part != 0]
-    rest = goal[part == 0]
-    part_cost = extract(bits, defaults, sub, cost, sup, pres_ptr, pres_idx, costs, owner,
-                        level, counted, 0)
-    total = extract(bits, defaults, rest, cost, sup, pres_ptr, pres_idx, costs, owner, level,
-                    counted, part_cost)
-    return True, False, total, part_cost, ordered(level, owner, n_ops)
+def evaluate(state, goal, part, d, mode, use_heap, n_slots):
+    """One relaxed evaluation of ``state`` (bytes of its bit set) for the ``goal`` facts
+    (``int64``) on the packed index ``d``: ``(status, value, part's value, operators)``.
+
+    ``mode`` :data:`HMAX` / :data:`HADD`: the value is h^max / h^add. :data:`PLAN`: FF's
+    relaxed plan (h^add supporters), its cost and its operators in order (by the level at
+    which each action became applicable, each operator once). :data:`SPLIT`: as
+    :data:`PLAN`, and the cost of the part that supports the goal facts flagged in
+    ``part`` (``uint8`` per goal fact), extracted first. ``status`` is :data:`OK`,
+    :data:`UNREACHABLE` or :data:`OVERFLOW` (call again with more ``n_slots``). With
+    :data:`PLAN` a last array flags the operators applicable in ``state`` (FF's helpful
+    actions); empty otherwise."""
+    n_facts = d[_N_FACTS]
+    cost = np.empty(n_facts, dtype=np.int64)
+    sup = np.empty(n_facts, dtype=np.int64)
+    none = np.empty(0, dtype=np.int64)
+    no_flags = np.empty(0, dtype=np.uint8)
+    status = _explore(state, goal, mode == HMAX, use_heap, n_slots, d, cost, sup)
+    if status != OK:
+        return status, 0, 0, none, no_flags
+    if mode == HMAX:
+        best = 0
+        for g in goal:
+            if cost[g] > best:
+                best = cost[g]
+        return OK, best, 0, none, no_flags
+    if mode == HADD:
+        total = 0
+        for g in goal:
+            total += cost[g]
+        return OK, total, 0, none, no_flags
+    level = np.full(d[_N_ACT], -1, dtype=np.int64)
+    counted = np.zeros(d[_N_OPS], dtype=np.uint8)
+    if mode == PLAN:
+        total = _extract(state, goal, d, cost, sup, level, counted, 0)
+        order = _ordered(level, d)
+        return OK, total, 0, order, _applicable(state, order, d)
+    part_cost = _extract(state, goal[part != 0], d, cost, sup, level, counted, 0)
+    total = _extract(state, goal[part == 0], d, cost, sup, level, counted, part_cost)
+    return OK, total, part_cost, _ordered(level, d), no_flags
 
 
 class Kernels:
-    """The compiled relaxation of one index (:class:`Arrays`); the bucket queue's size
-    doubles whenever a cost overflows it (the call is then repeated)."""
+    """The compiled relaxation of one packed index; the bucket queue's size doubles
+    whenever a cost overflows it (the call is then repeated)."""
 
-    def __init__(self, arrays: Arrays, use_heap: bool):
-        self.a = arrays
+    HMAX, HADD, PLAN, SPLIT = HMAX, HADD, PLAN, SPLIT
+
+    def __init__(self, data: np.ndarray, use_heap: bool):
+        self.data = data
         self.use_heap = use_heap
         self.n_slots = 256
+        self._no_part = np.empty(0, dtype=np.uint8)
 
-    def explore(self, bits: np.ndarray, goal: np.ndarray, use_max: bool):
-        """``(cost, sup, reached)`` (see :func:`explore`)."""
-        a = self.a
+    def __call__(self, state: bytes, goal: np.ndarray, mode: int,
+                 part: np.ndarray | None = None
+                 ) -> tuple[bool, int, int, np.ndarray, np.ndarray]:
+        """``(reached, value, part's value, operator indices, their applicability)`` (see
+        :func:`evaluate`)."""
+        part = self._no_part if part is None else part
         while True:
-            cost, sup, ok, over = explore(bits, goal, use_max, self.use_heap, self.n_slots,
-                                          a.pre_of_ptr, a.pre_of_idx, a.add_ptr, a.add_idx,
-                                          a.costs, a.n_pre, a.no_pre, a.relevant, a.defaults)
-            if not over:
-                return cost, sup, ok
+            got = evaluate(state, goal, part, self.data, mode, self.use_heap, self.n_slots)
+            if got[0] != OVERFLOW:
+                return got[0] == OK, got[1], got[2], got[3], got[4]
             self.n_slots *= 2
-
-    def relaxed_plan(self, bits: np.ndarray, goal: np.ndarray):
-        """``(reached, cost, operator indices)`` (see :func:`relaxed_plan`)."""
-        a = self.a
-        while True:
-            ok, over, total, order = relaxed_plan(
-                bits, goal, self.use_heap, self.n_slots, a.pre_of_ptr, a.pre_of_idx,
-                a.add_ptr, a.add_idx, a.pres_ptr, a.pres_idx, a.costs, a.n_pre, a.no_pre,
-                a.owner, a.relevant, a.defaults, a.n_ops)
-            if not over:
-                return ok, total, order
-            self.n_slots *= 2
-
-    def relaxed_plan_split(self, bits: np.ndarray, goal: np.ndarray, part: np.ndarray):
-        """``(reached, cost, part's cost, operator indices)``."""
-        a = self.a
-        while True:
-            ok, over, total, part_cost, order = relaxed_plan_split(
-                bits, goal, part, self.use_heap, self.n_slots, a.pre_of_ptr, a.pre_of_idx,
-                a.add_ptr, a.add_idx, a.pres_ptr, a.pres_idx, a.costs, a.n_pre, a.no_pre,
-                a.owner, a.relevant, a.defaults, a.n_ops)
-            if not over:
-                return ok, total, part_cost, order
-            self.n_slots *= 2
-
-
-def build(pre_of: list, adds: list, pres: list, costs: list, no_pre: list, owner: list,
-          relevant: list[int], defaults: list[int], n_ops: int) -> Arrays:
-    """:class:`Arrays` of an index given as lists (``relevant``/``defaults``: fact lists)."""
-    n_facts = len(pre_of)
-    pre_of_ptr, pre_of_idx = csr(pre_of)
-    add_ptr, add_idx = csr(adds)
-    pres_ptr, pres_idx = csr(pres)
-    rel = np.zeros(n_facts, dtype=np.uint8)
-    rel[list(relevant)] = 1
-    dflt = np.zeros(n_facts, dtype=np.uint8)
-    dflt[list(defaults)] = 1
-    return Arrays(pre_of_ptr, pre_of_idx, add_ptr, add_idx, pres_ptr, pres_idx,
-                  np.asarray(costs, dtype=np.int64),
-                  np.asarray([len(p) for p in pres], dtype=np.int64),
-                  np.asarray(no_pre, dtype=np.int64), np.asarray(owner, dtype=np.int64),
-                  rel, dflt, n_ops)
 
 
 def warm() -> None:
-    """Compile (or load from the disk cache) every kernel, on a two-fact index."""
-    arrays = build(pre_of=[[0], []], adds=[[1]], pres=[[0]], costs=[1], no_pre=[], owner=[0],
-                   relevant=[0, 1], defaults=[], n_ops=1)
-    bits = np.array([1, 0], dtype=np.uint8)
+    """Compile (or load from the disk cache) the kernels, on a two-fact index."""
+    data = pack(pre_of=[[0], []], adds=[[1]], pres=[[0]], costs=[1], no_pre=[], owner=[0],
+                relevant=[0, 1], defaults=[], n_ops=1)
     goal = np.array([1], dtype=np.int64)
-    for heap in (False, True):
-        k = Kernels(arrays, heap)
-        for use_max in (False, True):
-            k.explore(bits, goal, use_max)
-        k.relaxed_plan(bits, goal)
-        k.relaxed_plan_split(bits, goal, np.array([1], dtype=np.uint8))
+    Kernels(data, False)(b"\x01", goal, SPLIT, np.array([1], dtype=np.uint8))

@@ -84,6 +84,9 @@ class RelaxationIndex:
         self.pre_of = pre_of
         self.pre_union = pre_union
         self.no_pre = [a for a, p in enumerate(pres) if not p]
+        #: (unit, extra cost, relevant facts) -> the index packed for the numba kernels
+        #: (:func:`explicable.heuristics.compiled.pack`), filled by ``Relaxation``
+        self.packed: dict[tuple[bool, int, int], Any] = {}
         #: (operator, the relevant part of its effect) -> those facts, in effect order
         self.some_adds: dict[tuple[int, int], tuple[int, ...]] = {}
         #: (variable, its moves, its relevant facts) -> :class:`~.layers.Moves`

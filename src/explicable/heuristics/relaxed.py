@@ -14,6 +14,7 @@ that stops once every goal fact is reached.
 from __future__ import annotations
 
 from heapq import heappop, heappush
+from typing import Any
 
 import numpy as np
 
@@ -23,9 +24,42 @@ from explicable.model.task import Operator, Task, iter_bits
 INF = float("inf")
 #: integer action costs up to this use the bucket queue, larger ones a binary heap
 LARGE_COST = 100
-#: relaxed actions + facts from which the compiled kernels are used (below it the Python
-#: loops are as fast, and numba's import is not paid)
-COMPILED_SIZE = 2000
+#: relaxed actions + facts from which the compiled kernels are faster than the Python
+#: loops (their call costs a few microseconds; measured: see benchmarks/README.md)
+COMPILED_MIN_SIZE = 60
+#: the pure-Python evaluation work (evaluations x (relaxed actions + facts)) a process does
+#: before it loads the kernels (about 0.3 s of Python; loading numba and the cached
+#: kernels costs about 1 s), so short searches never pay for numba
+SWITCH_WORK = 100_000
+
+#: relaxed actions + facts from which :func:`prepare` loads the kernels before a search
+#: (the rover's 4 x 4 grid has 259, IPC tasks whose searches take seconds several thousand)
+PRELOAD_SIZE = 1000
+
+_work = 0                  # the process's pure-Python evaluation work so far
+_compiled: Any = None      # the kernels' module, once loaded
+
+
+def load_compiled() -> Any:
+    """Import (and compile or load from the disk cache) the numba kernels; the module."""
+    global _compiled
+    if _compiled is None:
+        from explicable.heuristics import compiled  # lazy: numba's import costs ~1 s
+
+        compiled.warm()
+        _compiled = compiled
+    return _compiled
+
+
+def prepare(task: Task) -> bool:
+    """Load the kernels now (before a search, so that its time does not count numba's
+    start-up, as a compiled planner's would not count loading its binary) when ``task`` is
+    large enough for searches on it to use them from the start; whether it did."""
+    size = len(task.facts) + len(task.operators) + len(task.axioms)
+    if size < PRELOAD_SIZE:
+        return False
+    load_compiled()
+    return True
 
 
 class Relaxation:
@@ -66,23 +100,47 @@ class Relaxation:
             or any(c != int(c) for c in costs)
         #: the derived defaults reached in every relaxed state
         self._defaults = idx.always
-        if compiled is None:
-            compiled = len(pres) + n_facts >= COMPILED_SIZE
-        #: the numba kernels (:mod:`explicable.heuristics.compiled`), or None: pure Python
-        self.kernels = None
-        if compiled and all(c == int(c) for c in costs):
-            self.kernels = _kernels(idx, costs, relevant, self._large_costs)
-            self._goal_array = self._array(self.goal_facts)
+        #: the numba kernels (:mod:`explicable.heuristics.compiled`), None while pure Python
+        self.kernels: Any = None
+        self._size = len(pres) + n_facts
+        self._goal_array = np.array(self.goal_facts, dtype=np.int64)
+        self._n_bytes = max(1, (n_facts + 7) // 8)
+        integral = all(c == int(c) for c in costs)
+        #: whether to switch to the kernels on their own (``compiled=None``)
+        self._auto = compiled is None and integral and self._size >= COMPILED_MIN_SIZE
+        self._key = (unit, extra)
+        if compiled and integral:
+            self.kernels = self._build_kernels()
 
-    def _bits(self, state: int) -> np.ndarray:
-        """``state`` as one uint8 a fact (the kernels' form)."""
-        n = self._n_facts
-        raw = np.frombuffer(state.to_bytes((n + 7) // 8 or 1, "little"), dtype=np.uint8)
-        return np.unpackbits(raw, count=n, bitorder="little")
+    def _build_kernels(self) -> Any:
+        module = load_compiled()
+        idx = relaxation_index(self.task)
+        key = (*self._key, self._relevant)
+        data = idx.packed.get(key)
+        if data is None:
+            if len(idx.packed) >= 64:
+                idx.packed.clear()
+            data = idx.packed[key] = module.pack(
+                idx.pre_of, idx.adds, idx.pres, self.costs, idx.no_pre, idx.owner,
+                list(iter_bits(self._relevant)), list(iter_bits(self._defaults)), idx.n_ops)
+        return module.Kernels(data, self._large_costs)
 
-    @staticmethod
-    def _array(facts: tuple[int, ...]) -> np.ndarray:
-        return np.array(facts, dtype=np.int64)
+    def _kernels(self) -> Any:
+        """The kernels, or None for the Python loops (switching when the process has done
+        :data:`SWITCH_WORK` in Python, or the kernels are loaded anyway)."""
+        k = self.kernels
+        if k is not None or not self._auto:
+            return k
+        if _compiled is None:
+            global _work
+            _work += self._size
+            if _work < SWITCH_WORK:
+                return None
+        self.kernels = k = self._build_kernels()
+        return k
+
+    def _bytes(self, state: int) -> bytes:
+        return state.to_bytes(self._n_bytes, "little")
 
     def _explore(self, state: int, goal_facts: tuple[int, ...], use_max: bool):
         """Fact costs and best supporters of the facts reached from ``state``; stops once
@@ -208,10 +266,11 @@ class Relaxation:
     def hmax(self, state: int, goal: int | None = None) -> float:
         """h^max of ``state`` (admissible); ``inf`` when the goal is relaxed-unreachable."""
         gf = self.goal_facts if goal is None else tuple(iter_bits(goal))
-        if self.kernels is not None:
-            g = self._goal_array if goal is None else self._array(gf)
-            cost, _, ok = self.kernels.explore(self._bits(state), g, True)
-            return int(cost[g].max(initial=0)) if ok else INF
+        k = self._kernels()
+        if k is not None:
+            g = self._goal_array if goal is None else np.array(gf, dtype=np.int64)
+            ok, value, _, _, _ = k(self._bytes(state), g, k.HMAX)
+            return int(value) if ok else INF
         cost, _, ok = self._explore(state, gf, use_max=True)
         if not ok:
             return INF
@@ -219,10 +278,10 @@ class Relaxation:
 
     def hadd(self, state: int) -> float:
         """h^add of ``state``; ``inf`` when the goal is relaxed-unreachable."""
-        if self.kernels is not None:
-            g = self._goal_array
-            cost, _, ok = self.kernels.explore(self._bits(state), g, False)
-            return int(cost[g].sum()) if ok else INF
+        k = self._kernels()
+        if k is not None:
+            ok, value, _, _, _ = k(self._bytes(state), self._goal_array, k.HADD)
+            return int(value) if ok else INF
         cost, _, ok = self._explore(state, self.goal_facts, use_max=False)
         return sum(cost[f] for f in self.goal_facts) if ok else INF
 
@@ -232,9 +291,10 @@ class Relaxation:
         goal is relaxed-unreachable. Supporters are chosen by h^add; the actions are
         ordered by the h^add cost at which they became applicable."""
         gf = self.goal_facts if goal is None else tuple(iter_bits(goal))
-        if self.kernels is not None:
-            g = self._goal_array if goal is None else self._array(gf)
-            ok, total, order = self.kernels.relaxed_plan(self._bits(state), g)
+        k = self._kernels()
+        if k is not None:
+            g = self._goal_array if goal is None else np.array(gf, dtype=np.int64)
+            ok, total, _, order, _ = k(self._bytes(state), g, k.PLAN)
             if not ok:
                 return None
             ops = self.task.operators
@@ -245,6 +305,21 @@ class Relaxation:
         chosen, total = self._extract(state, gf, cost, sup)
         return total, self._ordered(chosen)
 
+    def relaxed_plan_helpful(self, state: int
+                             ) -> tuple[float, list[Operator], list[Operator]] | None:
+        """:meth:`relaxed_plan` of the task's goal and its :func:`helpful` actions in
+        ``state``: ``(cost, actions, helpful actions)``, or None when unreachable."""
+        k = self._kernels()
+        if k is None:
+            rp = self.relaxed_plan(state)
+            return None if rp is None else (rp[0], rp[1], helpful(state, rp[1]))
+        ok, total, _, order, usable = k(self._bytes(state), self._goal_array, k.PLAN)
+        if not ok:
+            return None
+        ops = self.task.operators
+        plan = [ops[o] for o in order.tolist()]
+        return float(total), plan, [op for op, u in zip(plan, usable.tolist(), strict=True) if u]
+
     def relaxed_plan_split(self, state: int, part: int
                            ) -> tuple[float, list[Operator], float] | None:
         """The relaxed plan of the task's goal (as :meth:`relaxed_plan`) and the cost of its
@@ -252,10 +327,11 @@ class Relaxation:
         the same exploration: ``(cost, actions, cost of the part)``; the part is a subset
         of the plan, so its cost is at most the whole's. None when unreachable."""
         gf = self.goal_facts
-        if self.kernels is not None:
+        k = self._kernels()
+        if k is not None:
             flags = np.array([part >> f & 1 for f in gf], dtype=np.uint8)
-            ok, total, part_cost, order = self.kernels.relaxed_plan_split(
-                self._bits(state), self._goal_array, flags)
+            ok, total, part_cost, order, _ = k(self._bytes(state), self._goal_array,
+                                               k.SPLIT, flags)
             if not ok:
                 return None
             ops = self.task.operators
@@ -312,16 +388,6 @@ class Relaxation:
                 seen.add(op.index)
                 out.append(op)
         return out
-
-
-def _kernels(idx, costs: list, relevant: int, use_heap: bool):
-    """The compiled kernels of an index with these action costs (numba imported here)."""
-    from explicable.heuristics import compiled  # lazy: numba's import costs ~0.5 s
-
-    arrays = compiled.build(idx.pre_of, idx.adds, idx.pres, costs, idx.no_pre, idx.owner,
-                            list(iter_bits(relevant)), list(iter_bits(idx.always)),
-                            idx.n_ops)
-    return compiled.Kernels(arrays, use_heap)
 
 
 def goal_mask(facts: tuple[int, ...]) -> int:

@@ -96,8 +96,9 @@ class Task:
     #: False when the problem declared no metric (all operators then cost 1)
     uses_costs: bool = False
     _by_name: dict[str, tuple[Operator, ...]] = field(default_factory=dict, repr=False)
-    _triggers: tuple[tuple[int, tuple[Operator, ...]], ...] = field(default=(), repr=False)
     _always: tuple[Operator, ...] = field(default=(), repr=False)
+    _by_trigger: tuple[tuple[Operator, ...], ...] = field(default=(), repr=False)
+    _trigger_mask: int = field(default=0, repr=False)
     _atom_bits: tuple[tuple[int, str], ...] = field(default=(), repr=False)
     _derived_default: int = field(default=0, repr=False)
     _derived_mask: int = field(default=0, repr=False)
@@ -124,8 +125,14 @@ class Task:
                 continue
             trigger = max(op.pre_facts, key=lambda f: (self.var_masks[self.fact_var[f]].bit_count(), -f))
             groups.setdefault(trigger, []).append(op)
-        self._triggers = tuple((1 << f, tuple(ops)) for f, ops in sorted(groups.items()))
         self._always = tuple(always)
+        by_trigger: list[tuple[Operator, ...]] = [()] * len(self.facts)
+        trigger_mask = 0
+        for f, ops in groups.items():
+            by_trigger[f] = tuple(ops)
+            trigger_mask |= 1 << f
+        self._by_trigger = tuple(by_trigger)
+        self._trigger_mask = trigger_mask
         self._atom_bits = tuple(
             (1 << i, name) for i, name in enumerate(self.facts) if not name.startswith("(not ")
             and not name.startswith("(none-of ")
@@ -142,12 +149,15 @@ class Task:
 
     # -- states ----------------------------------------------------------------------
     def applicable(self, state: int) -> Iterator[Operator]:
-        """The operators applicable in ``state``."""
-        for bit, ops in self._triggers:
-            if state & bit:
-                for op in ops:
-                    if state & op.pre == op.pre:
-                        yield op
+        """The operators applicable in ``state`` (by trigger fact, then operator order)."""
+        by_trigger = self._by_trigger
+        triggered = state & self._trigger_mask
+        while triggered:  # the state's trigger facts, lowest first
+            low = triggered & -triggered
+            triggered ^= low
+            for op in by_trigger[low.bit_length() - 1]:
+                if state & op.pre == op.pre:
+                    yield op
         for op in self._always:
             if state & op.pre == op.pre:
                 yield op

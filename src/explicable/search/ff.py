@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from heapq import heappop, heappush
 from typing import Any
 
-from explicable.heuristics.relaxed import INF, Relaxation, helpful
+from explicable.heuristics.relaxed import INF, Relaxation
 from explicable.model.task import Operator, Task
 from explicable.search.common import Evaluator, LimitReached, Limits, Node, SearchResult
 
@@ -40,8 +40,8 @@ class FFEvaluator:
     def evaluate(self, node: Node) -> tuple[float, Sequence[Operator]]:
         got = self._cache.get(node.state)
         if got is None:
-            rp = self.relaxation.relaxed_plan(node.state)
-            got = (INF, ()) if rp is None else (rp[0], helpful(node.state, rp[1]))
+            rp = self.relaxation.relaxed_plan_helpful(node.state)
+            got = (INF, ()) if rp is None else (rp[0], rp[2])
             self._cache[node.state] = got
         return got
 
@@ -223,12 +223,17 @@ def lazy_greedy_best_first(task: Task, ev: Evaluator, root: Node, limits: Limits
         if h < h_best:
             h_best = h
             priority[1] -= boost
-        preferred = {o.index for o in hops}
-        # preferred successors first: ties in a queue are taken in insertion order
-        succ = sorted(task.applicable(node.state), key=lambda o: o.index not in preferred)
-        for o in succ:
-            heappush(queues[0], (h, counter, node, o))
-            if o.index in preferred:
-                heappush(queues[1], (h, counter, node, o))
-            counter += 1
+        succ = list(task.applicable(node.state))
+        pref: list[Operator] = []
+        if hops:
+            # preferred successors first: ties in a queue are taken in insertion order
+            preferred = {o.index for o in hops}
+            pref = [o for o in succ if o.index in preferred]
+            succ = pref + [o for o in succ if o.index not in preferred]
+        everyone = queues[0]
+        for i, o in enumerate(succ, counter):
+            heappush(everyone, (h, i, node, o))
+        for i, o in enumerate(pref, counter):
+            heappush(queues[1], (h, i, node, o))
+        counter += len(succ)
     return None

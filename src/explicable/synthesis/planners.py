@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from explicable.errors import InputError
+from explicable.heuristics.relaxed import prepare
 from explicable.model.task import Task
 from explicable.search import astar, fast_downward, ff
 from explicable.search.common import SearchResult
@@ -85,6 +86,7 @@ def _outcome(result: SearchResult, info: dict[str, Any] | None = None) -> PlanOu
 
 
 def _ff(req: PlanRequest) -> PlanOutcome:
+    prepare(req.task)  # numba's start-up (large tasks) before the search's clock starts
     return _outcome(ff.solve(req.task, time_limit=req.time_limit, node_limit=req.node_limit,
                              unit_fallback=True))
 
