@@ -59,6 +59,8 @@ class RelaxationIndex:
             adds.append((ax.effect.bit_length() - 1,))
             costs.append(0)
         negated, self.always = negated_axioms(task)
+        #: whether a derived default is reached by negated axioms (or in every state)
+        self.negated = bool(negated) or bool(self.always)
         for body, head in negated:
             pres.append(body)
             adds.append((head,))

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from heapq import heappop, heappush
 from typing import Any
 
+from explicable.heuristics.index import relaxation_index
 from explicable.heuristics.relaxed import INF, Relaxation
 from explicable.model.task import Operator, Task
 from explicable.search.common import Evaluator, LimitReached, Limits, Node, SearchResult
@@ -49,8 +50,17 @@ class FFEvaluator:
 def solve(task: Task, time_limit: float | None = None, node_limit: int | None = None,
           evaluator: Evaluator | None = None, name: str = "ff",
           use_ehc: bool = True, first_improvement: bool = True,
-          fallback: str | None = None, unit_fallback: bool = False) -> SearchResult:
+          fallback: str | None = None, unit_fallback: bool = False,
+          widen: bool | None = None) -> SearchResult:
     """Plan with FF (or, given ``evaluator``, with FF's search and that evaluator).
+
+    ``widen``: hill-climbing also tries the non-helpful successors, after the helpful ones
+    (see :func:`enforced_hill_climbing`); by default on for FF's own heuristic on tasks
+    whose relaxation reaches derived defaults through negated axioms, where the relaxed
+    plan follows one arbitrary way of falsifying the axioms' bodies and its helpful
+    actions can miss the step a real plan needs (philosophers: another philosopher's read
+    of the same fork), so that a helpful-only phase searches a huge plateau for a step
+    one non-helpful action away. Fast Downward's ``ehc(ff())`` tries every successor.
 
     ``fallback`` is the complete search run when hill-climbing fails: ``"lazy"`` (the
     default for FF's own heuristic: :func:`lazy_greedy_best_first` with helpful actions as
@@ -69,6 +79,8 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
         raise ValueError(f"unknown fallback {fallback!r}")
     limits = Limits(time_limit, node_limit)  # the evaluator's set-up counts as search time
     ev = evaluator or FFEvaluator(task)
+    if widen is None:
+        widen = evaluator is None and relaxation_index(task).negated
     root = Node(task.init, None, None, 0, 0, ev.root_payload(task.init))
     info: dict[str, Any] = {"ehc": use_ehc, "fallback": False, "fallback_search": fallback}
     try:
@@ -79,7 +91,7 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
         if h0 == INF:
             return SearchResult(None, None, 0, 1, limits.elapsed(), False, name, info)
         if use_ehc:
-            goal = enforced_hill_climbing(task, ev, root, h0, limits, first_improvement)
+            goal = enforced_hill_climbing(task, ev, root, h0, limits, first_improvement, widen)
             if goal is not None:
                 plan = goal.plan()
                 return _result(plan, task.plan_cost(plan), limits, name, info)
@@ -117,12 +129,15 @@ def _child(task: Task, ev: Evaluator, node: Node, op: Operator) -> Node:
 
 
 def enforced_hill_climbing(task: Task, ev: Evaluator, root: Node, h_root: float,
-                           limits: Limits, first_improvement: bool = True) -> Node | None:
+                           limits: Limits, first_improvement: bool = True,
+                           widen: bool = False) -> Node | None:
     """Standard EHC: from the current node, breadth-first search over helpful actions until
     a node with a strictly better ``h`` (or a goal) is found; keep the best ``h`` so far.
     With ``first_improvement=False`` all children of the node that found an improvement
-    are evaluated and the best one is taken. Returns a goal node, or None when a
-    breadth-first phase exhausts its space."""
+    are evaluated and the best one is taken. With ``widen`` every node's non-helpful
+    successors follow its helpful ones (Fast Downward's EHC with preferred operators
+    ranked first). Returns a goal node, or None when a breadth-first phase exhausts its
+    space."""
     current, h_best = root, h_root
     _, helpful_ops = ev.evaluate(root)
     helpful_of: dict[Node, Sequence[Operator]] = {root: helpful_ops}
@@ -135,7 +150,12 @@ def enforced_hill_climbing(task: Task, ev: Evaluator, root: Node, h_root: float,
         while frontier and improved is None:
             node = frontier.popleft()
             limits.expand()
-            for op in helpful_of.pop(node, ()):
+            ops = helpful_of.pop(node, ())
+            if widen:
+                chosen = {op.index for op in ops}
+                ops = [*ops, *(op for op in task.applicable(node.state)
+                               if op.index not in chosen)]
+            for op in ops:
                 child = _child(task, ev, node, op)
                 if child.state in seen or child.state in on_path:
                     continue
