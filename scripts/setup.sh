@@ -14,3 +14,6 @@ if [ "${1:-}" = "--test" ]; then
 else
   .venv/bin/python -m pip install --quiet -e .
 fi
+# compile the relaxation's numba kernels once (cached on disk; ~20 s), so that the first
+# large planning task does not pay for it
+.venv/bin/python -c "from explicable.heuristics import compiled; compiled.warm()"

@@ -28,9 +28,11 @@ LARGE_COST = 100
 #: loops (their call costs a few microseconds; measured: see benchmarks/README.md)
 COMPILED_MIN_SIZE = 60
 #: the pure-Python evaluation work (evaluations x (relaxed actions + facts)) a process does
-#: before it loads the kernels (about 0.3 s of Python; loading numba and the cached
-#: kernels costs about 1 s), so short searches never pay for numba
-SWITCH_WORK = 100_000
+#: before it loads the kernels: about what loading numba and the cached kernels costs
+#: (~1 s; one unit of work takes ~0.5-1 us in Python), so a process never spends more
+#: than about twice the best choice's time (the ski-rental rule) and short runs never
+#: pay for numba
+SWITCH_WORK = 1_000_000
 
 #: relaxed actions + facts from which :func:`prepare` loads the kernels before a search
 #: (the rover's 4 x 4 grid has 259, IPC tasks whose searches take seconds several thousand)
