@@ -100,9 +100,9 @@ def test_bucket_overflow_retries_with_more_buckets():
     assert nb.kernels.n_slots > 1
 
 
-def test_switches_to_kernels_after_python_work(monkeypatch):
+def test_switches_to_kernels_after_python_time(monkeypatch):
     task = CASES["rover"]()
-    monkeypatch.setattr(relaxed, "SWITCH_WORK", 0)
+    monkeypatch.setattr(relaxed, "SWITCH_SECONDS", 0.0)
     monkeypatch.setattr(relaxed, "_compiled", None)
     rel = Relaxation(task)
     assert rel.kernels is None

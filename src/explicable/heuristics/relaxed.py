@@ -14,6 +14,7 @@ that stops once every goal fact is reached.
 from __future__ import annotations
 
 from heapq import heappop, heappush
+from time import perf_counter
 from typing import Any
 
 import numpy as np
@@ -27,18 +28,17 @@ LARGE_COST = 100
 #: relaxed actions + facts from which the compiled kernels are faster than the Python
 #: loops (their call costs a few microseconds; measured: see benchmarks/README.md)
 COMPILED_MIN_SIZE = 60
-#: the pure-Python evaluation work (evaluations x (relaxed actions + facts)) a process does
-#: before it loads the kernels: about what loading numba and the cached kernels costs
-#: (~1 s; one unit of work takes ~0.5-1 us in Python), so a process never spends more
-#: than about twice the best choice's time (the ski-rental rule) and short runs never
-#: pay for numba
-SWITCH_WORK = 1_000_000
+#: the seconds a process spends in the Python explorations (of relaxations that may
+#: switch) before it loads the kernels: about what loading numba and the cached kernels
+#: costs (~1 s), so that a process never spends much more than twice the better choice's
+#: time (the ski-rental rule) and short runs never pay for numba
+SWITCH_SECONDS = 1.0
 
 #: relaxed actions + facts from which :func:`prepare` loads the kernels before a search
 #: (the rover's 4 x 4 grid has 259, IPC tasks whose searches take seconds several thousand)
 PRELOAD_SIZE = 1000
 
-_work = 0                  # the process's pure-Python evaluation work so far
+_python_s = 0.0            # the process's time in the Python explorations so far
 _compiled: Any = None      # the kernels' module, once loaded
 
 
@@ -128,16 +128,13 @@ class Relaxation:
         return module.Kernels(data, self._large_costs)
 
     def _kernels(self) -> Any:
-        """The kernels, or None for the Python loops (switching when the process has done
-        :data:`SWITCH_WORK` in Python, or the kernels are loaded anyway)."""
+        """The kernels, or None for the Python loops (switching when the process has spent
+        :data:`SWITCH_SECONDS` in them, or the kernels are loaded anyway)."""
         k = self.kernels
         if k is not None or not self._auto:
             return k
-        if _compiled is None:
-            global _work
-            _work += self._size
-            if _work < SWITCH_WORK:
-                return None
+        if _compiled is None and _python_s < SWITCH_SECONDS:
+            return None
         self.kernels = k = self._build_kernels()
         return k
 
@@ -145,6 +142,17 @@ class Relaxation:
         return state.to_bytes(self._n_bytes, "little")
 
     def _explore(self, state: int, goal_facts: tuple[int, ...], use_max: bool):
+        """:meth:`_explore_py`, timed (towards :data:`SWITCH_SECONDS`) when this relaxation
+        may switch to the kernels."""
+        if not self._auto:
+            return self._explore_py(state, goal_facts, use_max)
+        global _python_s
+        start = perf_counter()
+        got = self._explore_py(state, goal_facts, use_max)
+        _python_s += perf_counter() - start
+        return got
+
+    def _explore_py(self, state: int, goal_facts: tuple[int, ...], use_max: bool):
         """Fact costs and best supporters of the facts reached from ``state``; stops once
         every goal fact is reached. A bucket queue over the integer costs when action
         costs are small, a binary heap otherwise."""
