@@ -56,11 +56,13 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
 
     ``widen``: hill-climbing also tries the non-helpful successors, after the helpful ones
     (see :func:`enforced_hill_climbing`); by default on for FF's own heuristic on tasks
-    whose relaxation reaches derived defaults through negated axioms, where the relaxed
-    plan follows one arbitrary way of falsifying the axioms' bodies and its helpful
-    actions can miss the step a real plan needs (philosophers: another philosopher's read
-    of the same fork), so that a helpful-only phase searches a huge plateau for a step
-    one non-helpful action away. Fast Downward's ``ehc(ff())`` tries every successor.
+    whose relaxation reaches derived defaults through negated axioms. There a relaxed plan
+    follows one of many equally cheap ways of making the axioms' bodies true or false,
+    and its helpful actions can miss the step a real plan needs (philosophers: the
+    relaxed plan has another philosopher read the same fork), so that a helpful-only
+    phase searches a huge plateau of interleavings for a step one non-helpful action
+    away (philosophers p04: 78,000 expansions without a plan, against 554 widened; Fast
+    Downward's EHC, whose relaxed plans break these ties otherwise, needs 921).
 
     ``fallback`` is the complete search run when hill-climbing fails: ``"lazy"`` (the
     default for FF's own heuristic: :func:`lazy_greedy_best_first` with helpful actions as
