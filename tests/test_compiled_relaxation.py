@@ -139,3 +139,45 @@ def test_applicable_is_every_operator_whose_precondition_holds():
             assert len(got) == len(set(got)), name
             assert sorted(got) == [op.index for op in task.operators
                                    if state & op.pre == op.pre], name
+
+
+def test_axiom_layers_one_pass_equals_fixpoint():
+    """Task.evaluate_axioms takes a layer in one pass when no body mentions the layer's
+    own heads; the result is the layer-by-layer fixpoint either way."""
+    from explicable.domains.blocks.template import template_task
+
+    def derived_mask(task: Task) -> int:
+        return sum(task.var_masks[v] for v in task.derived_vars)
+
+    def layers(task: Task) -> list[list]:
+        return [[ax for ax in task.axioms if ax.layer == k]
+                for k in sorted({ax.layer for ax in task.axioms})]
+
+    def recursive(task: Task) -> list[bool]:
+        out = []
+        for layer in layers(task):
+            heads = sum({task.var_masks[task.fact_var[ax.effect.bit_length() - 1]]
+                         for ax in layer})
+            out.append(any(ax.condition & heads for ax in layer))
+        return out
+
+    def fixpoint(task: Task, state: int) -> int:
+        state = (state & ~derived_mask(task)) | task.derived_defaults
+        for layer in layers(task):
+            changed = True
+            while changed:
+                changed = False
+                for ax in layer:
+                    if state & ax.condition == ax.condition and not state & ax.effect:
+                        state = (state & ~ax.clear) | ax.effect
+                        changed = True
+        return state
+
+    vault = CASES["negated-axioms"]()
+    blocks = template_task(("b1", "b2", "b3", "b4"), 3)
+    assert not any(recursive(vault)) and all(recursive(blocks))   # both ways are checked
+    for task in (vault, blocks):
+        rng = random.Random(5)
+        for state in walk_states(task, 60, seed=5):
+            flipped = state ^ rng.getrandbits(len(task.facts)) & derived_mask(task)
+            assert task.evaluate_axioms(flipped) == fixpoint(task, flipped)

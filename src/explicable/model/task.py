@@ -103,6 +103,7 @@ class Task:
     _derived_default: int = field(default=0, repr=False)
     _derived_mask: int = field(default=0, repr=False)
     _axiom_layers: tuple[tuple[Axiom, ...], ...] = field(default=(), repr=False)
+    _layer_recursive: tuple[bool, ...] = field(default=(), repr=False)
     _fact_index: dict[str, int] = field(default_factory=dict, repr=False)
     #: action schema -> (parameter names, precondition literals or None); for diagnostics
     schemas: dict = field(default_factory=dict, repr=False)
@@ -146,6 +147,15 @@ class Task:
         for ax in self.axioms:
             layers.setdefault(ax.layer, []).append(ax)
         self._axiom_layers = tuple(tuple(layers[k]) for k in sorted(layers))
+        # a layer none of whose bodies mentions a variable its own axioms derive reaches
+        # its fixpoint in one pass (the translator's layers usually are such)
+        recursive = []
+        for layer in self._axiom_layers:
+            heads = 0
+            for ax in layer:
+                heads |= self.var_masks[self.fact_var[ax.effect.bit_length() - 1]]
+            recursive.append(any(ax.condition & heads for ax in layer))
+        self._layer_recursive = tuple(recursive)
 
     # -- states ----------------------------------------------------------------------
     def applicable(self, state: int) -> Iterator[Operator]:
@@ -176,7 +186,13 @@ class Task:
     def evaluate_axioms(self, state: int) -> int:
         """Recompute the derived facts of ``state`` (layer by layer, to a fixpoint)."""
         state = (state & ~self._derived_mask) | self._derived_default
-        for layer in self._axiom_layers:
+        for layer, recursive in zip(self._axiom_layers, self._layer_recursive, strict=True):
+            if not recursive:
+                for ax in layer:
+                    cond = ax.condition
+                    if state & cond == cond and not state & ax.effect:
+                        state = (state & ~ax.clear) | ax.effect
+                continue
             changed = True
             while changed:
                 changed = False
