@@ -14,7 +14,7 @@ that stops once every goal fact is reached.
 from __future__ import annotations
 
 from heapq import heappop, heappush
-from time import perf_counter
+from time import process_time
 from typing import Any
 
 import numpy as np
@@ -28,17 +28,18 @@ LARGE_COST = 100
 #: relaxed actions + facts from which the compiled kernels are faster than the Python
 #: loops (their call costs a few microseconds; measured: see benchmarks/README.md)
 COMPILED_MIN_SIZE = 60
-#: the seconds a process spends in the Python explorations (of relaxations that may
+#: the CPU seconds a process spends in the Python explorations (of relaxations that may
 #: switch) before it loads the kernels: about what loading numba and the cached kernels
-#: costs (~1 s), so that a process never spends much more than twice the better choice's
-#: time (the ski-rental rule) and short runs never pay for numba
+#: costs (~1 s of CPU), so that a process never spends much more than twice the better
+#: choice's time (the ski-rental rule) and short runs never pay for numba; CPU time, as
+#: the load's cost, so that a busy machine does not make the switch early
 SWITCH_SECONDS = 1.0
 
 #: relaxed actions + facts from which :func:`prepare` loads the kernels before a search
 #: (the rover's 4 x 4 grid has 259, IPC tasks whose searches take seconds several thousand)
 PRELOAD_SIZE = 1000
 
-_python_s = 0.0            # the process's time in the Python explorations so far
+_python_s = 0.0            # the process's CPU time in the Python explorations so far
 _compiled: Any = None      # the kernels' module, once loaded
 
 
@@ -147,9 +148,9 @@ class Relaxation:
         if not self._auto:
             return self._explore_py(state, goal_facts, use_max)
         global _python_s
-        start = perf_counter()
+        start = process_time()
         got = self._explore_py(state, goal_facts, use_max)
-        _python_s += perf_counter() - start
+        _python_s += process_time() - start
         return got
 
     def _explore_py(self, state: int, goal_facts: tuple[int, ...], use_max: bool):
