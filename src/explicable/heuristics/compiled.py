@@ -429,6 +429,16 @@ class Kernels:
         self.n_slots = 256
         self._no_part = np.empty(0, dtype=np.uint8)
 
+    @staticmethod
+    def facts(facts: tuple[int, ...] | list[int]) -> np.ndarray:
+        """Fact indices as the kernels' ``goal`` array."""
+        return np.array(facts, dtype=np.int64)
+
+    @staticmethod
+    def flags(flags: list[int]) -> np.ndarray:
+        """0/1 flags as the kernels' ``part`` array."""
+        return np.array(flags, dtype=np.uint8)
+
     def __call__(self, state: bytes, goal: np.ndarray, mode: int,
                  part: np.ndarray | None = None
                  ) -> tuple[bool, int, int, np.ndarray, np.ndarray]:

@@ -17,8 +17,6 @@ from heapq import heappop, heappush
 from time import process_time
 from typing import Any
 
-import numpy as np
-
 from explicable.heuristics.index import relaxation_index
 from explicable.model.task import Operator, Task, iter_bits
 
@@ -106,7 +104,7 @@ class Relaxation:
         #: the numba kernels (:mod:`explicable.heuristics.compiled`), None while pure Python
         self.kernels: Any = None
         self._size = len(pres) + n_facts
-        self._goal_array = np.array(self.goal_facts, dtype=np.int64)
+        self._goal_array: Any = None   # the goal facts as the kernels' array
         self._n_bytes = max(1, (n_facts + 7) // 8)
         integral = all(c == int(c) for c in costs)
         #: whether to switch to the kernels on their own (``compiled=None``)
@@ -126,7 +124,9 @@ class Relaxation:
             data = idx.packed[key] = module.pack(
                 idx.pre_of, idx.adds, idx.pres, self.costs, idx.no_pre, idx.owner,
                 list(iter_bits(self._relevant)), list(iter_bits(self._defaults)), idx.n_ops)
-        return module.Kernels(data, self._large_costs)
+        kernels = module.Kernels(data, self._large_costs)
+        self._goal_array = kernels.facts(self.goal_facts)
+        return kernels
 
     def _kernels(self) -> Any:
         """The kernels, or None for the Python loops (switching when the process has spent
@@ -279,7 +279,7 @@ class Relaxation:
         gf = self.goal_facts if goal is None else tuple(iter_bits(goal))
         k = self._kernels()
         if k is not None:
-            g = self._goal_array if goal is None else np.array(gf, dtype=np.int64)
+            g = self._goal_array if goal is None else k.facts(gf)
             ok, value, _, _, _ = k(self._bytes(state), g, k.HMAX)
             return int(value) if ok else INF
         cost, _, ok = self._explore(state, gf, use_max=True)
@@ -304,7 +304,7 @@ class Relaxation:
         gf = self.goal_facts if goal is None else tuple(iter_bits(goal))
         k = self._kernels()
         if k is not None:
-            g = self._goal_array if goal is None else np.array(gf, dtype=np.int64)
+            g = self._goal_array if goal is None else k.facts(gf)
             ok, total, _, order, _ = k(self._bytes(state), g, k.PLAN)
             if not ok:
                 return None
@@ -340,7 +340,7 @@ class Relaxation:
         gf = self.goal_facts
         k = self._kernels()
         if k is not None:
-            flags = np.array([part >> f & 1 for f in gf], dtype=np.uint8)
+            flags = k.flags([part >> f & 1 for f in gf])
             ok, total, part_cost, order, _ = k(self._bytes(state), self._goal_array,
                                                k.SPLIT, flags)
             if not ok:
