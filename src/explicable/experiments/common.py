@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -87,6 +88,23 @@ def predicted(model: Any, record: Record) -> tuple[float, float]:
         return float(out["theta"]), float(out["beta"])
     t, b = out[0], out[1]
     return float(t), float(b)
+
+
+class CachedPredictions:
+    """A model whose ``predict_measures`` runs once per record id (EXPD-SELECT by θ̂ and by
+    β̂ over the same candidates), timing the model's work in ``time_s``."""
+
+    def __init__(self, model: Any):
+        self.model = model
+        self.cache: dict[str, tuple[float, float]] = {}
+        self.time_s = 0.0
+
+    def predict_measures(self, record: Record) -> tuple[float, float]:
+        if record.id not in self.cache:
+            t0 = time.perf_counter()
+            self.cache[record.id] = predicted(self.model, record)
+            self.time_s += time.perf_counter() - t0
+        return self.cache[record.id]
 
 
 # --------------------------------------------------------------------------- rover

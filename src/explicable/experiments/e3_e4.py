@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import random
-import time
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -47,6 +46,7 @@ from explicable.domains.rover.solver import random_optimal_plans
 from explicable.errors import NoPlanError
 from explicable.experiments import plots
 from explicable.experiments.common import (
+    CachedPredictions,
     ModelRef,
     expd_plan,
     expd_weights,
@@ -65,7 +65,6 @@ from explicable.experiments.report import check, fmt, fmt_p, pct, table
 from explicable.experiments.runner import Executor, Sizes, progress
 from explicable.experiments.schema import E3_KEYS
 from explicable.experiments.stats import mean, paired_t
-from explicable.labels.records import Record
 from explicable.synthesis import ff_expd, select
 
 #: the per-problem key that carries a kept problem's scenario from the first pass to K*
@@ -141,23 +140,6 @@ def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
     return row
 
 
-class _Predictions:
-    """A model whose ``predict_measures`` runs once per record id (EXPD-SELECT by θ̂ and by
-    β̂ over the same candidates), timing the model's work."""
-
-    def __init__(self, model: Any):
-        self.model = model
-        self.cache: dict[str, tuple[float, float]] = {}
-        self.time_s = 0.0
-
-    def predict_measures(self, record: Record) -> tuple[float, float]:
-        if record.id not in self.cache:
-            t0 = time.perf_counter()
-            self.cache[record.id] = predicted(self.model, record)
-            self.time_s += time.perf_counter() - t0
-        return self.cache[record.id]
-
-
 def kstar_plans(scenario: dict[str, Any], sizes: Sizes, rid: str) -> TopPlans | None:
     """K*'s plans of cost at most ``kstar_quality`` × optimal for a rover scenario (JSON),
     cheapest first (None when its time limit came before its first plan)."""
@@ -215,7 +197,7 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
     records = candidate_records(sub, domain="rover", problem_text=text, tasks=TASKS,
                                 public_goal=public_goal(scn), id_prefix=rid,
                                 scenario=scn.to_json())
-    memo = _Predictions(model)
+    memo = CachedPredictions(model)
     out["topk_candidates"] = k
     for variant, by in (("e3", "theta"), ("e4", "beta")):
         i = select.expd_select(memo, records, by).index

@@ -45,7 +45,6 @@ from __future__ import annotations
 
 import functools
 import random
-import time
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -56,6 +55,7 @@ from explicable.datasets.candidates import TopPlans, top_plans
 from explicable.domains import errands as domains
 from explicable.errors import NoPlanError
 from explicable.experiments.common import (
+    CachedPredictions,
     ModelRef,
     expd_weights,
     ff_plan,
@@ -249,23 +249,6 @@ def kstar_plans(scenario: dict[str, Any], sizes: Sizes, rid: str) -> TopPlans | 
         return None
 
 
-class _Predictions:
-    """``predict_measures`` once per record, timing the model's work (EXPD-SELECT by θ̂
-    and by β̂ over the same candidates)."""
-
-    def __init__(self, model: Any):
-        self.model = model
-        self.cache: dict[str, tuple[float, float]] = {}
-        self.time_s = 0.0
-
-    def predict_measures(self, record: Any) -> tuple[float, float]:
-        if record.id not in self.cache:
-            t0 = time.perf_counter()
-            self.cache[record.id] = predicted(self.model, record)
-            self.time_s += time.perf_counter() - t0
-        return self.cache[record.id]
-
-
 def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, str],
                 seed: int) -> dict[str, Any]:
     """One problem's 1.25x rung and top-k + EXPD-SELECT from K*'s plans ``res``: the
@@ -307,7 +290,7 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
     k = min(sizes.e7_kstar_candidates, len(res.plans))
     records = [errands.make_record(f"{rid}-{i:04d}", scn, list(res.plans[i]), source="kstar")
                for i in range(k)]
-    memo = _Predictions(ref.get())
+    memo = CachedPredictions(ref.get())
     out["topk_candidates"] = k
     for pre, by in (("topk", "theta"), ("topkb", "beta")):
         i = select.expd_select(memo, records, by).index
