@@ -196,6 +196,8 @@ def _explore(state, goal, use_max, use_heap, n_slots, d, cost, sup):
                             n = _push(heap, n, nc * n_facts + g)
         return OK if left == 0 else UNREACHABLE
     # bucket queue: the entries in one array, each bucket a linked list in insertion order
+    # (the append is written out at its three places: an inlined helper measured 25 %
+    # slower on transport p06)
     q_fact = np.empty(cap, dtype=np.int64)
     q_next = np.empty(cap, dtype=np.int64)
     head = np.full(n_slots, -1, dtype=np.int64)
