@@ -112,9 +112,12 @@ def test_progress_on_a_terminal_and_ctrl_c(tmp_path):
     from explicable.search import ff
 
     plan = ff.solve(ground_texts(LOGISTICS_DOMAIN, g.problem)).names
-    recs = [Record(id=f"r{i}", domain="log.pddl", plan=plan[:len(plan) - i], tasks=["DELIVER"],
-                   problem=g.problem + f"\n; variant {i}", public_goal=g.public_goal)
-            for i in range(20)]
+    # enough work (about 15 s) that the command is still running when Ctrl-C comes, even
+    # when a loaded machine slows its start-up more than its labelling
+    recs = [Record(id=f"r{i}", domain="log.pddl", plan=plan[:len(plan) - i % 10],
+                   tasks=["DELIVER"], problem=g.problem + f"\n; variant {i}",
+                   public_goal=g.public_goal)
+            for i in range(150)]
     write_dataset(tmp_path / "in.jsonl", recs)
     out = tmp_path / "out.jsonl"
     master, slave = pty.openpty()
