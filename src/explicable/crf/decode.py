@@ -194,21 +194,38 @@ class SuffixMessages:
     suffixes that share their ends share their messages. A plain class with slots, as
     search builds one per rollout step."""
 
-    __slots__ = ("n", "best", "args", "theta")
+    __slots__ = ("n", "best", "_args", "theta", "_after")
 
-    def __init__(self, n: int, best: np.ndarray, args: list[list[int]], theta: np.ndarray):
+    def __init__(self, n: int, best: np.ndarray, args: list[list[int]], theta: np.ndarray,
+                 after: SuffixMessages | None = None):
         self.n = n
         self.best = best
-        self.args = args
+        #: the first items' best labels; the rest are ``after``'s (a suffix built by
+        #: :meth:`ViterbiDecoder.prepend_messages` shares its tail's instead of copying it)
+        self._args = args
         self.theta = theta
+        self._after = after
+
+    @property
+    def args(self) -> list[list[int]]:
+        """Per item, its best label after each label of the item before it."""
+        out: list[list[int]] = []
+        node: SuffixMessages | None = self
+        while node is not None:
+            out.extend(a if isinstance(a, list) else a.tolist() for a in node._args)
+            node = node._after
+        return out
 
     def path(self, before: int) -> list[int]:
         """The suffix's labels after label ``before`` (``O(n)``)."""
         out = []
         y = before
-        for a in self.args:
-            y = a[y]
-            out.append(y)
+        node: SuffixMessages | None = self
+        while node is not None:
+            for a in node._args:
+                y = int(a[y])
+                out.append(y)
+            node = node._after
         return out
 
 
@@ -491,17 +508,23 @@ class ViterbiDecoder:
         Viterbi step, so suffixes that share their ends (plans descending the same distance
         table) are built in ``O(L²)`` per item. Same result as :meth:`suffix_messages` on
         the stacked rows."""
-        best = self._zero_best if after is None else after.best
-        s = self.trans + (np.asarray(row, dtype=float) + best)      # s[prev, y]
+        if after is None:
+            s = self.trans + np.asarray(row, dtype=float)            # s[prev, y]
+        else:
+            if type(row) is not np.ndarray:
+                row = np.asarray(row, dtype=float)
+            s = self.trans + (row + after.best)
         a = s.argmax(1)
         nb = s[self.arange, a]
         theta = self._nonempty[a]
         if after is not None:
             theta += after.theta[a]
         nb.flags.writeable = theta.flags.writeable = False
+        # (the label array is read by :meth:`SuffixMessages.path` only: kept as it is)
+        a.flags.writeable = False
         if after is None:
-            return SuffixMessages(1, nb, [a.tolist()], theta)
-        return SuffixMessages(after.n + 1, nb, [a.tolist(), *after.args], theta)
+            return SuffixMessages(1, nb, [a], theta)
+        return SuffixMessages(after.n + 1, nb, [a], theta, after)
 
     # -- full decoding ------------------------------------------------------------------
     def decode_indices(self, items: Sequence[Item]) -> list[int]:

@@ -219,7 +219,9 @@ class ExpdEvaluator:
         self.public = _PublicDistance.create(task, public_goal, self.featurizer.cache) \
             if h_cost == "split" and (suffix == "rollout" or not self.costs) else None
         self.h_cost = "split" if self.public is not None and not self.costs else "ff"
-        self.rollouts = Rollouts(task, self.public, self.featurizer, self.decoder) \
+        self.rollouts = Rollouts(task, self.public, self.featurizer, self.decoder,
+                                 share=self.public.rollout_tables(self.featurizer,
+                                                                  self.decoder)) \
             if suffix == "rollout" and self.public is not None \
             and self.public.private is not None else None
         self.suffix = "rollout" if self.rollouts is not None else "relaxed"
@@ -398,6 +400,9 @@ class _PublicDistance:
 
     def __init__(self, task: Task, model: GoalModel):
         self.goal = goal = model.goal
+        #: whether the private tables gave up (too large) during a search
+        self.gave_up = False
+        self._rollout_tables: dict[tuple[int, int], tuple[Any, Any, Rollouts]] = {}
         #: ``h*_G``: the goal model's exact distances (shared with the progress features)
         self.exact = exact = model.exact_distances()
         index = relaxation_index(task)
@@ -420,8 +425,32 @@ class _PublicDistance:
     @classmethod
     def create(cls, task: Task, goal: int, cache: TaskCache) -> _PublicDistance:
         """The estimator of ``task`` (in actions: ``h*`` is unit-cost, whatever the task's
-        action costs)."""
-        return cls(task, goal_model(FeatureContext(task, goal, [], [], cache)))
+        action costs), kept with the task's cache per (public goal, agent's goal): the
+        searches of one problem (E3's and E4's, E7's two completions) and the problems
+        that share the task's operators and goals share its exact tables, which hold the
+        same distances whoever built them. An estimator whose private tables gave up
+        (too large) is not shared: a new search starts with fresh tables, as it did."""
+        kept = cache.get(PUBLIC_DISTANCES)
+        key = (goal, task.goal)
+        got = kept.get(key)
+        if got is None or got.gave_up:
+            got = cls(task, goal_model(FeatureContext(task, goal, [], [], cache)))
+            if len(kept) > 64:
+                kept.clear()
+            kept[key] = got
+        return got
+
+    def rollout_tables(self, featurizer: Any, decoder: Any) -> Rollouts:
+        """What the rollouts of every search with this estimator, ``featurizer`` and
+        ``decoder`` share (:class:`Rollouts` ``share``): the successors and estimates of
+        the states seen and the label scores of their steps, functions of the state alone
+        (each search keeps its own rollouts, whose tie-breaks depend on what it met)."""
+        key = (id(featurizer), id(decoder))
+        got = self._rollout_tables.get(key)
+        if got is None or got[0] is not featurizer or got[1] is not decoder:
+            got = self._rollout_tables[key] = (featurizer, decoder, Rollouts(
+                featurizer.task, self, featurizer, decoder))
+        return got[2]
 
     def hstar(self, state: int) -> int | None:
         """``h*_G(state)``; None when unknown (too large a state space) or unsolvable."""
@@ -432,9 +461,16 @@ class _PublicDistance:
         """``(h*_G, Σ_g (h*_{G+g} − h*_G))`` of ``state`` from the exact tables; None when
         a table does not know the state (too large, or no per-fact tables) or some private
         fact cannot be reached with ``G`` (a dead end)."""
-        hstar = self.hstar(state)
         private = self.private
-        if hstar is None or private is None:
+        if private is None:
+            return None
+        exact = self.exact
+        hstar = exact.dist.get(state & exact.relevant)  # (the table's own first look)
+        if hstar is None or exact.failed:
+            hstar = exact(state)
+            if hstar is None:
+                return None
+        if hstar >= UNSOLVABLE:
             return None
         extra = 0
         for bit, table in private:
@@ -445,6 +481,7 @@ class _PublicDistance:
                 d = table(state)
             if d is None:   # too large: the relaxed extra from now on
                 self.private = None
+                self.gave_up = True
                 return None
             if d >= UNSOLVABLE:
                 return None
@@ -464,6 +501,11 @@ class _PublicDistance:
         if self.private is not None:
             return INF  # a private fact is unreachable
         return hstar + w_private * (h_ff - h_ff_public)
+
+
+#: per (public goal, agent's goal), the split estimator of a task (:meth:`_PublicDistance.create`)
+PUBLIC_DISTANCES: Slot[dict[tuple[int, int], _PublicDistance]] = Slot(
+    "ff_expd split estimators", lambda task: {})
 
 
 #: the objectives of :func:`solve`: plans people understand, or (the adversarial use the

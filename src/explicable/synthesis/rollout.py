@@ -93,10 +93,14 @@ class Rollouts:
         got = self._succ.get(state)
         if got is None:
             task = self.task
+            apply, estimates, split = task.apply, self._estimates, self.public.split
             got = []
             for op in task.applicable(state):
-                s2 = task.apply(state, op)
-                e = self.estimate(s2)
+                s2 = apply(state, op)
+                e = estimates.get(s2, _UNKNOWN)   # :meth:`estimate`, inlined
+                if e is _UNKNOWN:
+                    sp = split(s2)
+                    e = estimates[s2] = None if sp is None else (sp[0] + sp[1], sp[0])
                 if e is not None:
                     got.append((e, op, s2))
             self._succ[state] = got

@@ -1,0 +1,120 @@
+"""FF-EXPD's search time against FF's, on E3's rover problems and E7's domains (not a test).
+
+Draws problems as E3 (rover, 1-6 hidden goals, kept when FF's plan is predicted below
+0.85) and E7 (``household``, ``warehouse``, ``building``, 1-4 hidden errands) draw theirs,
+solves each with FF and with FF-EXPD as the experiments search (E3's θ-only setting with
+the detour search, :data:`explicable.experiments.e3_e4.SEARCH`), and prints per domain the
+mean times a problem (FF-EXPD's set-up and search apart), their ratio to FF's measured in
+the same run, and the mean predicted θ̂ of FF-EXPD's plans.
+
+    .venv/bin/python benchmarks/bench_expd.py --models reproduce-out/models \\
+        --domain rover household warehouse building --problems 20
+
+``--models DIR``: the ``models/`` folder of a ``reproduce`` run (``rover.crfmodel``,
+``household.crfmodel``, ...). ``--dump FILE`` writes every problem's plans and times as
+JSON (to compare two versions of the code: same plans?). ``--profile``: a pyinstrument
+profile of the FF-EXPD calls only (pyinstrument must be installed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import statistics
+import time
+from pathlib import Path
+
+
+def _problems(domain: str, n: int, seed: int, model, max_hidden: int):
+    """``(task, public goal atoms)`` of ``n`` problems of ``domain``."""
+    from explicable.experiments.common import plan_names, predicted, rover_record, rover_task
+
+    rng = random.Random(seed)
+    out = []
+    while len(out) < n:
+        if domain == "rover":
+            from explicable.domains.rover.scenario import generate_scenario, public_goal
+            from explicable.experiments.common import ff_plan
+
+            scn = generate_scenario(rng, max_hidden=max_hidden, min_hidden=1)
+            task = rover_task(scn)
+            plan = plan_names(ff_plan(task)) or []
+            t_hat, _ = predicted(model, rover_record(scn, plan, "bench"))
+            if t_hat < 0.85:
+                out.append((task, list(public_goal(scn))))
+        else:
+            from explicable.datasets import errands
+            from explicable.domains import errands as domains
+
+            scn = domains.generate(domain, rng, rng.randint(1, max_hidden))
+            out.append((errands.agent_task(scn), list(scn.public)))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--models", required=True, help="a reproduce run's models/ folder")
+    ap.add_argument("--domain", nargs="+", default=["rover", "household", "warehouse",
+                                                    "building"])
+    ap.add_argument("--problems", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=101)
+    ap.add_argument("--variant", nargs="+", choices=("E3", "E4"), default=["E3"],
+                    help="the experiments' settings, run in this order on each problem "
+                         "(as E3/E4 do: E3 then E4)")
+    ap.add_argument("--dump", help="write the plans and times as JSON here")
+    ap.add_argument("--profile", action="store_true", help="pyinstrument profile of FF-EXPD")
+    args = ap.parse_args()
+
+    from explicable.crf.estimator import LabelModel
+    from explicable.experiments.common import expd_weights, ff_plan
+    from explicable.experiments.e3_e4 import SEARCH
+    from explicable.synthesis import ff_expd
+
+    profiler = None
+    if args.profile:
+        from pyinstrument import Profiler
+        profiler = Profiler(interval=0.0005)
+    dump: dict[str, list] = {}
+    print(f"{'domain':10} {'var':3} {'n':>3} {'FF ms':>8} {'EXPD ms':>9} {'set-up':>8} "
+          f"{'search':>8} {'ratio':>7} {'θ̂':>7}")
+    for domain in args.domain:
+        model = LabelModel.load(str(Path(args.models) / f"{domain}.crfmodel"))
+        problems = _problems(domain, args.problems, args.seed,
+                             model, 6 if domain == "rover" else 4)
+        rows: dict[str, list] = {v: [] for v in args.variant}
+        for task, public in problems:
+            ff = ff_plan(task)
+            for variant in args.variant:
+                weights = expd_weights("theta" if variant == "E3" else "beta")
+                if profiler is not None:
+                    profiler.start()
+                t0 = time.perf_counter()
+                res = ff_expd.solve(task, model, public, weights=weights, node_limit=20_000,
+                                    **SEARCH[variant])
+                wall = time.perf_counter() - t0
+                if profiler is not None:
+                    profiler.stop()
+                plan = [op.name for op in res.plan or ()]
+                ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(public), weights)
+                theta = ff_expd.predicted_measures(ev, list(res.plan or ()))[0]
+                rows[variant].append({"ff_s": ff.time_s, "expd_s": res.time_s, "wall_s": wall,
+                                      "setup_s": res.info.get("setup_s", 0.0), "plan": plan,
+                                      "theta_hat": theta, "expanded": res.expanded})
+        for variant, got in rows.items():
+            dump[f"{domain} {variant}"] = got
+            ff_ms = statistics.mean(r["ff_s"] for r in got) * 1e3
+            ex_ms = statistics.mean(r["expd_s"] for r in got) * 1e3
+            su_ms = statistics.mean(r["setup_s"] for r in got) * 1e3
+            th = statistics.mean(r["theta_hat"] for r in got)
+            print(f"{domain:10} {variant:3} {len(got):3} {ff_ms:8.2f} {ex_ms:9.2f} "
+                  f"{su_ms:8.2f} {ex_ms - su_ms:8.2f} {ex_ms / ff_ms:6.1f}x {th:7.4f}",
+                  flush=True)
+    if args.dump:
+        Path(args.dump).write_text(json.dumps(dump, indent=1))
+    if profiler is not None:
+        print(profiler.output_text(unicode=True, color=False, show_all=False))
+
+
+if __name__ == "__main__":
+    main()
