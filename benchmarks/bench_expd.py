@@ -13,7 +13,12 @@ the same run, and the mean predicted θ̂ of FF-EXPD's plans.
 ``--models DIR``: the ``models/`` folder of a ``reproduce`` run (``rover.crfmodel``,
 ``household.crfmodel``, ...). ``--dump FILE`` writes every problem's plans and times as
 JSON (to compare two versions of the code: same plans?). ``--profile``: a pyinstrument
-profile of the FF-EXPD calls only (pyinstrument must be installed).
+profile of the FF-EXPD calls only, and its time per component (pyinstrument must be
+installed): each sample goes to the innermost of the exact distance tables
+(``heuristics/exact.py``), the features (``features/``, the relaxed explorations of the
+progress features included), the CRF's scores (``crf/``), the relaxed plans
+(``heuristics/``: the relaxed completion's) and the rest (the rollouts' and the search's own
+work: successors, their states, the combination function).
 """
 
 from __future__ import annotations
@@ -114,6 +119,34 @@ def main() -> None:
         Path(args.dump).write_text(json.dumps(dump, indent=1))
     if profiler is not None:
         print(profiler.output_text(unicode=True, color=False, show_all=False))
+        shares = _components(profiler.last_session.root_frame())
+        total = sum(shares.values()) or 1.0
+        print("time per component: " + ", ".join(
+            f"{k} {v / total:.0%}" for k, v in sorted(shares.items(), key=lambda kv: -kv[1])))
+
+
+#: (component, a path fragment of its files), innermost wins
+COMPONENTS = (("exact tables", "heuristics/exact.py"), ("features", "explicable/features/"),
+              ("CRF", "explicable/crf/"), ("relaxed plans", "explicable/heuristics/"))
+
+
+def _components(root) -> dict[str, float]:
+    """Sampled time per :data:`COMPONENTS` entry (innermost on the stack), the rest as
+    ``search and rollouts``."""
+    out: dict[str, float] = {}
+    todo = [(root, "search and rollouts")]
+    while todo:
+        frame, comp = todo.pop()
+        path = (frame.file_path or "").replace("\\", "/")
+        for name, part in COMPONENTS:
+            if part in path:
+                # (a feature's relaxed exploration is the features' work)
+                if not (name == "relaxed plans" and comp == "features"):
+                    comp = name
+                break
+        out[comp] = out.get(comp, 0.0) + frame.total_self_time
+        todo.extend((c, comp) for c in frame.children)
+    return out
 
 
 if __name__ == "__main__":
