@@ -5,7 +5,8 @@ Draws problems as E3 (rover, 1-6 hidden goals, kept when FF's plan is predicted 
 solves each with FF and with FF-EXPD as the experiments search (E3's θ-only setting with
 the detour search, :data:`explicable.experiments.e3_e4.SEARCH`), and prints per domain the
 mean times a problem (FF-EXPD's set-up and search apart), their ratio to FF's measured in
-the same run, and the mean predicted θ̂ of FF-EXPD's plans.
+the same run, the mean predicted θ̂ of FF-EXPD's plans and FF-EXPD's mean CPU time (less
+disturbed than the wall time by other work on the machine).
 
     .venv/bin/python benchmarks/bench_expd.py --models reproduce-out/models \\
         --domain rover household warehouse building --problems 20
@@ -82,7 +83,7 @@ def main() -> None:
         profiler = Profiler(interval=0.0005)
     dump: dict[str, list] = {}
     print(f"{'domain':10} {'var':3} {'n':>3} {'FF ms':>8} {'EXPD ms':>9} {'set-up':>8} "
-          f"{'search':>8} {'ratio':>7} {'θ̂':>7}")
+          f"{'search':>8} {'ratio':>7} {'θ̂':>7} {'CPU ms':>8}")
     for domain in args.domain:
         model = LabelModel.load(str(Path(args.models) / f"{domain}.crfmodel"))
         problems = _problems(domain, args.problems, args.seed,
@@ -94,16 +95,17 @@ def main() -> None:
                 weights = expd_weights("theta" if variant == "E3" else "beta")
                 if profiler is not None:
                     profiler.start()
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 res = ff_expd.solve(task, model, public, weights=weights, node_limit=20_000,
                                     **SEARCH[variant])
-                wall = time.perf_counter() - t0
+                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
                 if profiler is not None:
                     profiler.stop()
                 plan = [op.name for op in res.plan or ()]
                 ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(public), weights)
                 theta = ff_expd.predicted_measures(ev, list(res.plan or ()))[0]
                 rows[variant].append({"ff_s": ff.time_s, "expd_s": res.time_s, "wall_s": wall,
+                                      "cpu_s": cpu,
                                       "setup_s": res.info.get("setup_s", 0.0), "plan": plan,
                                       "theta_hat": theta, "expanded": res.expanded})
         for variant, got in rows.items():
@@ -111,10 +113,11 @@ def main() -> None:
             ff_ms = statistics.mean(r["ff_s"] for r in got) * 1e3
             ex_ms = statistics.mean(r["expd_s"] for r in got) * 1e3
             su_ms = statistics.mean(r["setup_s"] for r in got) * 1e3
+            cpu_ms = statistics.mean(r["cpu_s"] for r in got) * 1e3
             th = statistics.mean(r["theta_hat"] for r in got)
             print(f"{domain:10} {variant:3} {len(got):3} {ff_ms:8.2f} {ex_ms:9.2f} "
-                  f"{su_ms:8.2f} {ex_ms - su_ms:8.2f} {ex_ms / ff_ms:6.1f}x {th:7.4f}",
-                  flush=True)
+                  f"{su_ms:8.2f} {ex_ms - su_ms:8.2f} {ex_ms / ff_ms:6.1f}x {th:7.4f} "
+                  f"{cpu_ms:8.2f}", flush=True)
     if args.dump:
         Path(args.dump).write_text(json.dumps(dump, indent=1))
     if profiler is not None:

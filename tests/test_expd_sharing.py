@@ -143,3 +143,40 @@ def test_prepended_messages_equal_the_stacked_rows_ones(rover_model):
         start = dec.start({"START": 1.0})
         assert start.finish_messages(built) == start.finish_messages(whole)
         assert start.finish_theta(built) == start.finish_theta(whole)
+
+
+def test_reverse_rollouts_taken_over_from_the_forward_ones_are_its_own(rover_model):
+    """A reverse policy reuses the forward policy's rollout where both take the same steps;
+    its rollouts, lengths, costs and messages are those it computes alone."""
+    from explicable.synthesis.rollout import Rollouts
+
+    rng = random.Random(11)
+    shared = 0
+    for _ in range(5):
+        sc = generate_scenario(rng, max_hidden=5, min_hidden=2)
+        task = scenario_task(sc)
+        goal = task.goal_from_atoms(public_goal(sc))
+        clear_caches()
+        ev = ff_expd.ExpdEvaluator(task, rover_model, goal, ff_expd.THETA_ONLY, policies=2)
+        fwd, rev = ev.rollouts, ev.others[0]
+        alone = Rollouts(task, ev.public, ev.featurizer, ev.decoder, reverse=True)
+        states, state = [], task.init
+        for _ in range(12):   # a random walk's states, queried in the same order
+            states.append(state)
+            ops = list(task.applicable(state))
+            if not ops:
+                break
+            state = task.apply(state, rng.choice(ops))
+        for s in states:
+            fwd.get(s)
+            a, b = rev.get(s), alone.get(s)
+            assert (a is None) == (b is None)
+            if a is None:
+                continue
+            shared += a is fwd.get(s)
+            assert a[0] == b[0] and rev.plan(s) == alone.plan(s) and rev.cost(s) == alone.cost(s)
+            if a[1] is not None:
+                assert np.array_equal(a[1].best, b[1].best)
+                assert np.array_equal(a[1].theta, b[1].theta)
+                assert a[1].args == b[1].args
+    assert shared  # the take-over happened

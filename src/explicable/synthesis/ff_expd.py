@@ -304,7 +304,7 @@ class ExpdEvaluator:
                                     self._to_go(self.rollouts, node.state, got))
                 for other in self.others:
                     more = other.get(node.state)
-                    if more is not None:
+                    if more is not None and more is not got:  # (the same rollout: same h)
                         h = min(h, self._rollout_h(node.payload, node.depth, more,
                                                    self._to_go(other, node.state, more)))
                 if self.lookahead:

@@ -77,6 +77,10 @@ class Rollouts:
         self.rows: dict[tuple[int, int], Any] = {}
         if share is not None:
             self._succ, self._estimates, self.rows = share._succ, share._estimates, share.rows
+        #: the policy whose rollouts this one's take over where they coincide (a reverse
+        #: policy sharing a forward one's tables): where both take the same step to states
+        #: with the same rollout, the rollouts are the same, and so is the tuple
+        self._twin = share if share is not None and reverse and not share.reverse else None
 
     def estimate(self, state: int) -> tuple[int, int] | None:
         """``(e, h*_G)`` of ``state`` (module docstring); None when a table does not know
@@ -146,7 +150,20 @@ class Rollouts:
         n, messages = end
         cost = self._costs[s]
         dec = self.decoder
+        twin = self._twin
+        if twin is not None:
+            t_done, t_next = twin._done, twin._next
+            same = end == t_done.get(s)   # (the messages compare by identity)
         for s0, op, s1 in reversed(chain):
+            if twin is not None and same:
+                nxt = t_next.get(s0)
+                if nxt is not None and nxt[0] is op and nxt[1] == s1:
+                    got = done[s0] = t_done[s0]   # the twin's rollout from s0: the same
+                    n, messages = got             # type: ignore[misc]
+                    cost = self._costs[s0] = twin._costs[s0]
+                    self._next[s0] = (op, s1)
+                    continue
+                same = False
             row = self.row(s0, op, s1, last=n == 0)
             messages = dec.prepend_messages(row, messages)
             n += 1
