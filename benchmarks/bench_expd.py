@@ -58,6 +58,26 @@ def _problems(domain: str, n: int, seed: int, model, max_hidden: int):
     return out
 
 
+def _solve(task, model, public, variant, search, profiler) -> dict:
+    """One FF-EXPD run: its times, plan and the plan's predicted θ̂."""
+    from explicable.experiments.common import expd_weights
+    from explicable.synthesis import ff_expd
+
+    weights = expd_weights("theta" if variant == "E3" else "beta")
+    if profiler is not None:
+        profiler.start()
+    t0, c0 = time.perf_counter(), time.process_time()
+    res = ff_expd.solve(task, model, public, weights=weights, node_limit=20_000, **search)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    if profiler is not None:
+        profiler.stop()
+    ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(public), weights)
+    theta = ff_expd.predicted_measures(ev, list(res.plan or ()))[0]
+    return {"expd_s": res.time_s, "wall_s": wall, "cpu_s": cpu,
+            "setup_s": res.info.get("setup_s", 0.0), "plan": [op.name for op in res.plan or ()],
+            "theta_hat": theta, "expanded": res.expanded}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--models", required=True, help="a reproduce run's models/ folder")
@@ -68,14 +88,17 @@ def main() -> None:
     ap.add_argument("--variant", nargs="+", choices=("E3", "E4"), default=["E3"],
                     help="the experiments' settings, run in this order on each problem "
                          "(as E3/E4 do: E3 then E4)")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="solve each problem this many times from cold caches and keep the "
+                         "least time (steadier on a loaded machine)")
     ap.add_argument("--dump", help="write the plans and times as JSON here")
     ap.add_argument("--profile", action="store_true", help="pyinstrument profile of FF-EXPD")
     args = ap.parse_args()
 
     from explicable.crf.estimator import LabelModel
-    from explicable.experiments.common import expd_weights, ff_plan
+    from explicable.experiments.common import ff_plan
     from explicable.experiments.e3_e4 import SEARCH
-    from explicable.synthesis import ff_expd
+    from explicable.features.cache import clear_caches
 
     profiler = None
     if args.profile:
@@ -91,23 +114,16 @@ def main() -> None:
         rows: dict[str, list] = {v: [] for v in args.variant}
         for task, public in problems:
             ff = ff_plan(task)
+            best: dict[str, dict] = {}
+            for _ in range(args.repeat):
+                if args.repeat > 1:
+                    clear_caches()
+                for variant in args.variant:
+                    got = _solve(task, model, public, variant, SEARCH[variant], profiler)
+                    if variant not in best or got["cpu_s"] < best[variant]["cpu_s"]:
+                        best[variant] = got
             for variant in args.variant:
-                weights = expd_weights("theta" if variant == "E3" else "beta")
-                if profiler is not None:
-                    profiler.start()
-                t0, c0 = time.perf_counter(), time.process_time()
-                res = ff_expd.solve(task, model, public, weights=weights, node_limit=20_000,
-                                    **SEARCH[variant])
-                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-                if profiler is not None:
-                    profiler.stop()
-                plan = [op.name for op in res.plan or ()]
-                ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(public), weights)
-                theta = ff_expd.predicted_measures(ev, list(res.plan or ()))[0]
-                rows[variant].append({"ff_s": ff.time_s, "expd_s": res.time_s, "wall_s": wall,
-                                      "cpu_s": cpu,
-                                      "setup_s": res.info.get("setup_s", 0.0), "plan": plan,
-                                      "theta_hat": theta, "expanded": res.expanded})
+                rows[variant].append({"ff_s": ff.time_s, **best[variant]})
         for variant, got in rows.items():
             dump[f"{domain} {variant}"] = got
             ff_ms = statistics.mean(r["ff_s"] for r in got) * 1e3

@@ -91,6 +91,7 @@ completions and the goal test use it.
 from __future__ import annotations
 
 import time
+from collections import OrderedDict
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any
@@ -425,20 +426,24 @@ class _PublicDistance:
     @classmethod
     def create(cls, task: Task, goal: int, cache: TaskCache) -> _PublicDistance:
         """The estimator of ``task`` (in actions: ``h*`` is unit-cost, whatever the task's
-        action costs), kept with the task's cache per (public goal, agent's goal): the
-        searches of one problem (E3's and E4's, E7's two completions) and the problems
-        that share the task's operators and goals share its exact tables, which hold the
-        same distances whoever built them. An estimator whose private tables gave up
-        (too large) is not shared: a new search starts with fresh tables, as it did."""
-        kept = cache.get(PUBLIC_DISTANCES)
-        key = (goal, task.goal)
-        got = kept.get(key)
-        if got is None or got.gave_up:
-            got = cls(task, goal_model(FeatureContext(task, goal, [], [], cache)))
-            if len(kept) > 64:
-                kept.clear()
-            kept[key] = got
-        return got
+        action costs). The last :data:`KEEP_ESTIMATORS` are kept per (task cache, public
+        goal, agent's goal): the searches of one problem (E3's and E4's, E7's two
+        completions) share the exact tables, which hold the same distances whoever built
+        them, and the rollouts' state tables (:meth:`rollout_tables`). Only the last few:
+        keeping every problem's tables alive made the garbage collector's passes slower
+        than the sharing saved (household: 10 % more time). An estimator whose private
+        tables gave up (too large) is not shared: a new search starts afresh, as it did."""
+        key = (id(cache), goal, task.goal)
+        got = _ESTIMATORS.get(key)
+        if got is not None and got[0] is cache and not got[1].gave_up:
+            _ESTIMATORS.move_to_end(key)
+            return got[1]
+        made = cls(task, goal_model(FeatureContext(task, goal, [], [], cache)))
+        _ESTIMATORS[key] = (cache, made)
+        _ESTIMATORS.move_to_end(key)
+        while len(_ESTIMATORS) > KEEP_ESTIMATORS:
+            _ESTIMATORS.popitem(last=False)
+        return made
 
     def rollout_tables(self, featurizer: Any, decoder: Any) -> Rollouts:
         """What the rollouts of every search with this estimator, ``featurizer`` and
@@ -503,9 +508,12 @@ class _PublicDistance:
         return hstar + w_private * (h_ff - h_ff_public)
 
 
-#: per (public goal, agent's goal), the split estimator of a task (:meth:`_PublicDistance.create`)
-PUBLIC_DISTANCES: Slot[dict[tuple[int, int], _PublicDistance]] = Slot(
-    "ff_expd split estimators", lambda task: {})
+#: the split estimators kept (:meth:`_PublicDistance.create`)
+KEEP_ESTIMATORS = 4
+#: (id of the task cache, public goal, agent's goal) -> (that cache, its estimator), the
+#: least recently used first
+_ESTIMATORS: OrderedDict[tuple[int, int, int], tuple[TaskCache, _PublicDistance]] = \
+    OrderedDict()
 
 
 #: the objectives of :func:`solve`: plans people understand, or (the adversarial use the
