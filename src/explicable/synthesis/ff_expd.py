@@ -429,10 +429,10 @@ class _PublicDistance:
         action costs). The last :data:`KEEP_ESTIMATORS` are kept per (task cache, public
         goal, agent's goal): the searches of one problem (E3's and E4's, E7's two
         completions) share the exact tables, which hold the same distances whoever built
-        them, and the rollouts' state tables (:meth:`rollout_tables`). Only the last few:
-        keeping every problem's tables alive made the garbage collector's passes slower
-        than the sharing saved (household: 10 % more time). An estimator whose private
-        tables gave up (too large) is not shared: a new search starts afresh, as it did."""
+        them, and the rollouts' state tables (:meth:`rollout_tables`). Only the last few, so
+        that a long run does not keep every problem's rollout tables alive (a later
+        problem rarely has the same goals). An estimator whose private tables gave up (too
+        large) is not shared: a new search starts afresh, as it did."""
         key = (id(cache), goal, task.goal)
         got = _ESTIMATORS.get(key)
         if got is not None and got[0] is cache and not got[1].gave_up:
