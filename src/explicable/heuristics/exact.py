@@ -302,11 +302,6 @@ class _Transport:
         """The operators whose precondition (without the variable) is reachable from
         ``root`` in the delete relaxation, in their order (the others are never
         applicable, e.g. ``load`` where there is no resource)."""
-        return self.reachable(root)[0]
-
-    def reachable(self, root: int) -> tuple[list[_Op], int]:
-        """:meth:`reachable_ops` and the facts reached (the delete relaxation's closure of
-        ``root``: a state within it reaches no operator outside the list)."""
         reached = root
         todo = list(self.ops)
         changed = True
@@ -321,7 +316,7 @@ class _Transport:
                 else:
                     rest.append(op)
             todo = rest
-        return [op for op in self.ops if reached & op[0] == op[0]], reached
+        return [op for op in self.ops if reached & op[0] == op[0]]
 
 
 def _dijkstra(buckets: list[list[int]], preds: list[list[tuple[int, int]]]) -> list[int]:
@@ -360,9 +355,6 @@ class ExactDistances:
         self.max_states = max_states
         self._layers = layers
         self._triggers: tuple[tuple[int, tuple[tuple[int, int, int], ...]], ...] | None = None
-        #: the compressed search's reachable operators from the first root, that root's
-        #: relaxed closure and the edges per value of the variable (kept for later builds)
-        self._ops: tuple[list[_Op], int, dict[int, list[_Edge]]] | None = None
         self._axioms = bool(task.axioms)
         if derived is not None:  # (relevant facts, transport, value) from :meth:`with_marker`
             self.relevant, self.transport = derived[0], derived[1]
@@ -560,19 +552,11 @@ class ExactDistances:
         known = self.dist
         keep_rest = self.relevant & ~tr.mask
         mask, moves = tr.mask, tr.moves
+        ops = tr.reachable_ops(root)
         goal_rest, goal_value = tr.goal_rest, tr.goal_value
         no_moves: dict[int, int] = {}
-        # per value of the variable: the edges of the operators whose value is reachable;
-        # kept for the later builds from roots within the first root's relaxed closure
-        # (their reachable operators are a subset of the first's: the others never apply)
-        ops_of = self._ops
-        if ops_of is not None and root & ~ops_of[1] == 0:
-            by_value = ops_of[2]
-        else:
-            ops, closure = tr.reachable(root)
-            by_value = {}
-            if ops_of is None:
-                self._ops = (ops, closure, by_value)
+        # per value of the variable: the edges of the operators whose value is reachable
+        by_value: dict[int, list[_Edge]] = {}
         index = {root: 0}
         states = [root]
         preds: list[list[tuple[int, int]]] = [[]]
@@ -589,8 +573,7 @@ class ExactDistances:
             here = s & mask
             edges = by_value.get(here)
             if edges is None:
-                edges = by_value[here] = tr.edges(here, self._ops[0] if by_value is
-                                                  self._ops[2] else ops, keep_rest)
+                edges = by_value[here] = tr.edges(here, ops, keep_rest)
             for pre, keep, add, w in edges:
                 if s & pre == pre:
                     n = (s & keep) | add
