@@ -18,6 +18,8 @@ microsecond an argument. States come in as the bytes of their bit set.
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numba
 import numpy as np
 
@@ -459,4 +461,323 @@ def warm() -> None:
     data = pack(pre_of=[[0], []], adds=[[1]], pres=[[0]], costs=[1], no_pre=[], owner=[0],
                 relevant=[0, 1], defaults=[], n_ops=1)
     goal = np.array([1], dtype=np.int64)
-    Kernels(data, False)(b"\x01", goal, SPLIT, np.array([1], dtype=np.uint8))
+    kernels = Kernels(data, False)
+    kernels(b"\x01", goal, SPLIT, np.array([1], dtype=np.uint8))
+    # and the successor kernels with the argument types FF's search passes
+    op = SimpleNamespace(index=0, pre_facts=(0,), clear=1, add=2, effects=())
+    task = SimpleNamespace(operators=(op,), successor_order=(op,), axiom_layers=(),
+                           facts=("a", "b"), derived_mask=0, derived_defaults=0)
+    succ = Successors(task, kernels, goal)
+    _, _, kids = succ.successors(1, succ.indices([0]), True)
+    succ.evaluate(kids, [0], 1.0, True)
+
+
+# -- successors: a task's transitions and axioms over states as bytes ------------------
+
+# the header of a packed task: counts, then the start of each part
+_T_N_FACTS, _T_N_OPS, _T_N_LAYERS, _T_N_DERIVED, _T_N_DEFAULTS = 0, 1, 2, 3, 4
+(_T_ORDER, _T_PRE_PTR, _T_PRE_IDX, _T_CLR_PTR, _T_CLR_IDX, _T_ADD_PTR, _T_ADD_IDX,
+ _T_EFF_PTR, _T_ECOND_PTR, _T_ECOND_IDX, _T_ECLR_PTR, _T_ECLR_IDX, _T_EADD, _T_LAYER_PTR,
+ _T_LAYER_REC, _T_AX_COND_PTR, _T_AX_COND_IDX, _T_AX_CLR_PTR, _T_AX_CLR_IDX, _T_AX_EFF,
+ _T_DERIVED, _T_DEFAULTS) = range(5, 27)
+_T_HEADER = 27
+
+
+def _bits(mask: int) -> list[int]:
+    out = []
+    while mask:
+        low = mask & -mask
+        out.append(low.bit_length() - 1)
+        mask ^= low
+    return out
+
+
+def _byte_csr(masks: list[int], n_bytes: int) -> tuple[list[int], list[int]]:
+    """Bit sets as, per set, its nonzero bytes ``index << 8 | value`` (CSR)."""
+    if not masks:
+        return [0], []
+    raw = np.frombuffer(b"".join(m.to_bytes(n_bytes, "little") for m in masks),
+                        dtype=np.uint8).reshape(len(masks), n_bytes)
+    rows, cols = np.nonzero(raw)
+    ptr = np.zeros(len(masks) + 1, dtype=np.int64)
+    np.add.at(ptr, rows + 1, 1)
+    return np.cumsum(ptr).tolist(), ((cols << 8) | raw[rows, cols]).tolist()
+
+
+def pack_task(task) -> np.ndarray:
+    """A task's operators (their successor order, preconditions, effects and conditional
+    effects) and axioms (by layer, with the derived facts and their defaults) as one packed
+    ``int64`` array for :func:`successor` and :func:`successors`. The facts an effect
+    clears (whole variables) are stored as bytes: ``index << 8 | the byte's bits``."""
+    ops = task.operators
+    n_bytes = max(1, (len(task.facts) + 7) // 8)
+    pre_ptr, pre_idx = _csr([op.pre_facts for op in ops])
+    clr_ptr, clr_idx = _byte_csr([op.clear for op in ops], n_bytes)
+    add_ptr, add_idx = _csr([_bits(op.add) for op in ops])
+    effects = [e for op in ops for e in op.effects]
+    eff_ptr, _ = _csr([[0] * len(op.effects) for op in ops])
+    econd_ptr, econd_idx = _csr([e.cond_facts for e in effects])
+    eclr_ptr, eclr_idx = _byte_csr([e.clear for e in effects], n_bytes)
+    eadd = [e.add_fact for e in effects]
+    layers = task.axiom_layers
+    layer_ptr, _ = _csr([[0] * len(axs) for axs, _ in layers])
+    layer_rec = [int(rec) for _, rec in layers]
+    axioms = [ax for axs, _ in layers for ax in axs]
+    ax_cond_ptr, ax_cond_idx = _csr([ax.condition_facts for ax in axioms])
+    ax_clr_ptr, ax_clr_idx = _byte_csr([ax.clear for ax in axioms], n_bytes)
+    ax_eff = [ax.effect.bit_length() - 1 for ax in axioms]
+    derived = _bits(task.derived_mask)
+    defaults = _bits(task.derived_defaults)
+    parts = [[op.index for op in task.successor_order], pre_ptr, pre_idx, clr_ptr, clr_idx,
+             add_ptr, add_idx, eff_ptr, econd_ptr, econd_idx, eclr_ptr, eclr_idx, eadd,
+             layer_ptr, layer_rec, ax_cond_ptr, ax_cond_idx, ax_clr_ptr, ax_clr_idx, ax_eff,
+             derived, defaults]
+    header = [len(task.facts), len(ops), len(layers), len(derived), len(defaults)]
+    header += [0] * len(parts)
+    at = _T_HEADER
+    for i, part in enumerate(parts):
+        header[_T_ORDER + i] = at
+        at += len(part)
+    data = np.empty(at, dtype=np.int64)
+    data[:_T_HEADER] = header
+    for i, part in enumerate(parts):
+        start = header[_T_ORDER + i]
+        data[start:start + len(part)] = part
+    return data
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _holds(state, f):
+    return (state[f >> 3] >> (f & 7)) & 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _applies(state, op, t):
+    """Whether operator ``op``'s precondition holds in ``state``."""
+    pre_ptr = t[_T_PRE_PTR]
+    pre_idx = t[_T_PRE_IDX]
+    for j in range(t[pre_ptr + op], t[pre_ptr + op + 1]):  # noqa: SIM110 (numba: no generators)
+        if not _holds(state, t[pre_idx + j]):
+            return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _evaluate_axioms(state, t):
+    """``Task.evaluate_axioms`` in place: the derived facts reset to their defaults, then
+    each layer's axioms in order (a recursive layer to a fixpoint, another in one pass)."""
+    for i in range(t[_T_N_DERIVED]):
+        f = t[t[_T_DERIVED] + i]
+        state[f >> 3] &= 255 - (1 << (f & 7))
+    for i in range(t[_T_N_DEFAULTS]):
+        f = t[t[_T_DEFAULTS] + i]
+        state[f >> 3] |= 1 << (f & 7)
+    layer_ptr = t[_T_LAYER_PTR]
+    cond_ptr = t[_T_AX_COND_PTR]
+    cond_idx = t[_T_AX_COND_IDX]
+    clr_ptr = t[_T_AX_CLR_PTR]
+    clr_idx = t[_T_AX_CLR_IDX]
+    ax_eff = t[_T_AX_EFF]
+    for layer in range(t[_T_N_LAYERS]):
+        recursive = t[t[_T_LAYER_REC] + layer]
+        changed = True
+        while changed:
+            changed = False
+            for a in range(t[layer_ptr + layer], t[layer_ptr + layer + 1]):
+                e = t[ax_eff + a]
+                if _holds(state, e):
+                    continue
+                ok = True
+                for j in range(t[cond_ptr + a], t[cond_ptr + a + 1]):
+                    if not _holds(state, t[cond_idx + j]):
+                        ok = False
+                        break
+                if not ok:
+                    continue
+                for j in range(t[clr_ptr + a], t[clr_ptr + a + 1]):
+                    x = t[clr_idx + j]
+                    state[x >> 8] &= 255 ^ (x & 255)
+                state[e >> 3] |= 1 << (e & 7)
+                changed = True
+            if not recursive:
+                break
+
+
+@numba.njit(cache=True, nogil=True)
+def _successor(state, op, t, out):
+    """``Task.apply``: the successor of ``state`` under ``op`` (applicable) into ``out``
+    (conditional effects tested in ``state``, then the axioms)."""
+    out[:] = state
+    clr_ptr = t[_T_CLR_PTR]
+    clr_idx = t[_T_CLR_IDX]
+    add_ptr = t[_T_ADD_PTR]
+    add_idx = t[_T_ADD_IDX]
+    for j in range(t[clr_ptr + op], t[clr_ptr + op + 1]):
+        x = t[clr_idx + j]
+        out[x >> 8] &= 255 ^ (x & 255)
+    for j in range(t[add_ptr + op], t[add_ptr + op + 1]):
+        f = t[add_idx + j]
+        out[f >> 3] |= 1 << (f & 7)
+    eff_ptr = t[_T_EFF_PTR]
+    econd_ptr = t[_T_ECOND_PTR]
+    econd_idx = t[_T_ECOND_IDX]
+    eclr_ptr = t[_T_ECLR_PTR]
+    eclr_idx = t[_T_ECLR_IDX]
+    eadd = t[_T_EADD]
+    for e in range(t[eff_ptr + op], t[eff_ptr + op + 1]):
+        ok = True
+        for j in range(t[econd_ptr + e], t[econd_ptr + e + 1]):
+            if not _holds(state, t[econd_idx + j]):
+                ok = False
+                break
+        if ok:
+            for j in range(t[eclr_ptr + e], t[eclr_ptr + e + 1]):
+                x = t[eclr_idx + j]
+                out[x >> 8] &= 255 ^ (x & 255)
+            f = t[eadd + e]
+            out[f >> 3] |= 1 << (f & 7)
+    if t[_T_N_LAYERS] > 0:
+        _evaluate_axioms(out, t)
+
+
+@numba.njit(cache=True, nogil=True)
+def successor(state, op, t):
+    """The successor of ``state`` (``uint8`` bytes of its bit set) under operator ``op``
+    on the packed task ``t`` (:func:`pack_task`), as a new array."""
+    out = np.empty(len(state), dtype=np.uint8)
+    _successor(state, op, t, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def applicable(state, t):
+    """The operators applicable in ``state``, in ``Task.applicable``'s order."""
+    n_ops = t[_T_N_OPS]
+    out = np.empty(n_ops, dtype=np.int64)
+    k = 0
+    for i in range(n_ops):
+        op = t[t[_T_ORDER] + i]
+        if _applies(state, op, t):
+            out[k] = op
+            k += 1
+    return out[:k]
+
+
+@numba.njit(cache=True, nogil=True)
+def successors(state, helpful, widen, t):
+    """The successors of ``state`` (``uint8`` bytes) by the ``helpful`` operators (in their
+    order) and, with ``widen``, by the other applicable operators (in ``Task.applicable``'s
+    order): ``(operators, successor states: a row each)``."""
+    n_ops = t[_T_N_OPS]
+    ops = np.empty(n_ops, dtype=np.int64)
+    mark = np.zeros(n_ops, dtype=np.uint8)
+    k = 0
+    for op in helpful:
+        ops[k] = op
+        mark[op] = 1
+        k += 1
+    if widen:
+        for i in range(n_ops):
+            op = t[t[_T_ORDER] + i]
+            if not mark[op] and _applies(state, op, t):
+                ops[k] = op
+                k += 1
+    kids = np.empty((k, len(state)), dtype=np.uint8)
+    for i in range(k):
+        _successor(state, ops[i], t, kids[i])
+    return ops[:k], kids
+
+
+@numba.njit(cache=True, nogil=True)
+def evaluate_rows(states, rows, h_best, first, goal, d, use_heap, n_slots):
+    """FF's relaxed plans (:func:`evaluate` in :data:`PLAN` mode on the packed index ``d``
+    for ``goal``) of the ``rows`` of ``states``, in order; with ``first``, stopping after
+    the first whose ``h`` is below ``h_best`` (hill-climbing's first improvement).
+    Returns ``(status, h of each row evaluated (-1: relaxed-unreachable), their helpful
+    actions: pointers, indices)``; ``status`` is :data:`OK` or :data:`OVERFLOW` (call
+    again with more ``n_slots``)."""
+    k = rows.shape[0]
+    hs = np.empty(k, dtype=np.int64)
+    hptr = np.zeros(k + 1, dtype=np.int64)
+    cap = 64
+    hidx = np.empty(cap, dtype=np.int64)
+    m = 0
+    part = np.empty(0, dtype=np.uint8)
+    for i in range(k):
+        status, value, _, order, usable = evaluate(states[rows[i]], goal, part, d, PLAN,
+                                                   use_heap, n_slots)
+        if status == OVERFLOW:
+            return OVERFLOW, hs[:0], hptr[:1], hidx[:0]
+        hptr[i + 1] = m
+        if status == UNREACHABLE:
+            hs[i] = -1
+            continue
+        hs[i] = value
+        for j in range(order.shape[0]):
+            if usable[j]:
+                if m == cap:
+                    grown = np.empty(2 * cap, dtype=np.int64)
+                    grown[:m] = hidx[:m]
+                    hidx = grown
+                    cap *= 2
+                hidx[m] = order[j]
+                m += 1
+        hptr[i + 1] = m
+        if first and value < h_best:
+            return OK, hs[:i + 1], hptr[:i + 2], hidx[:m]
+    return OK, hs, hptr, hidx[:m]
+
+
+class Successors:
+    """The compiled successor generation of one task (:func:`pack_task`) and FF's
+    evaluation of successors by the relaxation ``kernels`` for the ``goal`` facts."""
+
+    def __init__(self, task, kernels: Kernels | None = None, goal: np.ndarray | None = None,
+                 data: np.ndarray | None = None):
+        self.data = pack_task(task) if data is None else data
+        self.kernels = kernels
+        self.goal = goal
+        self.n_bytes = max(1, (len(task.facts) + 7) // 8)
+
+    def state(self, state: int) -> np.ndarray:
+        """A state (bit set) as the kernels' ``uint8`` array."""
+        return np.frombuffer(state.to_bytes(self.n_bytes, "little"), dtype=np.uint8)
+
+    @staticmethod
+    def indices(ops: list[int]) -> np.ndarray:
+        """Operator indices as :meth:`successors`' ``helpful`` array."""
+        return np.array(ops, dtype=np.int64)
+
+    def apply(self, state: int, op: int) -> int:
+        """``Task.apply`` of operator index ``op``."""
+        return int.from_bytes(successor(self.state(state), op, self.data).tobytes(),
+                              "little")
+
+    def applicable(self, state: int) -> list[int]:
+        """``Task.applicable``'s operator indices."""
+        return applicable(self.state(state), self.data).tolist()
+
+    def successors(self, state: int, helpful: np.ndarray, widen: bool
+                   ) -> tuple[list[int], list[int], np.ndarray]:
+        """The successors of ``state`` (see :func:`successors`): ``(operators, states,
+        the states as the kernels' rows)``."""
+        ops, kids = successors(self.state(state), helpful, widen, self.data)
+        nb = self.n_bytes
+        buf = kids.tobytes()
+        return (ops.tolist(), [int.from_bytes(buf[i:i + nb], "little")
+                               for i in range(0, len(buf), nb)], kids)
+
+    def evaluate(self, kids: np.ndarray, rows: list[int], h_best: float, first: bool
+                 ) -> tuple[list[int], list[int], np.ndarray]:
+        """FF's relaxed plans of the ``rows`` of ``kids`` (see :func:`evaluate_rows`):
+        ``(h of each evaluated row, -1 for relaxed-unreachable; pointers into the helpful
+        actions, the helpful actions' indices)``."""
+        k = self.kernels
+        rows_a = np.array(rows, dtype=np.int64)
+        best = float(h_best)
+        while True:
+            got = evaluate_rows(kids, rows_a, best, first, self.goal, k.data, k.use_heap,
+                                k.n_slots)
+            if got[0] != OVERFLOW:
+                return got[1].tolist(), got[2].tolist(), got[3]
+            k.n_slots *= 2

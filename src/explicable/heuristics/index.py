@@ -87,8 +87,10 @@ class RelaxationIndex:
         self.pre_union = pre_union
         self.no_pre = [a for a, p in enumerate(pres) if not p]
         #: (unit, extra cost, relevant facts) -> the index packed for the numba kernels
-        #: (:func:`explicable.heuristics.compiled.pack`), filled by ``Relaxation``
-        self.packed: dict[tuple[bool, int, int], Any] = {}
+        #: (:func:`explicable.heuristics.compiled.pack`), and ("successors", derived
+        #: defaults) -> the packed task (:func:`~explicable.heuristics.compiled.pack_task`),
+        #: filled by ``Relaxation``
+        self.packed: dict[tuple, Any] = {}
         #: (operator, the relevant part of its effect) -> those facts, in effect order
         self.some_adds: dict[tuple[int, int], tuple[int, ...]] = {}
         #: (variable, its moves, its relevant facts) -> :class:`~.layers.Moves`

@@ -56,7 +56,7 @@ def prepare(task: Task) -> bool:
     """Load the kernels now (before a search, so that its time does not count numba's
     start-up, as a compiled planner's would not count loading its binary) when ``task`` is
     large enough for searches on it to use them from the start; whether it did."""
-    size = len(task.facts) + len(task.operators) + len(task.axioms)
+    size = len(task.facts) + len(relaxation_index(task).pres)
     if size < PRELOAD_SIZE:
         return False
     load_compiled()
@@ -110,6 +110,7 @@ class Relaxation:
         #: whether to switch to the kernels on their own (``compiled=None``)
         self._auto = compiled is None and integral and self._size >= COMPILED_MIN_SIZE
         self._key = (unit, extra)
+        self._successors: Any = None
         if compiled and integral:
             self.kernels = self._build_kernels()
 
@@ -138,6 +139,22 @@ class Relaxation:
             return None
         self.kernels = k = self._build_kernels()
         return k
+
+    def successors(self) -> Any:
+        """The compiled successor generation and FF evaluation of the task's successors
+        (:class:`explicable.heuristics.compiled.Successors`) on this relaxation's kernels,
+        or None while this relaxation runs its Python loops (built once)."""
+        k = self._kernels()
+        if k is None:
+            return None
+        if self._successors is None or self._successors.kernels is not k:
+            idx = relaxation_index(self.task)
+            key = ("successors", self.task.derived_defaults)
+            data = idx.packed.get(key)
+            if data is None:
+                data = idx.packed[key] = _compiled.pack_task(self.task)
+            self._successors = _compiled.Successors(self.task, k, self._goal_array, data)
+        return self._successors
 
     def _bytes(self, state: int) -> bytes:
         return state.to_bytes(self._n_bytes, "little")

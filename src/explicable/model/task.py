@@ -203,6 +203,26 @@ class Task:
         return state
 
     @property
+    def successor_order(self) -> tuple[Operator, ...]:
+        """Every operator in the order :meth:`applicable` yields the applicable ones (by
+        trigger fact, then operator order; those without a precondition last)."""
+        out = [op for ops in self._by_trigger for op in ops]
+        out.extend(self._always)
+        return tuple(out)
+
+    @property
+    def axiom_layers(self) -> tuple[tuple[tuple[Axiom, ...], bool], ...]:
+        """The axioms by layer, in evaluation order, each layer with whether it is
+        recursive (a body mentions a variable the layer derives: evaluated to a fixpoint;
+        otherwise one pass), as :meth:`evaluate_axioms` evaluates them."""
+        return tuple(zip(self._axiom_layers, self._layer_recursive, strict=True))
+
+    @property
+    def derived_mask(self) -> int:
+        """The bit set of every derived fact."""
+        return self._derived_mask
+
+    @property
     def derived_defaults(self) -> int:
         """The bit set of the derived facts' default values (what holds unless an axiom
         derives otherwise, e.g. ``(not (new-axiom@1 o1))``). Delete relaxations treat them

@@ -93,7 +93,13 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
         if h0 == INF:
             return SearchResult(None, None, 0, 1, limits.elapsed(), False, name, info)
         if use_ehc:
-            goal = enforced_hill_climbing(task, ev, root, h0, limits, first_improvement, widen)
+            succ = ev.relaxation.successors() if isinstance(ev, FFEvaluator) else None
+            if succ is not None:
+                goal = _compiled_hill_climbing(task, ev, succ, root, h0, limits,
+                                               first_improvement, widen)
+            else:
+                goal = enforced_hill_climbing(task, ev, root, h0, limits, first_improvement,
+                                              widen)
             if goal is not None:
                 plan = goal.plan()
                 return _result(plan, task.plan_cost(plan), limits, name, info)
@@ -181,6 +187,87 @@ def enforced_hill_climbing(task: Task, ev: Evaluator, root: Node, h_root: float,
             return None
         # re-anchor: the improved node's path becomes part of the plan
         helpful_of = {improved: helpful_of.get(improved, ())}
+        node = improved
+        while node is not None and node is not current:
+            on_path.add(node.state)
+            node = node.parent
+        current = improved
+
+
+def _compiled_hill_climbing(task: Task, ev: FFEvaluator, succ: Any, root: Node,
+                            h_root: float, limits: Limits, first_improvement: bool,
+                            widen: bool) -> Node | None:
+    """:func:`enforced_hill_climbing` with FF's own heuristic on the compiled kernels
+    (:class:`explicable.heuristics.compiled.Successors`): each expansion makes its
+    successors (effects and axioms) in one call and evaluates the new ones in another,
+    stopping at the first improvement. The same nodes in the same order, the same counts
+    and the same plan."""
+    ops = task.operators
+    goal = task.goal
+    _, helpful_ops = ev.evaluate(root)
+    no_ops = succ.indices([])
+    helpful_of: dict[Node, Any] = {root: succ.indices([op.index for op in helpful_ops])}
+    current, h_best = root, h_root
+    on_path = {root.state}
+    known: dict[int, tuple[int, Any]] = {}   # state -> (h, -1 for a dead end; helpful)
+    while True:
+        frontier = deque([current])
+        seen = {current.state}
+        improved: Node | None = None
+        h_improved = INF
+        while frontier and improved is None:
+            node = frontier.popleft()
+            limits.expand()
+            kids, states, rows_of = succ.successors(node.state, helpful_of.pop(node, no_ops),
+                                                    widen)
+            rows: list[int] = []
+            at_goal = -1
+            for i, state in enumerate(states):
+                if state in seen or state in on_path:
+                    continue
+                seen.add(state)
+                if state & goal == goal:
+                    at_goal = i
+                    break
+                rows.append(i)
+                if first_improvement:
+                    got = known.get(state)
+                    if got is not None and 0 <= got[0] < h_best:
+                        break   # a known improvement: the rows after it are not needed
+            g, depth = node.g, node.depth + 1
+            if rows:
+                new = [i for i in rows if states[i] not in known]
+                if new:
+                    hs, bounds, hidx = succ.evaluate(rows_of, new, h_best, first_improvement)
+                    for j, h in enumerate(hs):
+                        known[states[new[j]]] = (h, hidx[bounds[j]:bounds[j + 1]])
+                for i in rows:
+                    state = states[i]
+                    got = known.get(state)
+                    if got is None:
+                        break   # after the first improvement among the new rows
+                    h, hops = got
+                    limits.evaluated += 1
+                    if h < 0:
+                        continue
+                    op = ops[kids[i]]
+                    child = Node(state, node, op, g + op.cost, depth)
+                    helpful_of[child] = hops
+                    if h < h_best and (improved is None or h < h_improved):
+                        improved, h_improved = child, h
+                        if first_improvement:
+                            break
+                        continue
+                    frontier.append(child)
+            if at_goal >= 0 and (improved is None or not first_improvement):
+                op = ops[kids[at_goal]]
+                return Node(states[at_goal], node, op, g + op.cost, depth)
+            if improved is not None:
+                h_best = h_improved
+        if improved is None:
+            return None
+        # re-anchor: the improved node's path becomes part of the plan
+        helpful_of = {improved: helpful_of.get(improved, no_ops)}
         node = improved
         while node is not None and node is not current:
             on_path.add(node.state)
