@@ -25,6 +25,8 @@ import numpy as np
 
 #: the cost of an unreached fact
 UNREACHED = np.int64(1) << 62
+#: the index of the bit ``b`` (a power of 2 below 256): ``_LOW_BIT[b]``
+_LOW_BIT = np.array([max(b.bit_length() - 1, 0) for b in range(256)], dtype=np.int64)
 
 #: what :func:`evaluate` computes
 HMAX, HADD, PLAN, SPLIT = 0, 1, 2, 3
@@ -35,7 +37,8 @@ UNREACHABLE, OK, OVERFLOW = 0, 1, 2
 _N_FACTS, _N_ACT, _N_OPS, _N_NOPRE = 0, 1, 2, 3
 _PRE_OF_PTR, _PRE_OF_IDX, _ADD_PTR, _ADD_IDX, _PRES_PTR, _PRES_IDX = 4, 5, 6, 7, 8, 9
 _COSTS, _N_PRE, _NO_PRE, _OWNER, _RELEVANT, _DEFAULTS, _N_ADDS = 10, 11, 12, 13, 14, 15, 16
-_HEADER = 17
+_N_DEFAULT_LIST, _DEFAULT_LIST = 17, 18
+_HEADER = 19
 
 
 def _csr(rows: list) -> tuple[list[int], list[int]]:
@@ -63,16 +66,21 @@ def pack(pre_of: list, adds: list, pres: list, costs: list, no_pre: list, owner:
     pres_ptr, pres_idx = _csr(pres)
     parts = [pre_of_ptr, pre_of_idx, add_ptr, add_idx, pres_ptr, pres_idx, list(costs),
              [len(p) for p in pres], list(no_pre), list(owner), rel, dflt]
-    header = [n_facts, n_act, n_ops, len(no_pre)] + [0] * (len(parts) + 1)
+    default_list = sorted(set(defaults))
+    header = [n_facts, n_act, n_ops, len(no_pre)] + [0] * (len(parts) + 1) \
+        + [len(default_list), 0]
     header[_N_ADDS] = len(add_idx)
     at = _HEADER
-    for i, part in enumerate(parts):
-        header[_PRE_OF_PTR + i] = at
+    starts = []
+    for part in [*parts, default_list]:
+        starts.append(at)
         at += len(part)
+    for i in range(len(parts)):
+        header[_PRE_OF_PTR + i] = starts[i]
+    header[_DEFAULT_LIST] = starts[-1]
     data = np.empty(at, dtype=np.int64)
     data[:_HEADER] = header
-    for i, part in enumerate(parts):
-        start = header[_PRE_OF_PTR + i]
+    for start, part in zip(starts, [*parts, default_list], strict=True):
         data[start:start + len(part)] = part
     return data
 
@@ -131,17 +139,23 @@ def _explore(state, goal, use_max, use_heap, n_slots, d, cost, sup):
     add_idx = d[_ADD_IDX]
     costs = d[_COSTS]
     rel = d[_RELEVANT]
-    dflt = d[_DEFAULTS]
     cost[:] = UNREACHED
     sup[:] = -1
     is_goal = np.zeros(n_facts, dtype=np.uint8)
     for g in goal:
         is_goal[g] = 1
-    n_bytes = len(state)
-    for f in range(n_facts):
-        byte = f >> 3
-        on = byte < n_bytes and (state[byte] >> (f & 7)) & 1
-        if (on or d[dflt + f]) and (d[rel + f] or is_goal[f]):
+    n_bytes = min(len(state), (n_facts + 7) >> 3)
+    for byte in range(n_bytes):   # the facts of the state (its set bits)
+        bits = np.int64(state[byte])
+        while bits:
+            low = bits & -bits
+            f = (byte << 3) + _LOW_BIT[low]
+            bits ^= low
+            if f < n_facts and (d[rel + f] or is_goal[f]):
+                cost[f] = 0
+    for i in range(d[_N_DEFAULT_LIST]):   # and the derived defaults
+        f = d[d[_DEFAULT_LIST] + i]
+        if d[rel + f] or is_goal[f]:
             cost[f] = 0
     need = np.zeros(n_facts, dtype=np.uint8)
     left = 0
@@ -279,12 +293,13 @@ def _explore(state, goal, use_max, use_heap, n_slots, d, cost, sup):
 
 
 @numba.njit(cache=True, nogil=True)
-def _extract(state, goal, d, cost, sup, level, counted, total):
+def _extract(state, goal, d, cost, sup, level, counted, total, chosen, n_chosen):
     """FF's backchaining from the ``goal`` facts through the supporters, as
     ``Relaxation._extract``: marks each chosen action's level (``level[a]``: the h^add
     cost at which it became applicable; -1 not chosen) and each counted operator
-    (``counted``), both updated in place; returns ``total`` plus the chosen actions'
-    cost (each operator counted once)."""
+    (``counted``), and lists the chosen actions in ``chosen[n_chosen:]``, all updated in
+    place; returns ``total`` plus the chosen actions' cost (each operator counted once)
+    and the new ``n_chosen``."""
     n_facts = d[_N_FACTS]
     pres_ptr = d[_PRES_PTR]
     pres_idx = d[_PRES_IDX]
@@ -292,18 +307,17 @@ def _extract(state, goal, d, cost, sup, level, counted, total):
     owner = d[_OWNER]
     dflt = d[_DEFAULTS]
     n_bytes = len(state)
+    # facts of the state (and the defaults) are never chased
     seen = np.zeros(n_facts, dtype=np.uint8)
-    for f in range(n_facts):  # facts of the state (and the defaults) are never chased
-        byte = f >> 3
-        if (byte < n_bytes and (state[byte] >> (f & 7)) & 1) or d[dflt + f]:
-            seen[f] = 1
     stack = np.empty(n_facts, dtype=np.int64)
     top = 0
     for g in goal:
         if not seen[g]:
             seen[g] = 1
-            stack[top] = g
-            top += 1
+            byte = g >> 3
+            if not ((byte < n_bytes and (state[byte] >> (g & 7)) & 1) or d[dflt + g]):
+                stack[top] = g
+                top += 1
     while top > 0:
         top -= 1
         f = stack[top]
@@ -312,6 +326,8 @@ def _extract(state, goal, d, cost, sup, level, counted, total):
             continue
         ca = d[costs + a]
         level[a] = cost[f] - ca
+        chosen[n_chosen] = a
+        n_chosen += 1
         op = d[owner + a]
         if op >= 0:
             if counted[op]:
@@ -323,26 +339,23 @@ def _extract(state, goal, d, cost, sup, level, counted, total):
             p = d[pres_idx + j]
             if not seen[p]:
                 seen[p] = 1
-                stack[top] = p
-                top += 1
-    return total
+                byte = p >> 3
+                if not ((byte < n_bytes and (state[byte] >> (p & 7)) & 1) or d[dflt + p]):
+                    stack[top] = p
+                    top += 1
+    return total, n_chosen
 
 
 @numba.njit(cache=True, nogil=True)
-def _ordered(level, d):
-    """The chosen actions' operators by (level, action), each operator once."""
+def _ordered(level, chosen, d):
+    """The ``chosen`` actions' operators by (level, action), each operator once."""
     n_act = d[_N_ACT]
     owner = d[_OWNER]
-    k = 0
-    for a in range(n_act):
-        if level[a] >= 0:
-            k += 1
+    k = chosen.shape[0]
     keys = np.empty(k, dtype=np.int64)
-    k = 0
-    for a in range(n_act):
-        if level[a] >= 0:
-            keys[k] = level[a] * n_act + a
-            k += 1
+    for i in range(k):
+        a = chosen[i]
+        keys[i] = level[a] * n_act + a
     keys.sort()
     out = np.empty(k, dtype=np.int64)
     taken = np.zeros(d[_N_OPS], dtype=np.uint8)
@@ -412,13 +425,16 @@ def evaluate(state, goal, part, d, mode, use_heap, n_slots):
         return OK, total, 0, none, no_flags
     level = np.full(d[_N_ACT], -1, dtype=np.int64)
     counted = np.zeros(d[_N_OPS], dtype=np.uint8)
+    chosen = np.empty(d[_N_ACT], dtype=np.int64)
     if mode == PLAN:
-        total = _extract(state, goal, d, cost, sup, level, counted, 0)
-        order = _ordered(level, d)
+        total, k = _extract(state, goal, d, cost, sup, level, counted, 0, chosen, 0)
+        order = _ordered(level, chosen[:k], d)
         return OK, total, 0, order, _applicable(state, order, d)
-    part_cost = _extract(state, goal[part != 0], d, cost, sup, level, counted, 0)
-    total = _extract(state, goal[part == 0], d, cost, sup, level, counted, part_cost)
-    return OK, total, part_cost, _ordered(level, d), no_flags
+    part_cost, k = _extract(state, goal[part != 0], d, cost, sup, level, counted, 0,
+                            chosen, 0)
+    total, k = _extract(state, goal[part == 0], d, cost, sup, level, counted, part_cost,
+                        chosen, k)
+    return OK, total, part_cost, _ordered(level, chosen[:k], d), no_flags
 
 
 class Kernels:
@@ -604,9 +620,10 @@ def _evaluate_axioms(state, t):
 
 
 @numba.njit(cache=True, nogil=True)
-def _successor(state, op, t, out):
+def _successor(state, op, t, out, axioms=True):
     """``Task.apply``: the successor of ``state`` under ``op`` (applicable) into ``out``
-    (conditional effects tested in ``state``, then the axioms)."""
+    (conditional effects tested in ``state``, then the axioms; without ``axioms`` the
+    derived facts are cleared instead)."""
     out[:] = state
     clr_ptr = t[_T_CLR_PTR]
     clr_idx = t[_T_CLR_IDX]
@@ -636,8 +653,18 @@ def _successor(state, op, t, out):
                 out[x >> 8] &= 255 ^ (x & 255)
             f = t[eadd + e]
             out[f >> 3] |= 1 << (f & 7)
-    if t[_T_N_LAYERS] > 0:
+    if axioms:
         _evaluate_axioms(out, t)
+    else:
+        _reset_derived(out, t)
+
+
+@numba.njit(cache=True, nogil=True)
+def _reset_derived(state, t):
+    """Clear the derived facts of ``state`` (the part axioms do not depend on stays)."""
+    for i in range(t[_T_N_DERIVED]):
+        f = t[t[_T_DERIVED] + i]
+        state[f >> 3] &= 255 - (1 << (f & 7))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -667,7 +694,9 @@ def applicable(state, t):
 def successors(state, helpful, widen, t):
     """The successors of ``state`` (``uint8`` bytes) by the ``helpful`` operators (in their
     order) and, with ``widen``, by the other applicable operators (in ``Task.applicable``'s
-    order): ``(operators, successor states: a row each)``."""
+    order), with their derived facts cleared (axioms depend on the other facts only, so
+    two successors with the same other facts are the same state; :func:`evaluate_rows`
+    derives them): ``(operators, successor states: a row each)``."""
     n_ops = t[_T_N_OPS]
     ops = np.empty(n_ops, dtype=np.int64)
     mark = np.zeros(n_ops, dtype=np.uint8)
@@ -684,18 +713,24 @@ def successors(state, helpful, widen, t):
                 k += 1
     kids = np.empty((k, len(state)), dtype=np.uint8)
     for i in range(k):
-        _successor(state, ops[i], t, kids[i])
+        _successor(state, ops[i], t, kids[i], False)
     return ops[:k], kids
 
 
+#: :func:`evaluate_rows` met a goal state
+GOAL = 3
+
+
 @numba.njit(cache=True, nogil=True)
-def evaluate_rows(states, rows, h_best, first, goal, d, use_heap, n_slots):
-    """FF's relaxed plans (:func:`evaluate` in :data:`PLAN` mode on the packed index ``d``
-    for ``goal``) of the ``rows`` of ``states``, in order; with ``first``, stopping after
-    the first whose ``h`` is below ``h_best`` (hill-climbing's first improvement).
-    Returns ``(status, h of each row evaluated (-1: relaxed-unreachable), their helpful
-    actions: pointers, indices)``; ``status`` is :data:`OK` or :data:`OVERFLOW` (call
-    again with more ``n_slots``)."""
+def evaluate_rows(states, rows, h_best, first, t, goal, d, use_heap, n_slots):
+    """The ``rows`` of ``states`` (from :func:`successors`), in order: their derived facts
+    (in place), then, unless the state is a goal, FF's relaxed plan (:func:`evaluate` in
+    :data:`PLAN` mode on the packed index ``d`` for ``goal``); stopping at a goal state
+    and, with ``first``, after the first ``h`` below ``h_best`` (hill-climbing's first
+    improvement). Returns ``(status, h of each row evaluated (-1: relaxed-unreachable),
+    their helpful actions: pointers, indices)``; ``status`` is :data:`OK`, :data:`GOAL`
+    (the row after the evaluated ones is a goal) or :data:`OVERFLOW` (call again with more
+    ``n_slots``)."""
     k = rows.shape[0]
     hs = np.empty(k, dtype=np.int64)
     hptr = np.zeros(k + 1, dtype=np.int64)
@@ -703,9 +738,20 @@ def evaluate_rows(states, rows, h_best, first, goal, d, use_heap, n_slots):
     hidx = np.empty(cap, dtype=np.int64)
     m = 0
     part = np.empty(0, dtype=np.uint8)
+    axioms = t[_T_N_LAYERS] > 0 or t[_T_N_DERIVED] > 0
     for i in range(k):
-        status, value, _, order, usable = evaluate(states[rows[i]], goal, part, d, PLAN,
-                                                   use_heap, n_slots)
+        state = states[rows[i]]
+        if axioms:
+            _evaluate_axioms(state, t)
+        reached = True
+        for g in goal:
+            if not _holds(state, g):
+                reached = False
+                break
+        if reached:
+            return GOAL, hs[:i], hptr[:i + 1], hidx[:m]
+        status, value, _, order, usable = evaluate(state, goal, part, d, PLAN, use_heap,
+                                                   n_slots)
         if status == OVERFLOW:
             return OVERFLOW, hs[:0], hptr[:1], hidx[:0]
         hptr[i + 1] = m
@@ -759,8 +805,8 @@ class Successors:
 
     def successors(self, state: int, helpful: np.ndarray, widen: bool
                    ) -> tuple[list[int], list[int], np.ndarray]:
-        """The successors of ``state`` (see :func:`successors`): ``(operators, states,
-        the states as the kernels' rows)``."""
+        """The successors of ``state`` (see :func:`successors`): ``(operators, their
+        states without the derived facts, the states as the kernels' rows)``."""
         ops, kids = successors(self.state(state), helpful, widen, self.data)
         nb = self.n_bytes
         buf = kids.tobytes()
@@ -768,16 +814,23 @@ class Successors:
                                for i in range(0, len(buf), nb)], kids)
 
     def evaluate(self, kids: np.ndarray, rows: list[int], h_best: float, first: bool
-                 ) -> tuple[list[int], list[int], np.ndarray]:
-        """FF's relaxed plans of the ``rows`` of ``kids`` (see :func:`evaluate_rows`):
-        ``(h of each evaluated row, -1 for relaxed-unreachable; pointers into the helpful
-        actions, the helpful actions' indices)``."""
+                 ) -> tuple[list[int], list[int], np.ndarray, list[int], bool]:
+        """The ``rows`` of ``kids`` (see :func:`evaluate_rows`): ``(h of each evaluated
+        row, -1 for relaxed-unreachable; pointers into the helpful actions, the helpful
+        actions' indices; the states of the evaluated rows and, when a goal stopped the
+        evaluation, of the goal row after them, derived facts included; whether it did)``."""
         k = self.kernels
         rows_a = np.array(rows, dtype=np.int64)
         best = float(h_best)
         while True:
-            got = evaluate_rows(kids, rows_a, best, first, self.goal, k.data, k.use_heap,
-                                k.n_slots)
+            got = evaluate_rows(kids, rows_a, best, first, self.data, self.goal, k.data,
+                                k.use_heap, k.n_slots)
             if got[0] != OVERFLOW:
-                return got[1].tolist(), got[2].tolist(), got[3]
+                break
             k.n_slots *= 2
+        status, hs, hptr, hidx = got
+        n = len(hs) + (status == GOAL)
+        nb = self.n_bytes
+        buf = kids[rows_a[:n]].tobytes()
+        states = [int.from_bytes(buf[i:i + nb], "little") for i in range(0, len(buf), nb)]
+        return hs.tolist(), hptr.tolist(), hidx, states, status == GOAL

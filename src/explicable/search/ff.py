@@ -199,69 +199,75 @@ def _compiled_hill_climbing(task: Task, ev: FFEvaluator, succ: Any, root: Node,
                             widen: bool) -> Node | None:
     """:func:`enforced_hill_climbing` with FF's own heuristic on the compiled kernels
     (:class:`explicable.heuristics.compiled.Successors`): each expansion makes its
-    successors (effects and axioms) in one call and evaluates the new ones in another,
-    stopping at the first improvement. The same nodes in the same order, the same counts
-    and the same plan."""
+    successors in one call and derives and evaluates the new ones in another, stopping
+    at a goal or the first improvement. States are told apart by their facts other than
+    the derived ones (which those determine), so that duplicates are dropped before their
+    axioms are evaluated. The same nodes in the same order, the same counts and the same
+    plan as :func:`enforced_hill_climbing` with :class:`FFEvaluator`."""
     ops = task.operators
-    goal = task.goal
+    basic = ~task.derived_mask
     _, helpful_ops = ev.evaluate(root)
     no_ops = succ.indices([])
     helpful_of: dict[Node, Any] = {root: succ.indices([op.index for op in helpful_ops])}
     current, h_best = root, h_root
-    on_path = {root.state}
-    known: dict[int, tuple[int, Any]] = {}   # state -> (h, -1 for a dead end; helpful)
+    on_path = {root.state & basic}
+    # the states evaluated: key (no derived facts) -> (state, h or -1 for a dead end,
+    # helpful actions)
+    known: dict[int, tuple[int, int, Any]] = {}
     while True:
         frontier = deque([current])
-        seen = {current.state}
+        seen = {current.state & basic}
         improved: Node | None = None
         h_improved = INF
         while frontier and improved is None:
             node = frontier.popleft()
             limits.expand()
-            kids, states, rows_of = succ.successors(node.state, helpful_of.pop(node, no_ops),
-                                                    widen)
+            kids, keys, rows_of = succ.successors(node.state, helpful_of.pop(node, no_ops),
+                                                  widen)
             rows: list[int] = []
-            at_goal = -1
-            for i, state in enumerate(states):
-                if state in seen or state in on_path:
+            for i, key in enumerate(keys):
+                if key in seen or key in on_path:
                     continue
-                seen.add(state)
-                if state & goal == goal:
-                    at_goal = i
-                    break
+                seen.add(key)
                 rows.append(i)
                 if first_improvement:
-                    got = known.get(state)
-                    if got is not None and 0 <= got[0] < h_best:
+                    got = known.get(key)
+                    if got is not None and 0 <= got[1] < h_best:
                         break   # a known improvement: the rows after it are not needed
+            if not rows:
+                continue
+            goal_key = None
+            new = [i for i in rows if keys[i] not in known]
+            if new:
+                hs, bounds, hidx, states, at_goal = succ.evaluate(rows_of, new, h_best,
+                                                                  first_improvement)
+                for j, h in enumerate(hs):
+                    known[keys[new[j]]] = (states[j], h, hidx[bounds[j]:bounds[j + 1]])
+                if at_goal:
+                    goal_key = keys[new[len(hs)]]
+                    goal_state = states[-1]
             g, depth = node.g, node.depth + 1
-            if rows:
-                new = [i for i in rows if states[i] not in known]
-                if new:
-                    hs, bounds, hidx = succ.evaluate(rows_of, new, h_best, first_improvement)
-                    for j, h in enumerate(hs):
-                        known[states[new[j]]] = (h, hidx[bounds[j]:bounds[j + 1]])
-                for i in rows:
-                    state = states[i]
-                    got = known.get(state)
-                    if got is None:
-                        break   # after the first improvement among the new rows
-                    h, hops = got
-                    limits.evaluated += 1
-                    if h < 0:
-                        continue
+            for i in rows:
+                key = keys[i]
+                if key == goal_key:
                     op = ops[kids[i]]
-                    child = Node(state, node, op, g + op.cost, depth)
-                    helpful_of[child] = hops
-                    if h < h_best and (improved is None or h < h_improved):
-                        improved, h_improved = child, h
-                        if first_improvement:
-                            break
-                        continue
-                    frontier.append(child)
-            if at_goal >= 0 and (improved is None or not first_improvement):
-                op = ops[kids[at_goal]]
-                return Node(states[at_goal], node, op, g + op.cost, depth)
+                    return Node(goal_state, node, op, g + op.cost, depth)
+                got = known.get(key)
+                if got is None:
+                    break   # after the first improvement among the new rows
+                state, h, hops = got
+                limits.evaluated += 1
+                if h < 0:
+                    continue
+                op = ops[kids[i]]
+                child = Node(state, node, op, g + op.cost, depth)
+                helpful_of[child] = hops
+                if h < h_best and (improved is None or h < h_improved):
+                    improved, h_improved = child, h
+                    if first_improvement:
+                        break
+                    continue
+                frontier.append(child)
             if improved is not None:
                 h_best = h_improved
         if improved is None:
@@ -270,7 +276,7 @@ def _compiled_hill_climbing(task: Task, ev: FFEvaluator, succ: Any, root: Node,
         helpful_of = {improved: helpful_of.get(improved, no_ops)}
         node = improved
         while node is not None and node is not current:
-            on_path.add(node.state)
+            on_path.add(node.state & basic)
             node = node.parent
         current = improved
 
