@@ -131,14 +131,17 @@ def test_evaluation_stops_at_the_first_improvement():
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
-@pytest.mark.parametrize("widen,first", [(False, True), (True, True), (True, False)])
-def test_compiled_hill_climbing_equals_the_generic_one(name, widen, first, monkeypatch):
+@pytest.mark.parametrize("widen,first,order", [(False, True, "depth"), (True, True, "depth"),
+                                               (True, False, "depth"), (False, True, "cost"),
+                                               (True, True, "cost")])
+def test_compiled_hill_climbing_equals_the_generic_one(name, widen, first, order,
+                                                       monkeypatch):
     task = CASES[name]()
 
     def run():
         ev = ff.FFEvaluator(task, Relaxation(task, plus_one=task.uses_costs, compiled=True))
         return ff.solve(task, evaluator=ev, widen=widen, first_improvement=first,
-                        fallback="lazy")
+                        fallback="lazy", phase_order=order)
 
     used = []
     real = relaxed.Relaxation.successors
@@ -156,3 +159,17 @@ def test_compiled_hill_climbing_equals_the_generic_one(name, widen, first, monke
     assert fast.expanded > 1
     if fast.plan is not None:
         assert validate(task, fast.plan).valid
+
+
+def test_cost_ordered_phases():
+    # without action costs the path cost is the depth: the same search
+    rover = CASES["rover"]()
+    a, b = ff.solve(rover), ff.solve(rover, phase_order="cost")
+    assert (a.names, a.expanded, a.evaluated) == (b.names, b.expanded, b.evaluated)
+    # with costs a phase takes its cheapest nodes first: the plan stays valid
+    task = CASES["costs"]()
+    assert task.uses_costs
+    res = ff.solve(task, phase_order="cost")
+    assert res.plan is not None and validate(task, res.plan).valid
+    with pytest.raises(ValueError, match="phase order"):
+        ff.solve(task, phase_order="width")

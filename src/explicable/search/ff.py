@@ -51,7 +51,7 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
           evaluator: Evaluator | None = None, name: str = "ff",
           use_ehc: bool = True, first_improvement: bool = True,
           fallback: str | None = None, unit_fallback: bool = False,
-          widen: bool | None = None) -> SearchResult:
+          widen: bool | None = None, phase_order: str = "depth") -> SearchResult:
     """Plan with FF (or, given ``evaluator``, with FF's search and that evaluator).
 
     ``widen``: hill-climbing also tries the non-helpful successors, after the helpful ones
@@ -74,7 +74,14 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
     use ``cost_type=one``, and the original FF, which ignores costs): where hill-climbing
     failed, finding a plan matters more than its cost, and relaxed plans priced by costs
     that span orders of magnitude can mislead the greedy search (parcprinter-08 p06, costs
-    1 to 224,040: no plan in 60 s with costs, 51 expansions with unit costs)."""
+    1 to 224,040: no plan in 60 s with costs, 51 expansions with unit costs).
+
+    ``phase_order``: how each hill-climbing phase takes its nodes: ``"depth"``
+    (breadth-first, as FF) or ``"cost"`` (by path cost from the phase's start, ties in
+    breadth-first order, as Fast Downward's EHC): on a task with action costs a phase then
+    finds the cheapest improvement first; without costs both are the same search."""
+    if phase_order not in ("depth", "cost"):
+        raise ValueError(f"unknown phase order {phase_order!r}")
     if fallback is None:
         fallback = "lazy" if evaluator is None else "eager"
     if fallback not in ("lazy", "eager"):
@@ -96,10 +103,10 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
             succ = ev.relaxation.successors() if isinstance(ev, FFEvaluator) else None
             if succ is not None:
                 goal = _compiled_hill_climbing(task, ev, succ, root, h0, limits,
-                                               first_improvement, widen)
+                                               first_improvement, widen, phase_order)
             else:
                 goal = enforced_hill_climbing(task, ev, root, h0, limits, first_improvement,
-                                              widen)
+                                              widen, phase_order)
             if goal is not None:
                 plan = goal.plan()
                 return _result(plan, task.plan_cost(plan), limits, name, info)
@@ -136,22 +143,49 @@ def _child(task: Task, ev: Evaluator, node: Node, op: Operator) -> Node:
                 ev.child_payload(node, op, state))
 
 
+class _CostFrontier:
+    """A hill-climbing phase's open nodes taken by path cost from the phase's start (ties
+    in the order they came), with the ``deque`` methods the phases use."""
+
+    __slots__ = ("heap", "g0", "count")
+
+    def __init__(self, start: Node):
+        self.heap: list[tuple[int, int, Node]] = [(0, 0, start)]
+        self.g0 = start.g
+        self.count = 1
+
+    def __bool__(self) -> bool:
+        return bool(self.heap)
+
+    def append(self, node: Node) -> None:
+        heappush(self.heap, (node.g - self.g0, self.count, node))
+        self.count += 1
+
+    def popleft(self) -> Node:
+        return heappop(self.heap)[2]
+
+
+def _frontier(start: Node, phase_order: str) -> deque[Node] | _CostFrontier:
+    return _CostFrontier(start) if phase_order == "cost" else deque([start])
+
+
 def enforced_hill_climbing(task: Task, ev: Evaluator, root: Node, h_root: float,
                            limits: Limits, first_improvement: bool = True,
-                           widen: bool = False) -> Node | None:
+                           widen: bool = False, phase_order: str = "depth") -> Node | None:
     """Standard EHC: from the current node, breadth-first search over helpful actions until
     a node with a strictly better ``h`` (or a goal) is found; keep the best ``h`` so far.
     With ``first_improvement=False`` all children of the node that found an improvement
     are evaluated and the best one is taken. With ``widen`` every node's non-helpful
     successors follow its helpful ones (Fast Downward's EHC with preferred operators
-    ranked first). Returns a goal node, or None when a breadth-first phase exhausts its
+    ranked first). ``phase_order="cost"`` takes each phase's nodes by path cost (see
+    :func:`solve`). Returns a goal node, or None when a breadth-first phase exhausts its
     space."""
     current, h_best = root, h_root
     _, helpful_ops = ev.evaluate(root)
     helpful_of: dict[Node, Sequence[Operator]] = {root: helpful_ops}
     on_path = {root.state}
     while True:
-        frontier = deque([current])
+        frontier = _frontier(current, phase_order)
         seen = {current.state}
         improved: Node | None = None
         h_improved = INF
@@ -196,7 +230,7 @@ def enforced_hill_climbing(task: Task, ev: Evaluator, root: Node, h_root: float,
 
 def _compiled_hill_climbing(task: Task, ev: FFEvaluator, succ: Any, root: Node,
                             h_root: float, limits: Limits, first_improvement: bool,
-                            widen: bool) -> Node | None:
+                            widen: bool, phase_order: str = "depth") -> Node | None:
     """:func:`enforced_hill_climbing` with FF's own heuristic on the compiled kernels
     (:class:`explicable.heuristics.compiled.Successors`): each expansion makes its
     successors in one call and derives and evaluates the new ones in another, stopping
@@ -215,7 +249,7 @@ def _compiled_hill_climbing(task: Task, ev: FFEvaluator, succ: Any, root: Node,
     # helpful actions)
     known: dict[int, tuple[int, int, Any]] = {}
     while True:
-        frontier = deque([current])
+        frontier = _frontier(current, phase_order)
         seen = {current.state & basic}
         improved: Node | None = None
         h_improved = INF

@@ -87,8 +87,10 @@ def _outcome(result: SearchResult, info: dict[str, Any] | None = None) -> PlanOu
 
 def _ff(req: PlanRequest) -> PlanOutcome:
     prepare(req.task)  # numba's start-up (large tasks) before the search's clock starts
+    # phases by path cost (as Fast Downward's EHC): on tasks with action costs the
+    # cheapest improvement first (transport-sat08: cheaper plans, fewer evaluations)
     return _outcome(ff.solve(req.task, time_limit=req.time_limit, node_limit=req.node_limit,
-                             unit_fallback=True))
+                             unit_fallback=True, phase_order="cost"))
 
 
 def _astar(req: PlanRequest) -> PlanOutcome:
