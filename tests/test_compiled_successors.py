@@ -15,6 +15,7 @@ from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.model.task import Task
 from explicable.search import ff
+from explicable.search.common import Limits, Node
 from pddl_cases import COSTS_DOMAIN, ROVER_DOMAIN, costs_problem, rover_problem
 from test_compiled_relaxation import walk_states
 from test_conditional_effects import LIFT_DOMAIN, lift_problem
@@ -173,3 +174,19 @@ def test_cost_ordered_phases():
     assert res.plan is not None and validate(task, res.plan).valid
     with pytest.raises(ValueError, match="phase order"):
         ff.solve(task, phase_order="width")
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_lazy_fallback_on_compiled_successors_equals_python(name):
+    task = CASES[name]()
+    out = []
+    for compiled in (False, True):
+        ev = ff.FFEvaluator(task, Relaxation(task, plus_one=task.uses_costs, compiled=True))
+        limits = Limits()
+        root = Node(task.init, None, None, 0, 0)
+        succ = ev.relaxation.successors() if compiled else None
+        assert (succ is not None) == compiled
+        goal = ff.lazy_greedy_best_first(task, ev, root, limits, successors=succ)
+        out.append((None if goal is None else [op.name for op in goal.plan()],
+                    limits.expanded, limits.evaluated))
+    assert out[0] == out[1] and out[0][0] is not None and out[0][1] > 1

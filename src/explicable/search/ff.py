@@ -118,7 +118,8 @@ def solve(task: Task, time_limit: float | None = None, node_limit: int | None = 
             ev = FFEvaluator(task, Relaxation(task, unit=True))
             h0, _ = ev.evaluate(root)
         if fallback == "lazy":
-            goal = lazy_greedy_best_first(task, ev, root, limits)
+            goal = lazy_greedy_best_first(task, ev, root, limits, successors=(
+                ev.relaxation.successors() if isinstance(ev, FFEvaluator) else None))
         else:
             goal = greedy_best_first(task, ev, root, h0, limits)
     except LimitReached:
@@ -341,13 +342,25 @@ def greedy_best_first(task: Task, ev: Evaluator, root: Node, h_root: float, limi
 
 
 def lazy_greedy_best_first(task: Task, ev: Evaluator, root: Node, limits: Limits,
-                           boost: int = 1000) -> Node | None:
+                           boost: int = 1000, successors: Any = None) -> Node | None:
     """Complete greedy best-first search with deferred evaluation and preferred operators,
     as Fast Downward's ``lazy_greedy([h], preferred=[h])``: a successor is queued with its
     parent's ``h`` and evaluated only when taken out; two queues, one of every successor
     and one of those reached by a helpful action, taken in turn, the preferred one
     ``boost`` more times whenever ``h`` improves. Returns a goal node, or None when every
-    state reachable through non-dead ends was expanded (the task is unsolvable)."""
+    state reachable through non-dead ends was expanded (the task is unsolvable).
+    ``successors``: the compiled successor generation
+    (:class:`explicable.heuristics.compiled.Successors`) to apply operators and find the
+    applicable ones with (the same states and order as ``task``'s)."""
+    ops = task.operators
+    if successors is None:
+        apply, applicable = task.apply, task.applicable
+    else:
+        def apply(state: int, op: Operator) -> int:
+            return successors.apply(state, op.index)
+
+        def applicable(state: int) -> list[Operator]:
+            return [ops[i] for i in successors.applicable(state)]
     queues: tuple[list[tuple[float, int, Node, Operator | None]], ...] = ([], [])
     priority = [0, 0]  # taken-out counts; the queue with the lower one goes next
     queues[0].append((0, 0, root, None))
@@ -358,7 +371,12 @@ def lazy_greedy_best_first(task: Task, ev: Evaluator, root: Node, limits: Limits
         q = 1 if queues[1] and (not queues[0] or priority[1] <= priority[0]) else 0
         priority[q] += 1
         _, _, parent, op = heappop(queues[q])
-        node = parent if op is None else _child(task, ev, parent, op)
+        if op is None:
+            node = parent
+        else:
+            state = apply(parent.state, op)
+            node = Node(state, parent, op, parent.g + op.cost, parent.depth + 1,
+                        ev.child_payload(parent, op, state))
         if node.state in closed:
             continue
         closed.add(node.state)
@@ -372,7 +390,7 @@ def lazy_greedy_best_first(task: Task, ev: Evaluator, root: Node, limits: Limits
         if h < h_best:
             h_best = h
             priority[1] -= boost
-        succ = list(task.applicable(node.state))
+        succ = list(applicable(node.state))
         pref: list[Operator] = []
         if hops:
             # preferred successors first: ties in a queue are taken in insertion order
