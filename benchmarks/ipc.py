@@ -25,7 +25,10 @@ saying "unsolvable" where some planner found a valid plan. The report gives cove
 domain and planner, these checks, ``opt``'s costs against ``fd-lmcut``'s, and the median
 ratio of FF's search time to ``fd-ehc``'s on the problems both solve (all, and those where
 Fast Downward's search needs at least 0.1 s); times are the planners' own search times
-(grounding and translation excluded), measured in the same run.
+(grounding and translation excluded), measured in the same run. Fast Downward's is CPU
+time (its timer reads ``CLOCK_PROCESS_CPUTIME_ID``); the toolkit's is wall time
+(``search_s``) and, for ``ff``, also CPU time (``search_cpu_s``), and the report gives
+FF's ratio both ways: on a shared machine only the CPU one compares like with like.
 """
 
 from __future__ import annotations
@@ -119,6 +122,8 @@ def run_ours(planner: str, domain: Path, problem: Path, limit: float) -> dict:
         data = json.loads(out)
         row.update(verdict="plan", plan=data["plan"], cost=data["cost"],
                    search_s=data["time_s"])
+        if "cpu_s" in data:
+            row["search_cpu_s"] = data["cpu_s"]
     elif code is None:
         row["verdict"] = "timeout"
     elif code == 1 and "unsolvable" in err:
@@ -280,21 +285,28 @@ def summarize(rows: list[dict], planners: list[str], domains: list[str]) -> str:
             lines.append(f"coverage {a} {totals[a]} vs {b} {totals[b]} of {n_total}")
     # search times; opt (translation and Fast Downward's search) against Fast Downward's
     # whole run: wall times
-    for a, b, t in (("ff", "fd-ehc", "search_s"), ("ff", "fd-lama", "search_s"),
-                    ("opt", "fd-lmcut", "wall_s")):
+    # (Fast Downward's "Search time" is CPU time: the CPU lines compare like with like on
+    # a shared machine, where wall times grow with the load)
+    for a, b, t, tb in (("ff", "fd-ehc", "search_s", "search_s"),
+                        ("ff", "fd-ehc", "search_cpu_s", "search_s"),
+                        ("ff", "fd-lama", "search_s", "search_s"),
+                        ("opt", "fd-lmcut", "wall_s", "wall_s")):
         if a not in planners or b not in planners:
             continue
         common = [k for k in keys if by.get((*k, a), {}).get("valid")
                   and by.get((*k, b), {}).get("valid")
-                  and by[(*k, b)].get(t) is not None]
+                  and by[(*k, a)].get(t) is not None and by[(*k, b)].get(tb) is not None]
+        if t != tb and not common:
+            continue   # rows from before the CPU times were recorded
+        name = t if t == tb else f"{t} (FD: CPU {tb})"
         for floor in (0.0, 0.1):
-            pairs = [(by[(*k, a)][t], by[(*k, b)][t]) for k in common
-                     if by[(*k, b)][t] >= floor]
+            pairs = [(by[(*k, a)][t], by[(*k, b)][tb]) for k in common
+                     if by[(*k, b)][tb] >= floor]
             if not pairs:
-                lines.append(f"{t} {a} / {b} (FD >= {floor} s): no common problems")
+                lines.append(f"{name} {a} / {b} (FD >= {floor} s): no common problems")
                 continue
             ratios = [x / max(y, 1e-4) for x, y in pairs]
-            lines.append(f"{t} {a} / {b} (FD >= {floor} s): median ratio "
+            lines.append(f"{name} {a} / {b} (FD >= {floor} s): median ratio "
                          f"{statistics.median(ratios):.2f} over {len(pairs)} problems "
                          f"(median {statistics.median(x for x, _ in pairs):.3f} s vs "
                          f"{statistics.median(y for _, y in pairs):.3f} s)")

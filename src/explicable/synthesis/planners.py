@@ -7,6 +7,7 @@ one :func:`register` call; ``explicable plan`` offers every registered name.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -89,8 +90,11 @@ def _ff(req: PlanRequest) -> PlanOutcome:
     prepare(req.task)  # numba's start-up (large tasks) before the search's clock starts
     # phases by path cost (as Fast Downward's EHC): on tasks with action costs the
     # cheapest improvement first (transport-sat08: cheaper plans, fewer evaluations)
-    return _outcome(ff.solve(req.task, time_limit=req.time_limit, node_limit=req.node_limit,
-                             unit_fallback=True, phase_order="cost"))
+    start = time.process_time()
+    result = ff.solve(req.task, time_limit=req.time_limit, node_limit=req.node_limit,
+                      unit_fallback=True, phase_order="cost")
+    # the search's CPU time too: what Fast Downward reports as its search time
+    return _outcome(result, {"cpu_s": round(time.process_time() - start, 6)})
 
 
 def _astar(req: PlanRequest) -> PlanOutcome:
