@@ -34,7 +34,8 @@ COMPILED_MIN_SIZE = 60
 SWITCH_SECONDS = 1.0
 
 #: relaxed actions + facts from which :func:`prepare` loads the kernels before a search
-#: (the rover's 4 x 4 grid has 259, IPC tasks whose searches take seconds several thousand)
+#: (the rover's 4 x 4 grid has 150-260, philosophers p07-p10 1,099-1,510, IPC tasks whose
+#: searches take seconds several thousand; negated axioms and conditional effects count)
 PRELOAD_SIZE = 1000
 
 _python_s = 0.0            # the process's CPU time in the Python explorations so far
