@@ -486,6 +486,8 @@ def warm() -> None:
     succ = Successors(task, kernels, goal)
     _, _, kids = succ.successors(1, succ.indices([0]), True)
     succ.evaluate(kids, [0], 1.0, True)
+    succ.apply(1, 0)
+    succ.applicable(1)
 
 
 # -- successors: a task's transitions and axioms over states as bytes ------------------
