@@ -119,6 +119,7 @@ from explicable.heuristics.relaxed import INF, Relaxation, helpful
 from explicable.model.task import Operator, Task, iter_bits
 from explicable.search import ff
 from explicable.search.common import Node, SearchResult
+from explicable.synthesis import improve
 from explicable.synthesis.rollout import Rollouts
 
 #: weights of the combination function, chosen on E3's kind of problem (up to 6 hidden
@@ -597,7 +598,8 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
           policies: int = 1, fallback_lookahead: bool = False, objective: str = "explicable",
           length_ratio: float = LENGTH_RATIO,
           alternatives: Sequence[Mapping[str, float] | str] = (),
-          select_ratio: float = SELECT_RATIO, detours: int | str = 0) -> SearchResult:
+          select_ratio: float = SELECT_RATIO, detours: int | str = 0,
+          improve_rounds: int = 0) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -617,7 +619,12 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     costs far less than the first); the plan returned is the one of highest predicted θ̂
     (β̂ when the main weights weigh β only) among those whose cost is at most
     ``select_ratio`` × the first plan's, the first on ties (``info["chosen"]``: its index,
-    0 the first). Not with the obfuscating objective. Every search counts in ``time_s``."""
+    0 the first). Not with the obfuscating objective. Every search counts in ``time_s``.
+
+    ``improve_rounds`` > 0: then improve the plan by one-step deviations completed by the
+    rollouts, for at most that many rounds, within ``select_ratio`` × the first plan's
+    cost (:func:`explicable.synthesis.improve.improve`; rollout completions only, the
+    explicable objective only; ``info["improved"]``: the rounds that changed the plan)."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
@@ -660,9 +667,15 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
                       name="ff-expd", first_improvement=not best_improvement)
     chosen: dict[str, Any] = {}
+    first_cost = result.cost
     if others and result.plan is not None:
         result, chosen = _alternatives(evaluator, result, others, looks, time_limit,
                                        node_limit, best_improvement, select_ratio)
+    if improve_rounds and not obfuscate and result.plan is not None \
+            and evaluator.rollouts is not None:
+        result, more = _improved(evaluator, result, select_ratio * first_cost,
+                                 improve_rounds)
+        chosen.update(more)
     info = {**result.info, **chosen, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
             "suffix": evaluator.suffix, "lookahead": looks,
             "fallback_lookahead": evaluator.fallback_lookahead, "policies": evaluator.policies,
@@ -675,6 +688,23 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
             result = replace(base, planner="ff-expd", expanded=base.expanded + result.expanded)
     # the evaluator's set-up (features, exact tables) is part of FF-EXPD's search time
     return replace(result, time_s=result.time_s + setup, info=info)
+
+
+def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float, rounds: int
+              ) -> tuple[SearchResult, dict[str, Any]]:
+    """:func:`explicable.synthesis.improve.improve` of the result's plan (its time added)."""
+    assert evaluator.rollouts is not None and result.plan is not None
+    t0 = time.perf_counter()
+    w = evaluator.weights
+    by = 1 if w["beta"] and not w["theta"] else 0
+    got = improve.improve(evaluator, [evaluator.rollouts, *evaluator.others],
+                          list(result.plan), bound, rounds, by)
+    spent = time.perf_counter() - t0
+    plan = got.plan
+    return replace(result, plan=plan, cost=evaluator.task.plan_cost(plan),
+                   time_s=result.time_s + spent), {
+        "improved": got.moves, "improve_candidates": got.candidates,
+        "improve_predicted": [round(got.start, 6), round(got.predicted, 6)]}
 
 
 #: the detour modes of hill-climbing's candidates (:attr:`ExpdEvaluator.detours`): none

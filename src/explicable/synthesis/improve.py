@@ -1,0 +1,159 @@
+"""Plan improvement after FF-EXPD's search: one-step deviations completed by rollouts.
+
+FF-EXPD's hill-climbing scores a node by ``w_cost · h_cost + w_θ · (1 − θ̂) · N̄``, the
+predicted *number* of inexplicable actions plus the cost to go, so it takes no step that
+makes the plan longer without making it explain better. The measure people are judged by,
+``θ``, is a fraction: a plan one or two actions longer whose extra actions the human
+explains (visiting a place on the way rather than after, serving the tasks in another
+order) has the same number of inexplicable actions and a higher ``θ``. Most of the best
+plans within 1.25× the optimal cost on E3's rover problems are of that kind.
+
+:func:`improve` searches for them in plan space, as a rollout algorithm improves its base
+policy: for every position ``i`` of the plan and every applicable action ``a`` other than
+the plan's own, the candidate is the plan's first ``i`` actions, ``a``, and the rollout
+(:mod:`explicable.synthesis.rollout`, each given policy) from the state after ``a``; it is
+labelled with the model in one join of the prefix's Viterbi state and the rollout's
+backward messages (the label scores FF-EXPD's search cached are reused). Candidates
+costlier than ``bound`` are skipped, and so are actions that change nothing (a no-op is
+never part of a sensible plan) and actions that lead back to a state of the prefix (a
+loop). Each round moves to the candidate of highest predicted measure (ties: the cheaper,
+then the earlier deviation) when it beats the current plan's, for at most ``rounds``
+rounds. Every plan it returns is applicable and reaches the task's goal (each candidate is a
+real prefix plus a real rollout to the goal), and the same inputs give the same plan.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from explicable.model.task import Operator, Task
+from explicable.synthesis.rollout import Rollouts
+
+#: a candidate must beat the current plan's predicted measure by more than this
+EPS = 1e-9
+
+
+class Labeller(Protocol):
+    """What :func:`improve` needs of FF-EXPD's evaluator: the task, the labelling of the
+    plan's first item, and the rollout policies whose label scores it shares."""
+
+    task: Task
+
+    def root_payload(self, state: int) -> Any:
+        """The model's Viterbi prefix state of the plan's first item in ``state``."""
+        ...
+
+
+@dataclass(frozen=True)
+class Improvement:
+    """What :func:`improve` found: the plan, its predicted measure, the rounds that moved
+    it and the candidates labelled."""
+
+    plan: list[Operator]
+    predicted: float
+    start: float
+    moves: int
+    candidates: int
+
+
+def _measure(payload: Any, messages: Any, by: int) -> float:
+    """θ̂ (``by`` 0) or β̂ (1) of the prefix ``payload`` followed by a rollout's messages
+    (None: the prefix is the whole plan)."""
+    if by == 0:
+        return payload.finish_theta(messages)
+    if messages is None:
+        return payload.finish(())[1]
+    return payload.finish_messages(messages)[1]
+
+
+def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Operator],
+            bound: float, rounds: int = 4, by: int = 0) -> Improvement:
+    """Improve ``plan`` (valid for ``labeller.task``) by one-step deviations completed by
+    the rollouts of ``policies`` (see the module docstring), keeping its cost at most
+    ``bound``; ``by``: 0 θ̂, 1 β̂ (the labeller's prefix states must then track β)."""
+    task = labeller.task
+    current = list(plan)
+    first = policies[0]
+    states = _states(task, current)
+    score = _whole(labeller, first, current, states, by)
+    start, moves, labelled = score, 0, 0
+    for _ in range(rounds):
+        #: (measure, -cost, -position, position, action, policy) of every candidate
+        found: list[tuple[float, float, int, int, Operator, Rollouts]] = []
+        payload = labeller.root_payload(states[0])
+        cost = 0
+        seen: set[int] = set()
+        for i, own in enumerate(current):
+            s = states[i]
+            seen.add(s)
+            for op in task.applicable(s):
+                if op.index == own.index:
+                    continue
+                s2 = task.apply(s, op)
+                if s2 == s or s2 in seen:
+                    continue
+                for policy in policies:
+                    got = policy.get(s2)
+                    if got is None:
+                        continue
+                    total = cost + op.cost + (policy.cost(s2) or 0)
+                    if total > bound + EPS:
+                        continue
+                    row = first.row(s, op, s2, last=got[0] == 0)
+                    value = _measure(payload.extend_scores(row), got[1], by)
+                    labelled += 1
+                    if value > score + EPS:
+                        found.append((value, -total, -i, i, op, policy))
+            payload = payload.extend_scores(first.row(s, own, states[i + 1]))
+            cost += own.cost
+        found.sort(key=lambda c: c[:3], reverse=True)
+        for value, _, _, i, op, policy in found:
+            plan2 = current[:i] + [op] + (policy.plan(task.apply(states[i], op)) or [])
+            if removable(task, plan2) is None:
+                current, score, moves = plan2, value, moves + 1
+                break
+        else:
+            break
+        states = _states(task, current)
+    return Improvement(current, score, start, moves, labelled)
+
+
+def removable(task: Task, plan: Sequence[Operator]) -> int | None:
+    """The first position ``i`` such that ``plan`` without its action ``i`` is still a plan
+    for ``task`` (applicable, reaching the goal), or None when every action is needed."""
+    states = _states(task, plan)
+    n = len(plan)
+    for i in range(n):
+        s = states[i]
+        for j in range(i + 1, n + 1):
+            if s == states[j]:  # the rest of the plan runs as before
+                return i
+            if j == n:
+                if task.is_goal(s):
+                    return i
+                break
+            op = plan[j]
+            if s & op.pre != op.pre:
+                break
+            s = task.apply(s, op)
+    return None
+
+
+def _states(task: Task, plan: Sequence[Operator]) -> list[int]:
+    out = [task.init]
+    for op in plan:
+        out.append(task.apply(out[-1], op))
+    return out
+
+
+def _whole(labeller: Labeller, rollouts: Rollouts, plan: Sequence[Operator],
+           states: Sequence[int], by: int) -> float:
+    """The predicted measure of the whole ``plan`` (its rows as the candidates' are)."""
+    payload = labeller.root_payload(states[0])
+    n = len(plan)
+    for i, op in enumerate(plan):
+        payload = payload.extend_scores(rollouts.row(states[i], op, states[i + 1],
+                                                     last=i == n - 1))
+    return _measure(payload, None, by)
