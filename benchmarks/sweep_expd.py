@@ -84,7 +84,8 @@ def _parse(setting: str) -> tuple[dict, dict]:
           "policies": int(opts.pop("policies", "1")),
           "fallback_lookahead": opts.pop("fallback_lookahead", "0") == "1",
           "detours": opts.pop("detours", "0"),
-          "improve_rounds": int(opts.pop("improve", "0"))}
+          "improve_rounds": int(opts.pop("improve", "0")),
+          "improve_depth": int(opts.pop("depth", "1"))}
     for name in EXTRA_OPTIONS:
         if name in opts:
             kw[name] = float(opts.pop(name))

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import random
+import time
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -65,7 +66,7 @@ from explicable.experiments.report import check, fmt, fmt_p, pct, table
 from explicable.experiments.runner import Executor, Sizes, progress
 from explicable.experiments.schema import E3_KEYS
 from explicable.experiments.stats import mean, paired_t
-from explicable.synthesis import ff_expd, select
+from explicable.synthesis import ff_expd, improve, select
 
 #: the per-problem key that carries a kept problem's scenario from the first pass to K*
 SCENARIO = "scenario_json"
@@ -90,11 +91,15 @@ VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 #: Keeping the lookahead in the fallback search too gives 0.9007 for another 30 %, which
 #: leaves too thin a margin under 5× FF's time (4.7× in the worst trial of a full run).
 #: E4's β is above its oracle without either.
-#: E3 then searches once more with detours and keeps the plan of higher predicted θ̂
-#: within 1.25× the first's cost (:data:`explicable.synthesis.ff_expd.THETA_DETOURS`).
+#: E3 then searches once more with detours (:data:`explicable.synthesis.ff_expd.THETA_DETOURS`),
+#: improves both plans by one-step deviations completed by rollouts
+#: (:mod:`explicable.synthesis.improve`, at most :data:`~explicable.synthesis.improve.ROUNDS`
+#: rounds) and keeps the plan of highest predicted θ̂ within 1.25× the first's cost. On the
+#: sweep's 60 E3-like problems (seed 11) the improvement raised θ from 0.9171 to 0.9203 (the
+#: best within 1.25×: 0.9235) at the same search time (docs/results.md, session 8).
 SEARCH: dict[str, dict[str, Any]] = {
     "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False,
-           "alternatives": ff_expd.THETA_DETOURS},
+           "alternatives": ff_expd.THETA_DETOURS, "improve_rounds": improve.ROUNDS},
     "E4": {"lookahead": True, "policies": 1, "fallback_lookahead": False},
 }
 
@@ -191,16 +196,22 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
         i = best_of(near, m)
         out[f"oracle_q125_{name}"] = measured(i)[m]
         out[f"oracle_q125_{name}_cost_ratio"] = res.costs[i] / best
-    # top-k + EXPD-SELECT over the cheapest candidates, by predicted θ (E3) and β (E4)
+    # top-k + EXPD-SELECT over the cheapest candidates without a removable action, by
+    # predicted θ (E3) and β (E4)
     k = min(sizes.kstar_candidates, len(res.plans))
-    sub = dataclasses.replace(res, plans=res.plans[:k], costs=res.costs[:k])
+    t0 = time.perf_counter()
+    keep = needed_plans(rover_task(scn), res.plans[:k])
+    sub = dataclasses.replace(res, plans=[res.plans[i] for i in keep],
+                              costs=[res.costs[i] for i in keep])
     records = candidate_records(sub, domain="rover", problem_text=text, tasks=TASKS,
                                 public_goal=public_goal(scn), id_prefix=rid,
                                 scenario=scn.to_json())
     memo = CachedPredictions(model)
+    memo.time_s = time.perf_counter() - t0
     out["topk_candidates"] = k
+    out["topk_needed"] = len(keep)
     for variant, by in (("e3", "theta"), ("e4", "beta")):
-        i = select.expd_select(memo, records, by).index
+        i = keep[select.expd_select(memo, records, by).index]
         t, b = measured(i)
         out[f"topk_{variant}_theta"], out[f"topk_{variant}_beta"] = t, b
         out[f"topk_{variant}_steps"] = len(res.plans[i])
@@ -208,6 +219,17 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
     out["topk_select_time_s"] = memo.time_s
     out["topk_time_s"] = res.time_s + memo.time_s
     return out
+
+
+def needed_plans(task: Any, plans: Sequence[Sequence[str]]) -> list[int]:
+    """The indices of ``plans`` (valid for ``task``) without a removable action
+    (:func:`explicable.synthesis.improve.removable`): top-k + EXPD-SELECT's candidates. The
+    model is trained on FF's plans, which never hold an action the plan does not need, and
+    labels such actions (a second ``observe`` of a cell, a visit of a cell no goal names)
+    as explicable: among K*'s plans within 1.25× it chose them (docs/results.md, session 8).
+    An optimal plan of a unit-cost task has no removable action, so some candidate stays."""
+    return [i for i, p in enumerate(plans)
+            if improve.removable(task, task.plan_operators(p)) is None]
 
 
 def _trial_row(trial: int, rows: list[dict[str, Any]], pre: str) -> dict[str, Any]:

@@ -71,6 +71,10 @@ def expd_settings(facts: Mapping[str, Any]) -> list[str]:
         ahead += (f"; then {len(alts)} more search(es) with the same rollouts "
                   f"(`{list(alts)}`; detours: every applicable action a candidate), the "
                   "plan of highest predicted θ within 1.25× the first plan's cost kept")
+    if search.get("improve_rounds"):
+        ahead += (f"; each plan improved first (at most {search['improve_rounds']} rounds "
+                  "of one-step deviations completed by rollouts, within 1.25× the first "
+                  "plan's cost, no plan with a removable action)")
     return [f"FF-EXPD weights: `{facts['weights']}`; the plan so far is "
             "completed by a rollout down the exact distance tables (priced in the "
             "agent's costs where actions have costs; by FF's relaxed plan where there "

@@ -574,11 +574,12 @@ def predicted_measures(evaluator: ExpdEvaluator, plan: Sequence[Operator]
 
 
 def _choose(evaluator: ExpdEvaluator, plans: Sequence[list[Operator]], by: int,
-            ratio: float) -> tuple[int, list[tuple[float, float] | None]]:
+            ratio: float, base: float | None = None
+            ) -> tuple[int, list[tuple[float, float] | None]]:
     """The index of the plan of highest predicted measure ``by`` (0: θ̂, 1: β̂) among
     ``plans`` whose cost is at most ``ratio`` × the first's (ties: the earlier), and each
     plan's measures (None: over the bound, not labelled)."""
-    bound = ratio * evaluator.task.plan_cost(plans[0])
+    bound = ratio * (evaluator.task.plan_cost(plans[0]) if base is None else base)
     got: list[tuple[float, float] | None] = []
     best = 0
     for i, plan in enumerate(plans):
@@ -599,7 +600,7 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
           length_ratio: float = LENGTH_RATIO,
           alternatives: Sequence[Mapping[str, float] | str] = (),
           select_ratio: float = SELECT_RATIO, detours: int | str = 0,
-          improve_rounds: int = 0) -> SearchResult:
+          improve_rounds: int = 0, improve_depth: int = 1) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -668,13 +669,14 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
                       name="ff-expd", first_improvement=not best_improvement)
     chosen: dict[str, Any] = {}
     first_cost = result.cost
+    improving = (improve_rounds, improve_depth) if improve_rounds and not obfuscate \
+        and evaluator.rollouts is not None else None
     if others and result.plan is not None:
         result, chosen = _alternatives(evaluator, result, others, looks, time_limit,
-                                       node_limit, best_improvement, select_ratio)
-    if improve_rounds and not obfuscate and result.plan is not None \
-            and evaluator.rollouts is not None:
+                                       node_limit, best_improvement, select_ratio, improving)
+    elif improving is not None and result.plan is not None:
         result, more = _improved(evaluator, result, select_ratio * first_cost,
-                                 improve_rounds)
+                                 improve_rounds, improve_depth)
         chosen.update(more)
     info = {**result.info, **chosen, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
             "suffix": evaluator.suffix, "lookahead": looks,
@@ -690,15 +692,15 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     return replace(result, time_s=result.time_s + setup, info=info)
 
 
-def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float, rounds: int
-              ) -> tuple[SearchResult, dict[str, Any]]:
+def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float, rounds: int,
+              depth: int) -> tuple[SearchResult, dict[str, Any]]:
     """:func:`explicable.synthesis.improve.improve` of the result's plan (its time added)."""
     assert evaluator.rollouts is not None and result.plan is not None
     t0 = time.perf_counter()
     w = evaluator.weights
     by = 1 if w["beta"] and not w["theta"] else 0
     got = improve.improve(evaluator, [evaluator.rollouts, *evaluator.others],
-                          list(result.plan), bound, rounds, by)
+                          list(result.plan), bound, rounds, by, depth)
     spent = time.perf_counter() - t0
     plan = got.plan
     return replace(result, plan=plan, cost=evaluator.task.plan_cost(plan),
@@ -740,7 +742,8 @@ def _alternative(spec: Mapping[str, Any] | str) -> tuple[dict[str, float], int, 
 def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
                   others: list[tuple[dict[str, float], int, bool | None]], looks: bool,
                   time_limit: float | None,
-                  node_limit: int | None, best_improvement: bool, ratio: float
+                  node_limit: int | None, best_improvement: bool, ratio: float,
+                  improving: tuple[int, int] | None = None
                   ) -> tuple[SearchResult, dict[str, Any]]:
     """The further searches of :func:`solve`'s ``alternatives`` and the final choice:
     (the chosen result, its time and node counts those of every search, the info to
@@ -766,11 +769,21 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
     evaluator.weights, evaluator.detours = main, main_detours
     t0 = time.perf_counter()
     by = 1 if main["beta"] and not main["theta"] else 0
-    best, measures = _choose(evaluator, plans, by, ratio)
+    base = evaluator.task.plan_cost(plans[0])
+    moves = []
+    if improving is not None:  # each plan improved within the bound before the choice
+        policies = [evaluator.rollouts, *evaluator.others]
+        for k, plan in enumerate(plans):
+            got = improve.improve(evaluator, policies, plan, ratio * base, improving[0], by,
+                                  improving[1])
+            plans[k] = got.plan
+            moves.append(got.moves)
+    best, measures = _choose(evaluator, plans, by, ratio, base)
     spent += time.perf_counter() - t0
     plan = plans[best]
     result = replace(first, plan=plan, cost=evaluator.task.plan_cost(plan),
                      expanded=expanded, evaluated=evaluated, time_s=spent)
-    return result, {"chosen": best, "alternatives": len(plans) - 1,
+    more = {"improved": moves} if improving is not None else {}
+    return result, {**more, "chosen": best, "alternatives": len(plans) - 1,
                     "select_ratio": ratio,
                     "predicted": [None if m is None else round(m[by], 6) for m in measures]}

@@ -31,6 +31,9 @@ from typing import Any, Protocol
 from explicable.model.task import Operator, Task
 from explicable.synthesis.rollout import Rollouts
 
+#: the rounds of improvement E3 uses (more changed nothing on the sweep's problems: a
+#: plan rarely moves more than twice)
+ROUNDS = 4
 #: a candidate must beat the current plan's predicted measure by more than this
 EPS = 1e-9
 
@@ -69,7 +72,7 @@ def _measure(payload: Any, messages: Any, by: int) -> float:
 
 
 def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Operator],
-            bound: float, rounds: int = 4, by: int = 0) -> Improvement:
+            bound: float, rounds: int = ROUNDS, by: int = 0, depth: int = 1) -> Improvement:
     """Improve ``plan`` (valid for ``labeller.task``) by one-step deviations completed by
     the rollouts of ``policies`` (see the module docstring), keeping its cost at most
     ``bound``; ``by``: 0 θ̂, 1 β̂ (the labeller's prefix states must then track β)."""
@@ -81,7 +84,7 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
     start, moves, labelled = score, 0, 0
     for _ in range(rounds):
         #: (measure, -cost, -position, position, action, policy) of every candidate
-        found: list[tuple[float, float, int, int, Operator, Rollouts]] = []
+        found: list[tuple[float, float, int, int, tuple[Operator, ...], Rollouts]] = []
         payload = labeller.root_payload(states[0])
         cost = 0
         seen: set[int] = set()
@@ -91,26 +94,40 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
             for op in task.applicable(s):
                 if op.index == own.index:
                     continue
-                s2 = task.apply(s, op)
-                if s2 == s or s2 in seen:
+                s1 = task.apply(s, op)
+                if s1 == s or s1 in seen:
                     continue
-                for policy in policies:
-                    got = policy.get(s2)
-                    if got is None:
-                        continue
-                    total = cost + op.cost + (policy.cost(s2) or 0)
-                    if total > bound + EPS:
-                        continue
-                    row = first.row(s, op, s2, last=got[0] == 0)
-                    value = _measure(payload.extend_scores(row), got[1], by)
-                    labelled += 1
-                    if value > score + EPS:
-                        found.append((value, -total, -i, i, op, policy))
+                steps = [((op,), s1, payload, cost)]
+                if depth > 1:
+                    after = payload.extend_scores(first.row(s, op, s1)) \
+                        if not task.is_goal(s1) else None
+                    if after is not None:
+                        for op2 in task.applicable(s1):
+                            s2 = task.apply(s1, op2)
+                            if s2 != s1 and s2 != s and s2 not in seen:
+                                steps.append(((op, op2), s2, after, cost + op.cost))
+                for ops, s2, pay, spent in steps:
+                    last_op, last_from = ops[-1], s if len(ops) == 1 else s1
+                    for policy in policies:
+                        got = policy.get(s2)
+                        if got is None:
+                            continue
+                        total = spent + last_op.cost + (policy.cost(s2) or 0)
+                        if total > bound + EPS:
+                            continue
+                        row = first.row(last_from, last_op, s2, last=got[0] == 0)
+                        value = _measure(pay.extend_scores(row), got[1], by)
+                        labelled += 1
+                        if value > score + EPS:
+                            found.append((value, -total, -i, i, ops, policy))
             payload = payload.extend_scores(first.row(s, own, states[i + 1]))
             cost += own.cost
         found.sort(key=lambda c: c[:3], reverse=True)
-        for value, _, _, i, op, policy in found:
-            plan2 = current[:i] + [op] + (policy.plan(task.apply(states[i], op)) or [])
+        for value, _, _, i, ops, policy in found:
+            end = states[i]
+            for op in ops:
+                end = task.apply(end, op)
+            plan2 = current[:i] + list(ops) + (policy.plan(end) or [])
             if removable(task, plan2) is None:
                 current, score, moves = plan2, value, moves + 1
                 break
