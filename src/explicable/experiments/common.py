@@ -26,7 +26,7 @@ from explicable.labels.measures import beta, theta
 from explicable.labels.pairs import LabelPair
 from explicable.labels.records import Record
 from explicable.search import ff
-from explicable.synthesis import ff_expd
+from explicable.synthesis import ff_expd, improve
 
 #: the features of every model of a reproduce run
 FEATURES = ("plan", "progress")
@@ -105,6 +105,18 @@ class CachedPredictions:
             self.cache[record.id] = predicted(self.model, record)
             self.time_s += time.perf_counter() - t0
         return self.cache[record.id]
+
+
+def needed_plans(task: Any, plans: Sequence[Sequence[str]]) -> list[int]:
+    """The indices of ``plans`` (valid for ``task``) without a removable action
+    (:func:`explicable.synthesis.improve.removable`): top-k + EXPD-SELECT's candidates. The
+    model is trained on FF's plans, which never hold an action the plan does not need, and
+    labels such actions (a second ``observe`` of a cell, a visit of a cell no goal names)
+    as explicable: among K*'s plans within 1.25× it chose them (docs/results.md, session 8).
+    A cost-optimal plan has no removable action (actions cost at least 1), so the
+    optimal candidates stay."""
+    return [i for i, p in enumerate(plans)
+            if improve.removable(task, task.plan_operators(p)) is None]
 
 
 # --------------------------------------------------------------------------- rover

@@ -19,9 +19,10 @@ optimal, cheapest first, at most ``kstar_max_plans``): the best of *all* optimal
 (capped when K* stopped while its plans were still optimal) and the best within
 ``kstar_quality`` × the optimal cost, over the cheapest ``kstar_candidates`` plans and
 every optimal one (a lower bound of the true best when more plans lie within the bound).
-The same cheapest ``kstar_candidates`` plans are the candidates of the second synthesis
-method, *top-k + EXPD-SELECT*: the candidate of highest predicted ``θ`` (E3) or ``β`` (E4),
-its time K*'s plus the model's labelling of the candidates.
+The same cheapest ``kstar_candidates`` plans, less those with a removable action
+(:func:`explicable.experiments.common.needed_plans`), are the candidates of the second
+synthesis method, *top-k + EXPD-SELECT*: the candidate of highest predicted ``θ`` (E3) or
+``β`` (E4), its time K*'s plus the check and the model's labelling of the candidates.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ from explicable.experiments.common import (
     expd_plan,
     expd_weights,
     ff_plan,
+    needed_plans,
     plan_names,
     predicted,
     rounded,
@@ -221,17 +223,6 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
     return out
 
 
-def needed_plans(task: Any, plans: Sequence[Sequence[str]]) -> list[int]:
-    """The indices of ``plans`` (valid for ``task``) without a removable action
-    (:func:`explicable.synthesis.improve.removable`): top-k + EXPD-SELECT's candidates. The
-    model is trained on FF's plans, which never hold an action the plan does not need, and
-    labels such actions (a second ``observe`` of a cell, a visit of a cell no goal names)
-    as explicable: among K*'s plans within 1.25× it chose them (docs/results.md, session 8).
-    An optimal plan of a unit-cost task has no removable action, so some candidate stays."""
-    return [i for i, p in enumerate(plans)
-            if improve.removable(task, task.plan_operators(p)) is None]
-
-
 def _trial_row(trial: int, rows: list[dict[str, Any]], pre: str) -> dict[str, Any]:
     kept = [r for r in rows if r["kept"]]
     out: dict[str, Any] = {"trial": trial, "n": len(kept)}
@@ -347,8 +338,8 @@ def ladder_lines(rows: list[dict], m: str, sym: str, targets: bool) -> list[str]
     """The oracle ladder and top-k + EXPD-SELECT beside FF and FF-EXPD (issue 15); the
     issue's targets are on θ (E3), E4's β is compared the same way without them."""
     out = ["Oracle ladder (K*, `explicable candidates`) and top-k + EXPD-SELECT (the "
-           "cheapest K* plans within 1.25× the optimal cost, chosen by predicted "
-           f"{sym}), {sym}" + (" (targets: issue 15)" if targets else "") + ":", ""]
+           "cheapest K* plans within 1.25× the optimal cost without a removable action, "
+           f"chosen by predicted {sym}), {sym}" + (" (targets: issue 15)" if targets else "") + ":", ""]
     out += table(["trial", f"{sym} FF", f"{sym} FF-EXPD", f"{sym} top-k + select",
                    "p (top-k vs FF-EXPD)", "best of random optimal", "best of all optimal",
                    "optimal plans (capped)", "best within 1.25×", "cost ratio FF-EXPD",

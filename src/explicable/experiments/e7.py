@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import functools
 import random
+import time
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -60,6 +61,7 @@ from explicable.experiments.common import (
     expd_weights,
     ff_plan,
     measures,
+    needed_plans,
     plan_names,
     predicted,
     rounded,
@@ -71,7 +73,7 @@ from explicable.experiments.runner import Executor, Settings, Sizes, progress, t
 from explicable.experiments.schema import E7_PREDICTION_KEYS, E7_SYNTHESIS_KEYS
 from explicable.experiments.stats import mean, paired_t
 from explicable.features.task_progress import MAX_STATES, table_sizes
-from explicable.synthesis import ff_expd
+from explicable.synthesis import ff_expd, improve
 
 DOMAINS = domains.NAMES
 #: the feature configuration of every E7 model: with ``progress.tasks`` (the exact distance
@@ -89,7 +91,8 @@ ABLATION_KEYS = ("theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean", "beta
 #: choice with a detour search)
 WEIGHTS = "theta"
 SEARCH: dict[str, Any] = {"lookahead": True, "policies": 2, "fallback_lookahead": False,
-                          "alternatives": ff_expd.THETA_DETOURS}
+                          "alternatives": ff_expd.THETA_DETOURS,
+                          "improve_rounds": improve.ROUNDS}
 #: the per-problem measures averaged into a domain's synthesis row
 PLANNERS = ("ff", "expd", "relaxed")
 #: the per-problem key that carries a problem's scenario from the first pass to K*
@@ -288,12 +291,16 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
         out[f"oracle_q125_{name}"] = measured(i)[m]
         out[f"oracle_q125_{name}_cost_ratio"] = res.costs[i] / best
     k = min(sizes.e7_kstar_candidates, len(res.plans))
+    t0 = time.perf_counter()
+    keep = needed_plans(errands.agent_task(scn), res.plans[:k])  # as E3's top-k
     records = [errands.make_record(f"{rid}-{i:04d}", scn, list(res.plans[i]), source="kstar")
-               for i in range(k)]
+               for i in keep]
     memo = CachedPredictions(ref.get())
+    memo.time_s = time.perf_counter() - t0
     out["topk_candidates"] = k
+    out["topk_needed"] = len(keep)
     for pre, by in (("topk", "theta"), ("topkb", "beta")):
-        i = select.expd_select(memo, records, by).index
+        i = keep[select.expd_select(memo, records, by).index]
         out[f"{pre}_theta"], out[f"{pre}_beta"] = measured(i)
         out[f"{pre}_steps"] = len(res.plans[i])
         out[f"{pre}_cost"] = res.costs[i]

@@ -63,6 +63,13 @@ the plan kept is the one of highest predicted θ̂ (β̂ for β-only weights) am
 ``select_ratio`` × the first plan's cost. E3 adds one detour search
 (:data:`THETA_DETOURS`).
 
+**Plan improvement** (``improve_rounds``). θ is a fraction, and the search's penalty counts
+inexplicable actions, so it never lengthens a plan by actions the human explains; the
+improvement (:mod:`explicable.synthesis.improve`) does: one-step deviations from the plan
+completed by the rollouts, kept when the predicted θ̂ rises, within ``select_ratio`` × the
+first plan's cost; with ``alternatives`` every plan is improved before the final choice.
+E3 and E7 use it.
+
 **The cost-to-go** ``h_cost`` of the relaxed completion. ``"ff"`` is FF's ``h_FF`` for the
 agent's goal. ``"split"`` (the default) separates what the human knows from what they do
 not:
