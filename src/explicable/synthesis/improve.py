@@ -17,8 +17,15 @@ backward messages (the label scores FF-EXPD's search cached are reused). Candida
 costlier than ``bound`` are skipped, and so are actions that change nothing (a no-op is
 never part of a sensible plan) and actions that lead back to a state of the prefix (a
 loop). Each round moves to the candidate of highest predicted measure (ties: the cheaper,
-then the earlier deviation) when it beats the current plan's, for at most ``rounds``
-rounds. Every plan it returns is applicable and reaches the task's goal (each candidate is a
+then the earlier deviation) that beats the current plan's and has no removable action
+(:func:`removable`: an action whose removal leaves a plan), for at most ``rounds`` rounds.
+The filter matters: the model is trained on FF's plans, which never hold an action the
+plan does not need, and it labels such actions (observing a cell no goal names, a second
+``observe``) as explicable with confidence; without the filter the improvement chose them
+and lowered E3's true θ from 0.912 to 0.809 while its predicted θ rose. Among K*'s cheapest 200
+plans within 1.25× the optimal cost of 30 E3-like problems, the plan of highest predicted θ
+without a removable action had its predicted θ as its true θ in all 30 and matched the
+best true θ (docs/results.md, session 8). Every plan it returns is applicable and reaches the task's goal (each candidate is a
 real prefix plus a real rollout to the goal), and the same inputs give the same plan.
 """
 
