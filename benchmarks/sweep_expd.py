@@ -23,11 +23,16 @@ E3/E4 do (``--keep-below 0.85``; more scenarios are drawn until ``--problems`` a
 
 A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.synthesis.ff_expd`, plus
 ``h_cost=split|ff``, ``suffix=rollout|relaxed``, ``lookahead=1|0``, ``policies=1|2``,
-``fallback_lookahead=0|1`` (E3 uses ``policies=2,fallback_lookahead=1``), ``best=1|0``
-(best- or first-improvement hill-climbing), ``alt=theta:8|theta:16;cost:0.5`` (further
+``fallback_lookahead=0|1``, ``best=1|0``
+(best- or first-improvement hill-climbing), ``improve=N`` (then the plan improvement of
+:mod:`explicable.synthesis.improve`, at most N rounds; ``depth=2``: two-step deviations
+too), ``alt=theta:8|theta:16;cost:0.5`` (further
 weight settings searched after the first, ``|`` between them, ``;`` between a setting's
 weights; the plan of highest predicted θ̂ within ``select_ratio`` × the first plan's cost is
-kept, default 1.25). Without ``--model`` a model is trained on 1,000
+kept, default 1.25). E3's setting: ``theta=4,policies=2,alt=theta:4;detours:1,improve=4``.
+Settings run one after the other on the same tasks, whose caches (exact tables, label
+scores) the later ones inherit: compare times of settings run in separate processes.
+Without ``--model`` a model is trained on 1,000
 generated plans first (about a minute).
 
 ``--domain household|warehouse|building`` sweeps one of E7's domains instead, as E7 draws
@@ -83,9 +88,10 @@ def _parse(setting: str) -> tuple[dict, dict]:
           "lookahead": opts.pop("lookahead", "1") == "1",
           "policies": int(opts.pop("policies", "1")),
           "fallback_lookahead": opts.pop("fallback_lookahead", "0") == "1",
-          "detours": opts.pop("detours", "0"),
-          "improve_rounds": int(opts.pop("improve", "0")),
-          "improve_depth": int(opts.pop("depth", "1"))}
+          "detours": opts.pop("detours", "0")}
+    if "improve" in opts:  # (only when given: a sweep of older code has no improvement)
+        kw["improve_rounds"] = int(opts.pop("improve"))
+        kw["improve_depth"] = int(opts.pop("depth", "1"))
     for name in EXTRA_OPTIONS:
         if name in opts:
             kw[name] = float(opts.pop(name))
