@@ -19,14 +19,16 @@ never part of a sensible plan) and actions that lead back to a state of the pref
 loop). Each round moves to the candidate of highest predicted measure (ties: the cheaper,
 then the earlier deviation) that beats the current plan's and has no removable action
 (:func:`removable`: an action whose removal leaves a plan), for at most ``rounds`` rounds.
-The filter matters: the model is trained on FF's plans, which never hold an action the
-plan does not need, and it labels such actions (observing a cell no goal names, a second
+The filter matters: the model is trained on FF's plans, which hold no removable action
+(none of 300 checked), and it labels such actions (observing a cell no goal names, a second
 ``observe``) as explicable with confidence; without the filter the improvement chose them
-and lowered E3's true θ from 0.912 to 0.809 while its predicted θ rose. Among K*'s cheapest 200
-plans within 1.25× the optimal cost of 30 E3-like problems, the plan of highest predicted θ
-without a removable action had its predicted θ as its true θ in all 30 and matched the
-best true θ (docs/results.md, session 8). Every plan it returns is applicable and reaches the task's goal (each candidate is a
-real prefix plus a real rollout to the goal), and the same inputs give the same plan.
+and lowered E3's true θ from 0.917 to 0.809 on the sweep's problems while its predicted θ
+rose. Among K*'s cheapest 200 plans within 1.25× the optimal cost of 30 E3-like problems,
+the plan of highest predicted θ without a removable action had its predicted θ as its true
+θ in all 30 and matched the best true θ (docs/results.md, session 8).
+
+Every plan it returns is applicable and reaches the task's goal (each candidate is a real
+prefix plus a real rollout to the goal), and the same inputs give the same plan.
 """
 
 from __future__ import annotations
