@@ -115,3 +115,27 @@ def test_alternatives_are_improved_before_the_choice(model):
                         alternatives=ff_expd.THETA_DETOURS, improve_rounds=improve.ROUNDS)
     assert valid(task, got.plan)
     assert len(got.info["improved"]) == 2  # the first plan and the detour search's
+
+
+def test_a_past_deadline_stops_the_improvement_where_it_would_move(model):
+    """The improvement is bounded by time: with its deadline passed it tries nothing and
+    returns the plan it was given, on the problems where it moves the plan otherwise."""
+    import time
+
+    checked = 0
+    for sc in problems(8, 41):
+        task = scenario_task(sc)
+        goal = task.goal_from_atoms(public_goal(sc))
+        ev = ff_expd.ExpdEvaluator(task, model, goal, ff_expd.THETA_ONLY, policies=2)
+        plan = ff_expd.solve(task, model, public_goal(sc), ff_expd.THETA_ONLY,
+                             policies=2).plan
+        bound = ff_expd.SELECT_RATIO * task.plan_cost(plan)
+        free = improve.improve(ev, [ev.rollouts, *ev.others], plan, bound)
+        if not free.moves:
+            continue
+        late = improve.improve(ev, [ev.rollouts, *ev.others], plan, bound,
+                               deadline=time.perf_counter() - 1.0)
+        assert late.moves == 0 and late.candidates == 0
+        assert [op.index for op in late.plan] == [op.index for op in plan]
+        checked += 1
+    assert checked

@@ -682,8 +682,9 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
         result, chosen = _alternatives(evaluator, result, others, looks, time_limit,
                                        node_limit, best_improvement, select_ratio, improving)
     elif improving is not None and result.plan is not None:
+        deadline = None if time_limit is None else start + setup + time_limit
         result, more = _improved(evaluator, result, select_ratio * first_cost,
-                                 improve_rounds, improve_depth)
+                                 improve_rounds, improve_depth, deadline)
         chosen.update(more)
     info = {**result.info, **chosen, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
             "suffix": evaluator.suffix, "lookahead": looks,
@@ -700,14 +701,14 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
 
 
 def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float, rounds: int,
-              depth: int) -> tuple[SearchResult, dict[str, Any]]:
+              depth: int, deadline: float | None) -> tuple[SearchResult, dict[str, Any]]:
     """:func:`explicable.synthesis.improve.improve` of the result's plan (its time added)."""
     assert evaluator.rollouts is not None and result.plan is not None
     t0 = time.perf_counter()
     w = evaluator.weights
     by = 1 if w["beta"] and not w["theta"] else 0
     got = improve.improve(evaluator, [evaluator.rollouts, *evaluator.others],
-                          list(result.plan), bound, rounds, by, depth)
+                          list(result.plan), bound, rounds, by, depth, deadline)
     spent = time.perf_counter() - t0
     plan = got.plan
     return replace(result, plan=plan, cost=evaluator.task.plan_cost(plan),
@@ -780,9 +781,10 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
     moves = []
     if improving is not None:  # each plan improved within the bound before the choice
         policies = [evaluator.rollouts, *evaluator.others]
+        deadline = None if time_limit is None else t0 + time_limit - spent
         for k, plan in enumerate(plans):
             got = improve.improve(evaluator, policies, plan, ratio * base, improving[0], by,
-                                  improving[1])
+                                  improving[1], deadline)
             plans[k] = got.plan
             moves.append(got.moves)
     best, measures = _choose(evaluator, plans, by, ratio, base)

@@ -33,6 +33,7 @@ prefix plus a real rollout to the goal), and the same inputs give the same plan.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -81,16 +82,21 @@ def _measure(payload: Any, messages: Any, by: int) -> float:
 
 
 def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Operator],
-            bound: float, rounds: int = ROUNDS, by: int = 0, depth: int = 1) -> Improvement:
+            bound: float, rounds: int = ROUNDS, by: int = 0, depth: int = 1,
+            deadline: float | None = None) -> Improvement:
     """Improve ``plan`` (valid for ``labeller.task``) by one-step deviations completed by
     the rollouts of ``policies`` (see the module docstring), keeping its cost at most
-    ``bound``; ``by``: 0 θ̂, 1 β̂ (the labeller's prefix states must then track β)."""
+    ``bound``; ``by``: 0 θ̂, 1 β̂ (the labeller's prefix states must then track β).
+    ``deadline`` (a :func:`time.perf_counter` value): no position of the plan is tried
+    after it; the round under way moves to the best candidate found so far, and no
+    further round starts (an anytime improvement: the plan never gets worse)."""
     task = labeller.task
     current = list(plan)
     first = policies[0]
     states = _states(task, current)
     score = _whole(labeller, first, current, states, by)
     start, moves, labelled = score, 0, 0
+    late = False
     for _ in range(rounds):
         #: (measure, -cost, -position, position, action, policy) of every candidate
         found: list[tuple[float, float, int, int, tuple[Operator, ...], Rollouts]] = []
@@ -98,6 +104,9 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
         cost = 0
         seen: set[int] = set()
         for i, own in enumerate(current):
+            if deadline is not None and time.perf_counter() > deadline:
+                late = True
+                break
             s = states[i]
             seen.add(s)
             for op in task.applicable(s):
@@ -141,6 +150,8 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
                 current, score, moves = plan2, value, moves + 1
                 break
         else:
+            break
+        if late:
             break
         states = _states(task, current)
     return Improvement(current, score, start, moves, labelled)
