@@ -42,6 +42,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fallback-lookahead", action="store_true",
                    help="ff-expd: keep the lookahead in the complete fallback search too "
                         "(E3's setting, with --policies 2)")
+    p.add_argument("--detours", action="store_true",
+                   help="ff-expd: one more search in which every applicable action is a "
+                        "candidate step; the plan of highest predicted theta (beta for "
+                        "beta-only weights) within 1.25x the first plan's cost is kept "
+                        "(E3's setting; about 3x the search time)")
+    p.add_argument("--improve", action="store_true",
+                   help="ff-expd: then improve the plan by one-step deviations completed "
+                        "by rollouts while its predicted theta rises, within 1.25x the "
+                        "first plan's cost (E3's setting; needs the rollout completion; "
+                        "within --time-limit)")
     p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
                    help="an atom of the goal the human knows (ff-expd; default: the "
                         "problem's goal); repeat for several")
@@ -83,7 +93,8 @@ def run(args: argparse.Namespace) -> int:
                "fallback_lookahead": args.fallback_lookahead, "search": args.search,
                "human_domain": args.human_domain, "human_problem": args.human_problem,
                "explanation_cost": args.explanation_cost, "objective": args.objective,
-               "length_bound": args.length_bound}
+               "length_bound": args.length_bound, "detours": args.detours,
+               "improve": args.improve}
     res = planner.solve(PlanRequest(task, read_text(args.domain, "domain"),
                                     read_text(args.problem, "problem"),
                                     args.time_limit, args.node_limit, options))

@@ -103,7 +103,8 @@ def _astar(req: PlanRequest) -> PlanOutcome:
 
 
 #: the FF-EXPD settings reported with its plan (``--json``)
-EXPD_INFO = ("h_cost", "suffix", "lookahead", "policies", "fallback_lookahead", "weights")
+EXPD_INFO = ("h_cost", "suffix", "lookahead", "policies", "fallback_lookahead", "weights",
+             "chosen", "alternatives", "improved")
 #: and with the obfuscating objective, its guard
 OBFUSCATE_INFO = ("objective", "length_bound", "ff_length", "guard")
 
@@ -112,18 +113,23 @@ def _ff_expd(req: PlanRequest) -> PlanOutcome:
     # lazy: the learned model brings CRFsuite, joblib and NumPy, which the other planners
     # (and ``explicable plan``'s start-up) do not need
     from explicable.crf.estimator import LabelModel
-    from explicable.synthesis import ff_expd
+    from explicable.synthesis import ff_expd, improve
 
     o = req.options
     model = LabelModel.load(o["model"])
     public: Sequence[str] | None = o.get("public_goal")
+    # E3's final choice: a second search with every applicable action a candidate
+    detour = ({**ff_expd.parse_weights(o.get("weights")), "detours": 1.0},) \
+        if o.get("detours") else ()
     result = ff_expd.solve(req.task, model, public, o.get("weights"),
                            time_limit=req.time_limit, node_limit=req.node_limit,
                            h_cost=o.get("h_cost", "split"), suffix=o.get("suffix", "rollout"),
                            lookahead=o.get("lookahead", True), policies=o.get("policies", 1),
                            fallback_lookahead=o.get("fallback_lookahead", False),
                            objective=o.get("objective") or "explicable",
-                           length_ratio=o.get("length_bound") or ff_expd.LENGTH_RATIO)
+                           length_ratio=o.get("length_bound") or ff_expd.LENGTH_RATIO,
+                           alternatives=detour,
+                           improve_rounds=improve.ROUNDS if o.get("improve") else 0)
     return _outcome(result, {k: result.info[k] for k in (*EXPD_INFO, *OBFUSCATE_INFO)
                              if k in result.info})
 
