@@ -53,12 +53,16 @@ def load_compiled() -> Any:
     return _compiled
 
 
+def _large(task: Task) -> bool:
+    """Whether ``task`` reaches :data:`PRELOAD_SIZE` (facts + relaxed actions)."""
+    return len(task.facts) + len(relaxation_index(task).pres) >= PRELOAD_SIZE
+
+
 def prepare(task: Task) -> bool:
     """Load the kernels now (before a search, so that its time does not count numba's
     start-up, as a compiled planner's would not count loading its binary) when ``task`` is
     large enough for searches on it to use them from the start; whether it did."""
-    size = len(task.facts) + len(relaxation_index(task).pres)
-    if size < PRELOAD_SIZE:
+    if not _large(task):
         return False
     load_compiled()
     return True
@@ -144,7 +148,12 @@ class Relaxation:
     def successors(self) -> Any:
         """The compiled successor generation and FF evaluation of the task's successors
         (:class:`explicable.heuristics.compiled.Successors`) on this relaxation's kernels,
-        or None while this relaxation runs its Python loops (built once)."""
+        or None while this relaxation runs its Python loops, and (unless the kernels were
+        asked for) on tasks below :data:`PRELOAD_SIZE`, where packing the task costs more
+        than the kernels save (the rover's E3 problems: FF 1.28 ms a problem with them,
+        1.02 ms without) (built once)."""
+        if self._successors is None and self._auto and not _large(self.task):
+            return None
         k = self._kernels()
         if k is None:
             return None
