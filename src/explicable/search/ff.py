@@ -220,12 +220,8 @@ def enforced_hill_climbing(task: Task, ev: Evaluator, root: Node, h_root: float,
                 h_best = h_improved
         if improved is None:
             return None
-        # re-anchor: the improved node's path becomes part of the plan
         helpful_of = {improved: helpful_of.get(improved, ())}
-        node = improved
-        while node is not None and node is not current:
-            on_path.add(node.state)
-            node = node.parent
+        _anchor(improved, current, on_path, -1)
         current = improved
 
 
@@ -307,13 +303,18 @@ def _compiled_hill_climbing(task: Task, ev: FFEvaluator, succ: Any, root: Node,
                 h_best = h_improved
         if improved is None:
             return None
-        # re-anchor: the improved node's path becomes part of the plan
         helpful_of = {improved: helpful_of.get(improved, no_ops)}
-        node = improved
-        while node is not None and node is not current:
-            on_path.add(node.state & basic)
-            node = node.parent
+        _anchor(improved, current, on_path, basic)
         current = improved
+
+
+def _anchor(improved: Node, current: Node, on_path: set[int], mask: int) -> None:
+    """Re-anchor a hill-climbing phase: the states of ``improved``'s path back to
+    ``current`` (each ``& mask``) become part of the plan, which no later phase re-enters."""
+    node: Node | None = improved
+    while node is not None and node is not current:
+        on_path.add(node.state & mask)
+        node = node.parent
 
 
 def greedy_best_first(task: Task, ev: Evaluator, root: Node, h_root: float, limits: Limits
