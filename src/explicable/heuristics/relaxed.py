@@ -149,9 +149,8 @@ class Relaxation:
         """The compiled successor generation and FF evaluation of the task's successors
         (:class:`explicable.heuristics.compiled.Successors`) on this relaxation's kernels,
         or None while this relaxation runs its Python loops, and (unless the kernels were
-        asked for) on tasks below :data:`PRELOAD_SIZE`, where packing the task costs more
-        than the kernels save (the rover's E3 problems: FF 1.28 ms a problem with them,
-        1.02 ms without) (built once)."""
+        asked for) on tasks below :data:`PRELOAD_SIZE`, where packing each task costs more
+        than the kernels save (built once)."""
         if self._successors is None and self._auto and not _large(self.task):
             return None
         k = self._kernels()

@@ -486,13 +486,8 @@ class _PublicDistance:
         private = self.private
         if private is None:
             return None
-        exact = self.exact
-        hstar = exact.dist.get(state & exact.relevant)  # (the table's own first look)
-        if hstar is None or exact.failed:
-            hstar = exact(state)
-            if hstar is None:
-                return None
-        if hstar >= UNSOLVABLE:
+        hstar = self.hstar(state)
+        if hstar is None:
             return None
         extra = 0
         for bit, table in private:

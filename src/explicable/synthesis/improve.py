@@ -38,6 +38,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from explicable.model.simulate import trajectory
 from explicable.model.task import Operator, Task
 from explicable.synthesis.rollout import Rollouts
 
@@ -93,7 +94,7 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
     task = labeller.task
     current = list(plan)
     first = policies[0]
-    states = _states(task, current)
+    states = trajectory(task, current)
     score = _whole(labeller, first, current, states, by)
     start, moves, labelled = score, 0, 0
     late = False
@@ -153,14 +154,14 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
             break
         if late:
             break
-        states = _states(task, current)
+        states = trajectory(task, current)
     return Improvement(current, score, start, moves, labelled)
 
 
 def removable(task: Task, plan: Sequence[Operator]) -> int | None:
     """The first position ``i`` such that ``plan`` without its action ``i`` is still a plan
     for ``task`` (applicable, reaching the goal), or None when every action is needed."""
-    states = _states(task, plan)
+    states = trajectory(task, plan)
     n = len(plan)
     for i in range(n):
         s = states[i]
@@ -176,13 +177,6 @@ def removable(task: Task, plan: Sequence[Operator]) -> int | None:
                 break
             s = task.apply(s, op)
     return None
-
-
-def _states(task: Task, plan: Sequence[Operator]) -> list[int]:
-    out = [task.init]
-    for op in plan:
-        out.append(task.apply(out[-1], op))
-    return out
 
 
 def _whole(labeller: Labeller, rollouts: Rollouts, plan: Sequence[Operator],
