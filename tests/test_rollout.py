@@ -255,3 +255,53 @@ def test_step_scores_equal_the_scores_of_the_whole_step_item(model, monkeypatch)
                 checked += 1
     assert checked == 6 * 2 * 25
     assert any(k[0] == "progress" for k in dec.memo if isinstance(k, tuple))
+
+
+def test_a_private_weight_serves_the_hidden_goal_first_where_the_sum_does_not(model):
+    """By hand, a 4 × 1 corridor: the rover at l1, the cell l2 to observe, the hidden cell
+    l0. From l1, h*_G = 2 (move, observe) and h*_{G+g} = 4, so both moves have the estimate
+    3: to l0 (h*_G 3, no extra left), to l2 (h*_G 1, extra 2). λ = 1 takes the lower h*_G
+    (observe first, then l0); λ = 3 weighs the extra at 6 and turns to l0 first. Both are
+    optimal 4-action plans."""
+    from explicable.domains.rover.scenario import Scenario
+    from explicable.synthesis.rollout import Rollouts
+
+    sc = Scenario.from_json({"grid": [4, 1], "rover": [1, 0], "resources": [],
+                             "storages": [], "observations": [[2, 0]], "hidden": [[0, 0]]})
+    task, _, ev = evaluator(model, sc)
+    names = [op.name for op in ev.rollouts.plan(task.init)]
+    assert names == ["(navigate l1 l2)", "(observe l2)", "(navigate l2 l1)",
+                     "(navigate l1 l0)"]
+    heavy = Rollouts(task, ev.public, ev.featurizer, ev.decoder, share=ev.rollouts,
+                     private_weight=3.0)
+    assert [op.name for op in heavy.plan(task.init)] == [
+        "(navigate l1 l0)", "(navigate l0 l1)", "(navigate l1 l2)", "(observe l2)"]
+    assert heavy.get(task.init)[0] == 4 == ev.rollouts.get(task.init)[0]
+    # the shared tables are the same; each policy keeps its own rollouts
+    assert heavy.estimate(task.init) == ev.rollouts.estimate(task.init) == (4, 2)
+
+
+def test_the_improvements_policies_are_plans_and_differ_in_their_order(model):
+    """Every policy of the improvement (the search's two and a λ = 3 pair) gives plans to
+    the agent's goal from every state of FF's plan; and on
+    problems with several hidden goals some λ = 3 rollout is not the λ = 1 one."""
+    differ = 0
+    for sc in scenarios(4, 51, (3, 6)):
+        task, _, ev = evaluator(model, sc, policies=2)
+        policies = ev.improvement_policies((3.0,))
+        assert len(policies) == 4 and policies[:2] == [ev.rollouts, *ev.others]
+        assert ev.improvement_policies((3.0,))[2:] == policies[2:]  # kept, not rebuilt
+        for state, _ in plan_states(task, sc):
+            plans = []
+            for ro in policies:
+                length, messages = ro.get(state)
+                ops = ro.plan(state)
+                assert len(ops) == length
+                s = state
+                for op in ops:
+                    assert s & op.pre == op.pre, op.name
+                    s = task.apply(s, op)
+                assert task.is_goal(s)
+                plans.append([op.index for op in ops])
+            differ += plans[2] != plans[0]
+    assert differ

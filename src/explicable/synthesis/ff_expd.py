@@ -68,6 +68,9 @@ inexplicable actions, so it never lengthens a plan by actions the human explains
 improvement (:mod:`explicable.synthesis.improve`) does: one-step deviations from the plan
 completed by the rollouts, kept when the predicted θ̂ rises, within ``select_ratio`` × the
 first plan's cost; with ``alternatives`` every plan is improved before the final choice.
+Its completions are the search's rollout policies' and those of further policies that weigh
+the private goals differently (``improve_weights``,
+:data:`explicable.synthesis.improve.PRIVATE_WEIGHTS`), which serve them in other orders.
 E3 and E7 use it.
 
 **The cost-to-go** ``h_cost`` of the relaxed completion. ``"ff"`` is FF's ``h_FF`` for the
@@ -251,6 +254,8 @@ class ExpdEvaluator:
             Rollouts(task, self.public, self.featurizer, self.decoder, reverse=True,
                      share=self.rollouts)]
         self.policies = 1 + len(self.others)
+        #: the plan improvement's further rollout policies, by private weight
+        self._improvers: dict[float, list[Rollouts]] = {}
         #: one-step lookahead over the helpful actions (rollout completions only), in
         #: hill-climbing and, with ``fallback_lookahead``, in the complete fallback search
         self.lookahead = bool(lookahead) and self.rollouts is not None
@@ -259,6 +264,24 @@ class ExpdEvaluator:
         #: rollouts' estimate, 1 every applicable one (detours the human may explain
         #: better), 2 the sideways ones too; set by :func:`solve`
         self.detours = 0
+
+    def improvement_policies(self, weights: Sequence[float]) -> list[Rollouts]:
+        """The rollout policies the plan improvement completes with: the search's, then
+        for each private weight of ``weights`` (other than 1) a policy of each tie-break
+        (kept with the evaluator: its searches and improvements share their rollouts)."""
+        assert self.rollouts is not None
+        out = [self.rollouts, *self.others]
+        for lam in weights:
+            if float(lam) == 1.0:
+                continue
+            got = self._improvers.get(float(lam))
+            if got is None:
+                got = self._improvers[float(lam)] = [
+                    Rollouts(self.task, self.public, self.featurizer, self.decoder,
+                             reverse=rev, share=self.rollouts, private_weight=lam)
+                    for rev in (False, True)]
+            out.extend(got)
+        return out
 
     def root_payload(self, state: int) -> Any:
         # θ only: the labelling's prefix states skip β's bookkeeping
@@ -602,7 +625,8 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
           length_ratio: float = LENGTH_RATIO,
           alternatives: Sequence[Mapping[str, float] | str] = (),
           select_ratio: float = SELECT_RATIO, detours: int | str = 0,
-          improve_rounds: int = 0, improve_depth: int = 1) -> SearchResult:
+          improve_rounds: int = 0, improve_depth: int = 1,
+          improve_weights: Sequence[float] = improve.PRIVATE_WEIGHTS) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -627,7 +651,9 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     ``improve_rounds`` > 0: then improve the plan by one-step deviations completed by the
     rollouts, for at most that many rounds, within ``select_ratio`` × the first plan's
     cost (:func:`explicable.synthesis.improve.improve`; rollout completions only, the
-    explicable objective only; ``info["improved"]``: the rounds that changed the plan)."""
+    explicable objective only; ``info["improved"]``: the rounds that changed the plan);
+    ``improve_weights``: the private weights of its further rollout policies (each with both
+    tie-breaks; empty: the search's policies only)."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
@@ -671,15 +697,15 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
                       name="ff-expd", first_improvement=not best_improvement)
     chosen: dict[str, Any] = {}
     first_cost = result.cost
-    improving = (improve_rounds, improve_depth) if improve_rounds and not obfuscate \
-        and evaluator.rollouts is not None else None
+    improving = (improve_rounds, improve_depth, tuple(improve_weights)) \
+        if improve_rounds and not obfuscate and evaluator.rollouts is not None else None
     if others and result.plan is not None:
         result, chosen = _alternatives(evaluator, result, others, looks, time_limit,
                                        node_limit, best_improvement, select_ratio, improving)
     elif improving is not None and result.plan is not None:
         deadline = None if time_limit is None else start + setup + time_limit
-        result, more = _improved(evaluator, result, select_ratio * first_cost,
-                                 improve_rounds, improve_depth, deadline)
+        result, more = _improved(evaluator, result, select_ratio * first_cost, improving,
+                                 deadline)
         chosen.update(more)
     info = {**result.info, **chosen, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
             "suffix": evaluator.suffix, "lookahead": looks,
@@ -695,14 +721,17 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     return replace(result, time_s=result.time_s + setup, info=info)
 
 
-def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float, rounds: int,
-              depth: int, deadline: float | None) -> tuple[SearchResult, dict[str, Any]]:
-    """:func:`explicable.synthesis.improve.improve` of the result's plan (its time added)."""
+def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float,
+              improving: tuple[int, int, tuple[float, ...]], deadline: float | None
+              ) -> tuple[SearchResult, dict[str, Any]]:
+    """:func:`explicable.synthesis.improve.improve` of the result's plan (its time added;
+    ``improving``: the rounds, depth and private weights)."""
     assert evaluator.rollouts is not None and result.plan is not None
     t0 = time.perf_counter()
     w = evaluator.weights
     by = 1 if w["beta"] and not w["theta"] else 0
-    got = improve.improve(evaluator, [evaluator.rollouts, *evaluator.others],
+    rounds, depth, weights = improving
+    got = improve.improve(evaluator, evaluator.improvement_policies(weights),
                           list(result.plan), bound, rounds, by, depth, deadline)
     spent = time.perf_counter() - t0
     plan = got.plan
@@ -746,7 +775,7 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
                   others: list[tuple[dict[str, float], int, bool | None]], looks: bool,
                   time_limit: float | None,
                   node_limit: int | None, best_improvement: bool, ratio: float,
-                  improving: tuple[int, int] | None = None
+                  improving: tuple[int, int, tuple[float, ...]] | None = None
                   ) -> tuple[SearchResult, dict[str, Any]]:
     """The further searches of :func:`solve`'s ``alternatives`` and the final choice:
     (the chosen result, its time and node counts those of every search, the info to
@@ -775,7 +804,7 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
     base = evaluator.task.plan_cost(plans[0])
     moves = []
     if improving is not None:  # each plan improved within the bound before the choice
-        policies = [evaluator.rollouts, *evaluator.others]
+        policies = evaluator.improvement_policies(improving[2])
         deadline = None if time_limit is None else t0 + time_limit - spent
         for k, plan in enumerate(plans):
             got = improve.improve(evaluator, policies, plan, ratio * base, improving[0], by,

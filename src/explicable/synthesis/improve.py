@@ -11,9 +11,21 @@ plans within 1.25× the optimal cost on E3's rover problems are of that kind.
 :func:`improve` searches for them in plan space, as a rollout algorithm improves its base
 policy: for every position ``i`` of the plan and every applicable action ``a`` other than
 the plan's own, the candidate is the plan's first ``i`` actions, ``a``, and the rollout
-(:mod:`explicable.synthesis.rollout`, each given policy) from the state after ``a``; it is
-labelled with the model in one join of the prefix's Viterbi state and the rollout's
-backward messages (the label scores FF-EXPD's search cached are reused). Candidates
+(:mod:`explicable.synthesis.rollout`, each given policy) from the state after ``a``; and
+for every position ``i`` and every policy but the first, the plan's first ``i`` actions and
+that policy's rollout from there. Each candidate is labelled with the model in one join of
+the prefix's Viterbi state and the rollout's backward messages (the label scores FF-EXPD's
+search cached are reused).
+
+**Policies.** FF-EXPD passes its search's rollout policies and, for each weight of
+:data:`PRIVATE_WEIGHTS`, two more whose descent weighs the private goal facts' extra cost
+by it (:class:`~explicable.synthesis.rollout.Rollouts` ``private_weight``, both
+tie-breaks): greedy tours that serve the private goals in another order. The plan
+improvement climbs one step at a time, so a plan that serves the hidden goals in a worse
+order is a local optimum for completions of one kind; on 150 E3-like rover problems (seed
+202, `docs/results.md`, session 9) these completions raised θ from 0.9097 to 0.9117 (the
+best within 1.25×: 0.9161), on E7's warehouse from 0.686 to 0.694, for about 60 % more
+time in the improvement. Candidates
 costlier than ``bound`` are skipped, and so are actions that change nothing (a no-op is
 never part of a sensible plan) and actions that lead back to a state of the prefix (a
 loop). Each round moves to the candidate of highest predicted measure (ties: the cheaper,
@@ -45,6 +57,9 @@ from explicable.synthesis.rollout import Rollouts
 #: the rounds of improvement E3 uses (more changed nothing on the sweep's problems: a
 #: plan rarely moves more than twice)
 ROUNDS = 4
+#: the private weights of the further rollout policies FF-EXPD's improvement completes
+#: with (module docstring; 2 and 4 together did as well as 3 alone, for more time)
+PRIVATE_WEIGHTS: tuple[float, ...] = (3.0,)
 #: a candidate must beat the current plan's predicted measure by more than this
 EPS = 1e-9
 
@@ -86,7 +101,8 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
             bound: float, rounds: int = ROUNDS, by: int = 0, depth: int = 1,
             deadline: float | None = None) -> Improvement:
     """Improve ``plan`` (valid for ``labeller.task``) by one-step deviations completed by
-    the rollouts of ``policies`` (see the module docstring), keeping its cost at most
+    the rollouts of ``policies``, and by the completions of ``policies[1:]`` from its own
+    states (see the module docstring), keeping its cost at most
     ``bound``; ``by``: 0 θ̂, 1 β̂ (the labeller's prefix states must then track β).
     ``deadline`` (a :func:`time.perf_counter` value): no position of the plan is tried
     after it; the round under way moves to the best candidate found so far, and no
@@ -110,6 +126,17 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
                 break
             s = states[i]
             seen.add(s)
+            for policy in policies[1:]:   # another policy's completion from here
+                got = policy.get(s)
+                if got is None or got[0] == 0:
+                    continue
+                total = cost + (policy.cost(s) or 0)
+                if total > bound + EPS:
+                    continue
+                value = _measure(payload, got[1], by)
+                labelled += 1
+                if value > score + EPS:
+                    found.append((value, -total, -i, i, (), policy))
             for op in task.applicable(s):
                 if op.index == own.index:
                     continue

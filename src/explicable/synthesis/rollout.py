@@ -10,6 +10,12 @@ the rollout has not visited yet (ties: a state whose rollout is already known, t
 operator order). With one private goal fact ``e = h*_{G+g}`` and the rollout is an optimal
 plan; with more it is a greedy tour of them.
 
+**Private weight** (``private_weight`` λ, 1 by default). A policy with another λ descends
+``h*_G + λ · Σ_g (h*_{G+g} − h*_G)`` instead (ties: ``h*_G``): above 1 it turns aside for
+the private goal facts sooner, below 1 later. Greedy tours of different λ serve the private
+goals in different orders, which the plan improvement (:mod:`explicable.synthesis.improve`)
+uses as further completions.
+
 **Action costs.** The tables count actions (``h*`` is the human's unit-cost view), so in a
 task with action costs a rollout is a plan of fewest actions by the human's measure, not
 the agent's cheapest; among successors of equal estimate it takes the cheaper action
@@ -51,16 +57,18 @@ class Rollouts:
     ``reverse`` breaks the last ties by the reverse operator order: another rollout policy,
     whose completions differ where the estimate does not decide. ``share``: another
     policy's rollouts of the same task, whose estimates, successors and label scores this
-    one uses too (its own rollouts stay its own)."""
+    one uses too (its own rollouts stay its own). ``private_weight``: the descent's λ
+    (module docstring)."""
 
     def __init__(self, task: Task, public: SplitEstimate, featurizer: Featurizer,
                  decoder: ViterbiDecoder, reverse: bool = False,
-                 share: Rollouts | None = None):
+                 share: Rollouts | None = None, private_weight: float = 1.0):
         self.task = task
         self.public = public
         self.featurizer = featurizer
         self.decoder = decoder
         self.reverse = reverse
+        self.private_weight = float(private_weight)
         #: state -> (length, backward messages or None when the state is a goal), or None
         #: when no rollout could be made from it
         self._done: dict[int, tuple[int, SuffixMessages | None] | None] = {}
@@ -80,7 +88,8 @@ class Rollouts:
         #: the policy whose rollouts this one's take over where they coincide (a reverse
         #: policy sharing a forward one's tables): where both take the same step to states
         #: with the same rollout, the rollouts are the same, and so is the tuple
-        self._twin = share if share is not None and reverse and not share.reverse else None
+        self._twin = share if share is not None and reverse and not share.reverse \
+            and share.private_weight == self.private_weight else None
 
     def estimate(self, state: int) -> tuple[int, int] | None:
         """``(e, h*_G)`` of ``state`` (module docstring); None when a table does not know
@@ -125,12 +134,15 @@ class Rollouts:
         s = state
         end = None   # the known rollout the chain ends on; None: the descent failed
         sign = -1 if self.reverse else 1
+        lam = self.private_weight
         while s not in done and not task.is_goal(s):
             best: tuple[Any, Operator, int] | None = None
             if len(chain) < limit:
                 for e, op, s2 in self.successors(s):
                     if s2 in seen:
                         continue
+                    if lam != 1.0:  # (h*_G + λ · extra, h*_G)
+                        e = (e[1] + lam * (e[0] - e[1]), e[1])
                     key = (e, op.cost, s2 not in done or done[s2] is None, sign * op.index)
                     if best is None or key < best[0]:
                         best = (key, op, s2)
