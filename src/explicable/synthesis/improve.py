@@ -23,9 +23,9 @@ by it (:class:`~explicable.synthesis.rollout.Rollouts` ``private_weight``, both
 tie-breaks): greedy tours that serve the private goals in another order. The plan
 improvement climbs one step at a time, so a plan that serves the hidden goals in a worse
 order is a local optimum for completions of one kind; on 150 E3-like rover problems (seed
-202, `docs/results.md`, session 9) these completions raised θ from 0.9097 to 0.9117 (the
-best within 1.25×: 0.9161), on E7's warehouse from 0.686 to 0.694, for about 60 % more
-time in the improvement. Candidates
+202, docs/results.md, session 9) these completions raised θ from 0.9097 to 0.9117 (the
+best within 1.25×: 0.9161), on the full run's E3 from 0.9076 to 0.9090, on E7's warehouse
+from 0.686 to 0.694, for about 50 % more FF-EXPD time on the rover. Candidates
 costlier than ``bound`` are skipped, and so are actions that change nothing (a no-op is
 never part of a sensible plan) and actions that lead back to a state of the prefix (a
 loop). Each round moves to the candidate of highest predicted measure (ties: the cheaper,
