@@ -13,6 +13,7 @@ from typing import Any
 
 from explicable.experiments.protocol import Section
 from explicable.experiments.stats import stars
+from explicable.synthesis.improve import PRIVATE_WEIGHTS
 
 
 def fmt(x: Any, digits: int = 3) -> str:
@@ -72,9 +73,12 @@ def expd_settings(facts: Mapping[str, Any]) -> list[str]:
                   f"(`{list(alts)}`; detours: every applicable action a candidate), the "
                   "plan of highest predicted θ within 1.25× the first plan's cost kept")
     if search.get("improve_rounds"):
+        weights = search.get("improve_weights", PRIVATE_WEIGHTS)
+        also = (" and by rollouts weighing the hidden goals by "
+                f"{', '.join(f'{w:g}' for w in weights)}") if weights else ""
         ahead += (f"; each plan improved first (at most {search['improve_rounds']} rounds "
-                  "of one-step deviations completed by rollouts, within 1.25× the first "
-                  "plan's cost, no plan with a removable action)")
+                  f"of one-step deviations completed by the search's rollouts{also}, "
+                  "within 1.25× the first plan's cost, no plan with a removable action)")
     return [f"FF-EXPD weights: `{facts['weights']}`; the plan so far is "
             "completed by a rollout down the exact distance tables (priced in the "
             "agent's costs where actions have costs; by FF's relaxed plan where there "
