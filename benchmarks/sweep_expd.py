@@ -29,7 +29,9 @@ A setting is ``NAME=VALUE`` pairs: the weights of :mod:`explicable.synthesis.ff_
 too), ``alt=theta:8|theta:16;cost:0.5`` (further
 weight settings searched after the first, ``|`` between them, ``;`` between a setting's
 weights; the plan of highest predicted θ̂ within ``select_ratio`` × the first plan's cost is
-kept, default 1.25). E3's setting: ``theta=4,policies=2,alt=theta:4;detours:1,improve=4``.
+kept, default 1.25), ``beam=W`` (a beam search of width W adds its plan to the final choice,
+:mod:`explicable.synthesis.beam`). E3's setting:
+``theta=4,policies=2,alt=theta:4;detours:1,improve=4,beam=4``.
 Settings run one after the other on the same tasks, whose caches (exact tables, label
 scores) the later ones inherit: compare times of settings run in separate processes.
 Without ``--model`` a model is trained on 1,000
@@ -92,6 +94,8 @@ def _parse(setting: str) -> tuple[dict, dict]:
     if "improve" in opts:  # (only when given: a sweep of older code has no improvement)
         kw["improve_rounds"] = int(opts.pop("improve"))
         kw["improve_depth"] = int(opts.pop("depth", "1"))
+    if "beam" in opts:
+        kw["beam_width"] = int(opts.pop("beam"))
     for name in EXTRA_OPTIONS:
         if name in opts:
             kw[name] = float(opts.pop(name))

@@ -52,6 +52,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "by rollouts while its predicted theta rises, within 1.25x the "
                         "first plan's cost (E3's setting; needs the rollout completion; "
                         "within --time-limit)")
+    p.add_argument("--beam", action="store_true",
+                   help="ff-expd: a beam search over plan prefixes scored by the predicted "
+                        "theta of prefix + rollout adds its plan to the final choice, "
+                        "improved like the others with --improve (E3's setting; needs the "
+                        "rollout completion; within --time-limit)")
     p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
                    help="an atom of the goal the human knows (ff-expd; default: the "
                         "problem's goal); repeat for several")
@@ -94,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
                "human_domain": args.human_domain, "human_problem": args.human_problem,
                "explanation_cost": args.explanation_cost, "objective": args.objective,
                "length_bound": args.length_bound, "detours": args.detours,
-               "improve": args.improve}
+               "improve": args.improve, "beam": args.beam}
     res = planner.solve(PlanRequest(task, read_text(args.domain, "domain"),
                                     read_text(args.problem, "problem"),
                                     args.time_limit, args.node_limit, options))

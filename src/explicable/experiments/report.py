@@ -79,6 +79,10 @@ def expd_settings(facts: Mapping[str, Any]) -> list[str]:
         ahead += (f"; each plan improved first (at most {search['improve_rounds']} rounds "
                   f"of one-step deviations completed by the search's rollouts{also}, "
                   "within 1.25× the first plan's cost, no plan with a removable action)")
+    if search.get("beam_width"):
+        ahead += (f"; a beam search of width {search['beam_width']} over plan prefixes "
+                  "(each scored by the predicted θ of prefix + rollout) adds its plan to the "
+                  "choice")
     return [f"FF-EXPD weights: `{facts['weights']}`; the plan so far is "
             "completed by a rollout down the exact distance tables (priced in the "
             "agent's costs where actions have costs; by FF's relaxed plan where there "

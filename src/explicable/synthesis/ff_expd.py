@@ -73,6 +73,13 @@ the private goals differently (``improve_weights``,
 :data:`explicable.synthesis.improve.PRIVATE_WEIGHTS`), which serve them in other orders.
 E3 and E7 use it.
 
+**Beam search** (``beam_width``). Hill-climbing and the improvement move one step at a
+time from one plan, so they keep the order in which the first steps serve the tasks; a
+beam search over plan prefixes scored by the predicted θ̂ of prefix + rollout
+(:mod:`explicable.synthesis.beam`, the search's rollout policies) adds its best plan to the
+final choice, improved like the others. E3 and E7 use a width of
+:data:`explicable.synthesis.beam.WIDTH`.
+
 **The cost-to-go** ``h_cost`` of the relaxed completion. ``"ff"`` is FF's ``h_FF`` for the
 agent's goal. ``"split"`` (the default) separates what the human knows from what they do
 not:
@@ -129,7 +136,7 @@ from explicable.heuristics.relaxed import INF, Relaxation, helpful
 from explicable.model.task import Operator, Task, iter_bits
 from explicable.search import ff
 from explicable.search.common import Node, SearchResult
-from explicable.synthesis import improve
+from explicable.synthesis import beam, improve
 from explicable.synthesis.rollout import Rollouts
 
 #: weights of the combination function, chosen on E3's kind of problem (up to 6 hidden
@@ -626,7 +633,8 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
           alternatives: Sequence[Mapping[str, float] | str] = (),
           select_ratio: float = SELECT_RATIO, detours: int | str = 0,
           improve_rounds: int = 0, improve_depth: int = 1,
-          improve_weights: Sequence[float] = improve.PRIVATE_WEIGHTS) -> SearchResult:
+          improve_weights: Sequence[float] = improve.PRIVATE_WEIGHTS,
+          beam_width: int = 0) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -653,7 +661,11 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     cost (:func:`explicable.synthesis.improve.improve`; rollout completions only, the
     explicable objective only; ``info["improved"]``: the rounds that changed the plan);
     ``improve_weights``: the private weights of its further rollout policies (each with both
-    tie-breaks; empty: the search's policies only)."""
+    tie-breaks; empty: the search's policies only).
+
+    ``beam_width`` > 0: a beam search of that width adds its plan to the final choice
+    (:mod:`explicable.synthesis.beam`; rollout completions only, the explicable objective
+    only; ``info["beam"]``: whether it found a plan within the bound)."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
@@ -693,15 +705,19 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
         raise InputError("the final choice's cost bound must be at least 1 (x the first "
                          "plan's cost)")
     others = [_alternative(a) for a in alternatives]
+    if beam_width < 0:
+        raise InputError(f"the beam width must be at least 0, not {beam_width}")
+    width = beam_width if not obfuscate and evaluator.rollouts is not None else 0
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
                       name="ff-expd", first_improvement=not best_improvement)
     chosen: dict[str, Any] = {}
     first_cost = result.cost
     improving = (improve_rounds, improve_depth, tuple(improve_weights)) \
         if improve_rounds and not obfuscate and evaluator.rollouts is not None else None
-    if others and result.plan is not None:
+    if (others or width) and result.plan is not None:
         result, chosen = _alternatives(evaluator, result, others, looks, time_limit,
-                                       node_limit, best_improvement, select_ratio, improving)
+                                       node_limit, best_improvement, select_ratio, improving,
+                                       width)
     elif improving is not None and result.plan is not None:
         deadline = None if time_limit is None else start + setup + time_limit
         result, more = _improved(evaluator, result, select_ratio * first_cost, improving,
@@ -775,8 +791,8 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
                   others: list[tuple[dict[str, float], int, bool | None]], looks: bool,
                   time_limit: float | None,
                   node_limit: int | None, best_improvement: bool, ratio: float,
-                  improving: tuple[int, int, tuple[float, ...]] | None = None
-                  ) -> tuple[SearchResult, dict[str, Any]]:
+                  improving: tuple[int, int, tuple[float, ...]] | None = None,
+                  width: int = 0) -> tuple[SearchResult, dict[str, Any]]:
     """The further searches of :func:`solve`'s ``alternatives`` and the final choice:
     (the chosen result, its time and node counts those of every search, the info to
     add)."""
@@ -802,10 +818,16 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
     t0 = time.perf_counter()
     by = 1 if main["beta"] and not main["theta"] else 0
     base = evaluator.task.plan_cost(plans[0])
+    deadline = None if time_limit is None else t0 + time_limit - spent
     moves = []
+    found = None
+    if width:
+        found = beam.beam_plan(evaluator, [evaluator.rollouts, *evaluator.others], ratio * base,
+                               width, by, deadline)
+        if found is not None:
+            plans.append(found.plan)
     if improving is not None:  # each plan improved within the bound before the choice
         policies = evaluator.improvement_policies(improving[2])
-        deadline = None if time_limit is None else t0 + time_limit - spent
         for k, plan in enumerate(plans):
             got = improve.improve(evaluator, policies, plan, ratio * base, improving[0], by,
                                   improving[1], deadline)
@@ -817,6 +839,8 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
     result = replace(first, plan=plan, cost=evaluator.task.plan_cost(plan),
                      expanded=expanded, evaluated=evaluated, time_s=spent)
     more = {"improved": moves} if improving is not None else {}
+    if width:
+        more["beam"] = found is not None
     return result, {**more, "chosen": best, "alternatives": len(plans) - 1,
                     "select_ratio": ratio,
                     "predicted": [None if m is None else round(m[by], 6) for m in measures]}

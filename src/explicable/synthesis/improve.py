@@ -87,7 +87,7 @@ class Improvement:
     candidates: int
 
 
-def _measure(payload: Any, messages: Any, by: int) -> float:
+def measure(payload: Any, messages: Any, by: int) -> float:
     """θ̂ (``by`` 0) or β̂ (1) of the prefix ``payload`` followed by a rollout's messages
     (None: the prefix is the whole plan)."""
     if by == 0:
@@ -133,7 +133,7 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
                 total = cost + (policy.cost(s) or 0)
                 if total > bound + EPS:
                     continue
-                value = _measure(payload, got[1], by)
+                value = measure(payload, got[1], by)
                 labelled += 1
                 if value > score + EPS:
                     found.append((value, -total, -i, i, (), policy))
@@ -162,7 +162,7 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
                         if total > bound + EPS:
                             continue
                         row = first.row(last_from, last_op, s2, last=got[0] == 0)
-                        value = _measure(pay.extend_scores(row), got[1], by)
+                        value = measure(pay.extend_scores(row), got[1], by)
                         labelled += 1
                         if value > score + EPS:
                             found.append((value, -total, -i, i, ops, policy))
@@ -214,4 +214,4 @@ def _whole(labeller: Labeller, rollouts: Rollouts, plan: Sequence[Operator],
     for i, op in enumerate(plan):
         payload = payload.extend_scores(rollouts.row(states[i], op, states[i + 1],
                                                      last=i == n - 1))
-    return _measure(payload, None, by)
+    return measure(payload, None, by)
