@@ -104,6 +104,9 @@ _Op = tuple[int, int, int, int, int]
 #: one edge of the compressed search from a value: (precondition, bits kept, bits set,
 #: weight); the successor of ``s`` is ``(s & kept) | set``
 _Edge = tuple[int, int, int, int]
+#: the edges from one value as :meth:`_Transport.indexed_edges` files them: (those without a
+#: precondition, precondition bit -> the edges filed under it, the mask of those bits)
+_EdgeIndex = tuple[tuple[_Edge, ...], dict[int, tuple[_Edge, ...]], int]
 
 
 @dataclass(frozen=True, slots=True)
@@ -298,25 +301,22 @@ class _Transport:
                              reach[value] + cost))
         return out
 
-    def reachable_ops(self, root: int) -> list[_Op]:
-        """The operators whose precondition (without the variable) is reachable from
-        ``root`` in the delete relaxation, in their order (the others are never
-        applicable, e.g. ``load`` where there is no resource)."""
-        reached = root
-        todo = list(self.ops)
-        changed = True
-        while changed:
-            changed = False
-            rest = []
-            for op in todo:
-                if reached & op[0] == op[0]:
-                    if op[2] & ~reached:
-                        reached |= op[2]
-                        changed = True
-                else:
-                    rest.append(op)
-            todo = rest
-        return [op for op in self.ops if reached & op[0] == op[0]]
+    def indexed_edges(self, here: int, keep_rest: int) -> _EdgeIndex:
+        """:meth:`edges` from ``here`` of every operator, for the searches' inner loop:
+        filed as :meth:`candidates` files the operators (those without a precondition, the
+        others under one precondition bit each), with those bits' mask, so that a state
+        checks only the edges filed under its own bits (on the warehouse a carrier's
+        operators need it at some bay, and a state has one bay per carrier). Operators
+        that are never applicable from a search's root cost a check at most."""
+        always = tuple(self.edges(here, self.always, keep_rest))
+        groups: dict[int, tuple[_Edge, ...]] = {}
+        mask = 0
+        for b, ops in self.triggered.items():
+            got = self.edges(here, ops, keep_rest)
+            if got:
+                groups[b] = tuple(got)
+                mask |= b
+        return always, groups, mask
 
 
 def _dijkstra(buckets: list[list[int]], preds: list[list[tuple[int, int]]]) -> list[int]:
@@ -371,6 +371,9 @@ class ExactDistances:
         self._graph: tuple[dict[int, int], list[int], list[list[tuple[int, int]]]] | None = None
         #: the marker value bit of a table that can reuse ``base``'s graph, 0: cannot
         self._shared_value = 0
+        #: value bit of the transport variable -> the compressed searches' edges from it
+        #: (:meth:`_Transport.indexed_edges`), filled in as they need them
+        self._edges: dict[int, _EdgeIndex] = {}
         #: ``base``: the distances of a sub-goal whose missing facts are markers (monotone
         #: facts no operator needs, :meth:`_Transport._with_markers`); a state that has them
         #: all is at the sub-goal's distance and is not searched again
@@ -548,32 +551,38 @@ class ExactDistances:
         """The compressed search (module docstring): explore from ``root``, where every
         edge is one non-transport operator preceded by the shortest moves to its value of
         the transport variable, then run Dijkstra backwards from the goal states (each
-        seeded with the moves to the goal's value) and the known states."""
+        seeded with the moves to the goal's value) and the known states (a later build:
+        :meth:`_build_more`)."""
+        if self.dist:
+            self._build_more(root, tr)
+            return
         known = self.dist
         keep_rest = self.relevant & ~tr.mask
         mask, moves = tr.mask, tr.moves
-        ops = tr.reachable_ops(root)
+        by_value = self._edges
         goal_rest, goal_value = tr.goal_rest, tr.goal_value
-        no_moves: dict[int, int] = {}
-        # per value of the variable: the edges of the operators whose value is reachable
-        by_value: dict[int, list[_Edge]] = {}
         index = {root: 0}
         states = [root]
         preds: list[list[tuple[int, int]]] = [[]]
         limit = self.max_states
-        fresh = not known
         extra, base = self._extra, self.base
         i = -1
         for s in states:  # grows while it is read
             i += 1
-            if not fresh and s in known:  # known states are not expanded again
-                continue
             if extra and s & extra == extra:  # at the base's distance
                 continue
             here = s & mask
-            edges = by_value.get(here)
-            if edges is None:
-                edges = by_value[here] = tr.edges(here, ops, keep_rest)
+            got = by_value.get(here)
+            if got is None:
+                got = by_value[here] = tr.indexed_edges(here, keep_rest)
+            edges, groups, t = got
+            t &= s
+            if t:
+                edges = list(edges)
+                while t:
+                    low = t & -t
+                    edges.extend(groups[low])
+                    t ^= low
             for pre, keep, add, w in edges:
                 if s & pre == pre:
                     n = (s & keep) | add
@@ -587,31 +596,108 @@ class ExactDistances:
             if len(states) > limit:
                 self.failed = True
                 return
-        # seeds: known states at their distance, new goal states at the moves to the
-        # goal's value; then Dijkstra with one bucket per distance
+        # seeds: new goal states at the moves to the goal's value; then Dijkstra with one
+        # bucket per distance
         buckets: list[list[int]] = []
         for j, s in enumerate(states):
-            d = None if fresh else known.get(s)
-            if d is None and extra and s & extra == extra:
+            d = None
+            if extra and s & extra == extra:
                 d = base(s)
                 if d is None:
                     self.failed = True
                     return
             if d is None and s & goal_rest == goal_rest:
-                d = moves.get(s & mask, no_moves).get(goal_value) if goal_value else 0
+                d = moves.get(s & mask, _NO_MOVES).get(goal_value) if goal_value else 0
             if d is not None and d < UNSOLVABLE:
                 while len(buckets) <= d:
                     buckets.append([])
                 buckets[d].append(j)
-        dist = _dijkstra(buckets, preds)
-        if fresh:
-            known.update(zip(states, dist, strict=True))
-            self._graph = (index, states, preds)
-        else:
-            self._graph = None
-            for j, s in enumerate(states):
-                if s not in known:
-                    known[s] = dist[j]
+        known.update(zip(states, _dijkstra(buckets, preds), strict=True))
+        self._graph = (index, states, preds)
+
+    def _build_more(self, root: int, tr: _Transport) -> None:
+        """A later compressed search (some distances known, ``root`` not): as the first
+        (:meth:`_build_compressed`), but the known states it meets are not expanded and
+        are no nodes of its graph: an edge of weight ``w`` to a known state at distance
+        ``d`` seeds its source at ``w + d``, which is where the backward Dijkstra would
+        put it from there (a known state has no successors in the graph, so its distance
+        is its own). Every state met counts towards ``max_states``, the known ones too.
+        E.g. a warehouse carrier on its way while another moves: the states with the
+        first one there are new, their operators' outcomes mostly known."""
+        known = self.dist
+        self._graph = None
+        keep_rest = self.relevant & ~tr.mask
+        mask, moves = tr.mask, tr.moves
+        by_value = self._edges
+        goal_rest, goal_value = tr.goal_rest, tr.goal_value
+        #: new states -> their index; known ones -> -1
+        index = {root: 0}
+        states = [root]
+        preds: list[list[tuple[int, int]]] = [[]]
+        #: per new state, the least ``w + d`` over its edges to known states
+        via: list[int] = [UNSOLVABLE]
+        limit = self.max_states
+        extra, base = self._extra, self.base
+        get_known = known.get
+        i = -1
+        for s in states:  # grows while it is read (new states only)
+            i += 1
+            if extra and s & extra == extra:  # at the base's distance
+                continue
+            here = s & mask
+            got = by_value.get(here)
+            if got is None:
+                got = by_value[here] = tr.indexed_edges(here, keep_rest)
+            edges, groups, t = got
+            t &= s
+            if t:
+                edges = list(edges)
+                while t:
+                    low = t & -t
+                    edges.extend(groups[low])
+                    t ^= low
+            best = UNSOLVABLE
+            for pre, keep, add, w in edges:
+                if s & pre == pre:
+                    n = (s & keep) | add
+                    j = index.get(n)
+                    if j is None:
+                        d = get_known(n)
+                        if d is None:
+                            index[n] = len(states)
+                            states.append(n)
+                            preds.append([(i, w)])
+                            via.append(UNSOLVABLE)
+                            continue
+                        index[n] = -1
+                    elif j >= 0:
+                        preds[j].append((i, w))
+                        continue
+                    else:
+                        d = known[n]
+                    if d < UNSOLVABLE and w + d < best:
+                        best = w + d
+            via[i] = best
+            if len(index) > limit:
+                self.failed = True
+                return
+        buckets: list[list[int]] = []
+        for j, s in enumerate(states):
+            d = None
+            if extra and s & extra == extra:
+                d = base(s)
+                if d is None:
+                    self.failed = True
+                    return
+            if d is None and s & goal_rest == goal_rest:
+                d = moves.get(s & mask, _NO_MOVES).get(goal_value) if goal_value else 0
+            if d is None or d >= UNSOLVABLE or via[j] < d:
+                d = via[j]
+            if d < UNSOLVABLE:
+                while len(buckets) <= d:
+                    buckets.append([])
+                buckets[d].append(j)
+        known.update(zip(states, _dijkstra(buckets, preds), strict=True))
 
     def _build_shared(self, root: int) -> bool:
         """The first build of a table whose search is ``base``'s plus one marker value

@@ -1,0 +1,58 @@
+"""Exact distance tables on E7's domains: the compressed search against the plain one,
+where later builds start from states the first did not reach (several carriers)."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+
+from explicable.datasets.errands import agent_task
+from explicable.domains import errands
+from explicable.heuristics.exact import ExactDistances
+from explicable.heuristics.layers import RelaxedLayers
+from explicable.model.task import iter_bits
+
+
+def _walk(task, rng, steps):
+    s = task.init
+    out = [s]
+    for _ in range(steps):
+        s = task.apply(s, rng.choice(list(task.applicable(s))))
+        out.append(s)
+    return out
+
+
+@pytest.mark.parametrize("domain", ["warehouse", "household", "building"])
+def test_compressed_tables_equal_the_plain_search_on_e7_domains(domain):
+    """The public goal's, each goal group's and the public goal plus one hidden goal's
+    tables give the plain search's distance to every state of random walks; on the
+    warehouse a carrier on its way while another moves is a state the first build did
+    not reach, so the later builds (known states met, not expanded) are checked too."""
+    rng = random.Random(3)
+    later = 0
+    for _ in range(4):
+        scn = errands.generate(domain, rng, rng.randint(1, 3))
+        task = agent_task(scn)
+        public = task.goal_from_atoms(list(scn.public))
+        goals = [public] + [public | (1 << f) for f in iter_bits(task.goal & ~public)]
+        goals += [1 << f for f in iter_bits(public)]
+        walks = [s for _ in range(3) for s in _walk(task, rng, 25)]
+        for goal in goals:
+            layers = RelaxedLayers(task, goal)
+            fast = ExactDistances(task, goal, layers)
+            plain = ExactDistances(task, goal, layers, compress=False)
+            builds = 0
+            build = fast._build
+
+            def counted(root, build=build):
+                nonlocal builds
+                builds += 1
+                build(root)
+
+            fast._build = counted
+            for s in walks:
+                assert fast(s) == plain(s)
+            later += max(0, builds - 1)
+    if domain == "warehouse":
+        assert later > 20
