@@ -469,6 +469,13 @@ class _PublicDistance:
                     self.private = None
                     break
                 self.private.append((1 << f, table))
+        #: :meth:`split`'s view of ``private``: per table, the bit that makes it skip the
+        #: table (its marker fact, when the table is a marker's: once it holds it stays, no
+        #: extra cost; else 0), the table's distances, its relevant facts and the table
+        self._looks: list[tuple[int, dict[int, int], int, ExactDistances]] | None = None \
+            if self.private is None else [
+                (bit if table.base is not None else 0, table.dist, table.relevant, table)
+                for bit, table in self.private]
 
     @classmethod
     def create(cls, task: Task, goal: int, cache: TaskCache) -> _PublicDistance:
@@ -512,24 +519,32 @@ class _PublicDistance:
     def split(self, state: int) -> tuple[int, int] | None:
         """``(h*_G, Σ_g (h*_{G+g} − h*_G))`` of ``state`` from the exact tables; None when
         a table does not know the state (too large, or no per-fact tables) or some private
-        fact cannot be reached with ``G`` (a dead end)."""
-        private = self.private
-        if private is None:
+        fact cannot be reached with ``G`` (a dead end). (Called for every state a rollout
+        meets: each table's own first look, a dictionary's, is made here.)"""
+        looks = self._looks
+        if looks is None:
             return None
-        hstar = self.hstar(state)
+        exact = self.exact
+        if exact.failed:
+            return None
+        hstar = exact.dist.get(state & exact.relevant)
         if hstar is None:
+            hstar = exact(state)
+            if hstar is None:
+                return None
+        if hstar >= UNSOLVABLE:
             return None
         extra = 0
-        for bit, table in private:
-            if state & bit and table.base is not None:
+        for skip, dist, relevant, table in looks:
+            if state & skip:
                 continue  # a marker that holds stays: no extra cost
-            d = table.dist.get(state & table.relevant)  # (the table's own first look)
+            d = dist.get(state & relevant)
             if d is None:
                 d = table(state)
-            if d is None:   # too large: the relaxed extra from now on
-                self.private = None
-                self.gave_up = True
-                return None
+                if d is None:   # too large: the relaxed extra from now on
+                    self.private = self._looks = None
+                    self.gave_up = True
+                    return None
             if d >= UNSOLVABLE:
                 return None
             extra += d - hstar
