@@ -516,9 +516,8 @@ class ViterbiDecoder:
             s = self.trans + (row + after.best)
         a = s.argmax(1)
         nb = s[self.arange, a]
-        theta = self._nonempty[a]
-        if after is not None:
-            theta += after.theta[a]
+        # (one gather of the per-label sums rather than two gathers and a sum: same integers)
+        theta = self._nonempty[a] if after is None else (self._nonempty + after.theta)[a]
         nb.flags.writeable = theta.flags.writeable = False
         # (the label array is read by :meth:`SuffixMessages.path` only: kept as it is)
         a.flags.writeable = False

@@ -163,6 +163,8 @@ BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta"
 #: for 1.8×, either without the lookahead 0.9132 / 0.9126 for 2.5× / 1.6×.
 THETA_DETOURS: tuple[dict[str, float], ...] = ({**THETA_ONLY, "detours": 1.0},)
 
+#: the most prefix-state extensions an evaluator keeps (:meth:`ExpdEvaluator._extend`)
+MAX_EXTENDED = 20_000
 #: the most private goal facts that get their own exact projection (see the module docstring)
 MAX_PRIVATE = 16
 #: the largest projected state space of one private fact's exact distances
@@ -228,6 +230,8 @@ class ExpdEvaluator:
         self.featurizer = featurizer_for(task, public_goal, model.features_)
         self.decoder = model.decoder_
         self._suffix_cache: dict[tuple[int, ...], Any] = {}
+        #: (id of a prefix state, id of a row) -> (them, the extended state) (:meth:`_extend`)
+        self._extended: dict[tuple[int, int], tuple[Any, Any, Any]] = {}
         #: per operator, the label scores of its state-free item inside / at the end of a
         #: suffix, when the state-free extractors describe each action on its own
         self._op_rows: dict[tuple[int, bool], Any] | None = None
@@ -299,7 +303,22 @@ class ExpdEvaluator:
             row = self.rollouts.row(parent.state, op, state)
         else:
             row = self.decoder.item_scores(self.featurizer.step(op, parent.state, state))
-        return parent.payload.extend_scores(row)
+        return self._extend(parent.payload, row)
+
+    def _extend(self, payload: Any, row: Any) -> Any:
+        """``payload.extend_scores(row)``, kept per (prefix state, row) while both live: the
+        lookahead extends a node's labelling by its helpful children's steps, and
+        hill-climbing then extends it by the same steps for the children it evaluates
+        (about a third of the extensions on E3's and E7's problems)."""
+        key = (id(payload), id(row))
+        got = self._extended.get(key)
+        if got is not None and got[0] is payload and got[1] is row:
+            return got[2]
+        child = payload.extend_scores(row)
+        if len(self._extended) >= MAX_EXTENDED:
+            self._extended.clear()
+        self._extended[key] = (payload, row, child)
+        return child
 
     def _suffix(self, ops: Sequence[Operator]) -> Any:
         key = tuple(op.index for op in ops)
@@ -423,7 +442,7 @@ class ExpdEvaluator:
                 continue
             row = rollouts.row(node.state, op, state, last=got[0] == 0)
             best = min(best, self.weights["cost"] * op.cost
-                       + self._rollout_h(node.payload.extend_scores(row), node.depth + 1, got,
+                       + self._rollout_h(self._extend(node.payload, row), node.depth + 1, got,
                                          self._to_go(rollouts, state, got)))
         return best
 
