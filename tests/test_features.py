@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import random
 
+import numpy as np
 import pytest
 
+from explicable.crf.decode import ModelWeights, ViterbiDecoder
 from explicable.domains.rover.scenario import Scenario, generate_scenario, public_goal
 from explicable.domains.rover.template import scenario_task
 from explicable.errors import InputError
@@ -19,6 +21,8 @@ from explicable.features import (
     register_extractor,
     tail_augmenter,
 )
+from explicable.features.base import FeatureContext
+from explicable.features.plan import STATE_ATOMS, STATE_ROWS, StateFeatures
 from explicable.heuristics.exact import ExactDistances
 from explicable.heuristics.layers import UNREACHED, RelaxedLayers
 from explicable.heuristics.relaxed import INF, Relaxation
@@ -357,3 +361,31 @@ def test_bad_plan_names_the_record_and_step():
     sc = Scenario((4, 4), (0, 0), ((0, 3),), ((3, 3),), ((2, 0),))
     with pytest.raises(InputError, match=r"record 'r': step 2"):
         extract_sequence(_record(sc, ["(navigate l0 l1)", "(load l1)"]))
+
+
+def test_state_feature_scores_are_the_unpacked_atoms_product():
+    """``plan.state``'s step scores of a state are bit for bit the product of its unpacked
+    atom bits with the per-bit rows (what they were before the gather of byte rows), and
+    the scores of its atoms' item up to the order of the sum."""
+    rng = random.Random(4)
+    sc = generate_scenario(rng, 3)
+    task = scenario_task(sc)
+    clear_caches()
+    fz = Featurizer(task, task.goal, "plan")
+    mask, names = fz.cache.get(STATE_ATOMS)
+    attrs = {name: i for i, name in enumerate(sorted(names.values()))}
+    gen = np.random.default_rng(5)
+    weights = ModelWeights(("a", "b", "c"), attrs, gen.normal(size=(len(attrs), 3)),
+                           gen.normal(size=(3, 3)))
+    dec = ViterbiDecoder(weights)
+    ex = StateFeatures()
+    for s in _walk(task, rng, 40):
+        op = next(iter(task.applicable(s)))
+        after = task.apply(s, op)
+        got = ex.step_scores(FeatureContext(task, task.goal, [op], [s, after], fz.cache), dec)
+        _, rows, _, n_bytes, _ = fz.cache.get(STATE_ROWS)[id(dec)]
+        bits = np.unpackbits(np.frombuffer((after & mask).to_bytes(n_bytes, "little"), np.uint8),
+                             bitorder="little")
+        assert got.tobytes() == (bits @ rows).tobytes()
+        item = ex.extract(FeatureContext(task, task.goal, [], [after], fz.cache))[0]
+        assert np.allclose(got, dec.item_scores(item), atol=1e-12)

@@ -93,8 +93,9 @@ class Featurizer:
         it keeps in ``decoder.memo``, as ``progress`` does), the others their features'.
         Equal to the scores of the whole item up to the order of the sum, as long as no two
         extractors emit the same feature (the built-in ones do not)."""
-        ctx = FeatureContext(self.task, self.goal, [op], [before, after], self.cache)
+        ctx = FeatureContext(self.task, self.goal, (op,), (before, after), self.cache)
         total = None
+        owned = False  # whether ``total`` is a sum of this call's (the parts are kept ones)
         for ex, fast in self._step_fast:
             if fast is not None:
                 part = fast(ctx, decoder)
@@ -104,7 +105,13 @@ class Featurizer:
                 item = dict(got[1])
                 item.pop("END", None)
                 part = decoder.item_scores(item)
-            total = part if total is None else total + part
+            if total is None:
+                total = part
+            elif owned:
+                total += part
+            else:
+                total = total + part
+                owned = True
         if total is None:
             return decoder.item_scores({})
         return total

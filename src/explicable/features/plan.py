@@ -26,6 +26,13 @@ def _atom_features(task: Task) -> tuple[int, dict[int, str]]:
     return mask, names
 
 
+#: the bits of each byte value as floats, lowest first: a state's 0/1 row of atoms from its
+#: bytes in one gather (``np.dot`` of it with the rows per bit gives the same sums as
+#: ``np.unpackbits(...) @ rows`` did, in a third of the time: the same BLAS product without
+#: the cast and the ufunc machinery)
+_BYTE_BITS = np.unpackbits(np.arange(256, dtype=np.uint8)[:, None], axis=1,
+                           bitorder="little").astype(np.float64)
+
 #: ``plan.action``'s items by operator index
 ACTION_ITEMS: Slot[dict[int, Features]] = Slot("plan.action items", lambda task: {},
                                                per_operators=True)
@@ -114,9 +121,9 @@ class StateFeatures:
         true = context.states[-1] & mask
         out = seen.get(true)  # states recur: reached from several others
         if out is None:
-            flags = np.unpackbits(np.frombuffer(true.to_bytes(n_bytes, "little"), np.uint8),
-                                  bitorder="little")
-            out = flags @ rows
+            flags = _BYTE_BITS.take(np.frombuffer(true.to_bytes(n_bytes, "little"), np.uint8),
+                                    axis=0).ravel()
+            out = np.dot(flags, rows)
             if len(seen) > 100_000:
                 seen.clear()
             seen[true] = out
