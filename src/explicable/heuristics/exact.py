@@ -54,6 +54,8 @@ from explicable.model.task import Task
 UNSOLVABLE = 1 << 30
 
 _NO_MOVES: dict[int, int] = {}
+#: the most trigger-bit sets a transport keeps the candidates of (:meth:`_Transport.candidates`)
+_CANDIDATES_KEPT = 50_000
 
 def _bits_of(mask: int) -> list[int]:
     """The single bits of ``mask``, lowest first."""
@@ -135,6 +137,9 @@ class _Transport:
     always: tuple[_Op, ...] = ()
     triggered: dict[int, tuple[_Op, ...]] = field(default_factory=dict)
     trigger_mask: int = 0
+    #: :meth:`candidates` by the state's trigger bits (filled in as they come)
+    by_triggers: dict[int, tuple[_Op, ...]] = field(default_factory=dict, compare=False,
+                                                    repr=False)
 
     def __post_init__(self) -> None:
         if self.always or self.trigger_mask:
@@ -155,19 +160,26 @@ class _Transport:
         object.__setattr__(self, "triggered", {b: tuple(g) for b, g in groups.items()})
         object.__setattr__(self, "trigger_mask", sum(groups))
 
-    def candidates(self, key: int) -> tuple[_Op, ...] | list[_Op]:
+    def candidates(self, key: int) -> tuple[_Op, ...]:
         """The operators that may apply in ``key``: one of their precondition bits holds
         (their whole precondition is still to be checked)."""
         t = key & self.trigger_mask
         if not t:
             return self.always
+        got = self.by_triggers.get(t)
+        if got is not None:
+            return got
         out = list(self.always)
         triggered = self.triggered
-        while t:
-            low = t & -t
+        rest = t
+        while rest:
+            low = rest & -rest
             out.extend(triggered[low])
-            t ^= low
-        return out
+            rest ^= low
+        if len(self.by_triggers) >= _CANDIDATES_KEPT:
+            self.by_triggers.clear()
+        got = self.by_triggers[t] = tuple(out)
+        return got
 
     @classmethod
     def find(cls, task: Task, goal: int, layers: RelaxedLayers) -> _Transport | None:
