@@ -6,7 +6,12 @@ solves each with FF and with FF-EXPD as the experiments search (E3's θ-only set
 the detour search, :data:`explicable.experiments.e3_e4.SEARCH`), and prints per domain the
 mean times a problem (FF-EXPD's set-up and search apart), their ratio to FF's measured in
 the same run, the mean predicted θ̂ of FF-EXPD's plans and FF-EXPD's mean CPU time (less
-disturbed than the wall time by other work on the machine).
+disturbed than the wall time by other work on the machine). With ``--repeat`` the times are
+each problem's least over the repeats, except the last column, ``mean CPU``: the mean over
+every run, as a long run (``reproduce``) spends it, the garbage collector's pauses
+included (the least of a few runs mostly misses them; FF-EXPD pauses the collector,
+:func:`explicable.search.common.collector_paused`, and before it did that column was
+about 45 % above the least on the rover).
 
     .venv/bin/python benchmarks/bench_expd.py --models reproduce-out/models \\
         --domain rover household warehouse building --problems 20
@@ -106,7 +111,7 @@ def main() -> None:
         profiler = Profiler(interval=0.0005)
     dump: dict[str, list] = {}
     print(f"{'domain':10} {'var':3} {'n':>3} {'FF ms':>8} {'EXPD ms':>9} {'set-up':>8} "
-          f"{'search':>8} {'ratio':>7} {'θ̂':>7} {'CPU ms':>8}")
+          f"{'search':>8} {'ratio':>7} {'θ̂':>7} {'CPU ms':>8} {'mean CPU':>8}")
     for domain in args.domain:
         model = LabelModel.load(str(Path(args.models) / f"{domain}.crfmodel"))
         problems = _problems(domain, args.problems, args.seed,
@@ -115,25 +120,29 @@ def main() -> None:
         for task, public in problems:
             ff = ff_plan(task)
             best: dict[str, dict] = {}
+            every: dict[str, list[float]] = {v: [] for v in args.variant}
             for _ in range(args.repeat):
                 if args.repeat > 1:
                     clear_caches()
                 for variant in args.variant:
                     got = _solve(task, model, public, variant, SEARCH[variant], profiler)
+                    every[variant].append(got["cpu_s"])
                     if variant not in best or got["cpu_s"] < best[variant]["cpu_s"]:
                         best[variant] = got
             for variant in args.variant:
-                rows[variant].append({"ff_s": ff.time_s, **best[variant]})
+                rows[variant].append({"ff_s": ff.time_s, **best[variant],
+                                      "mean_cpu_s": statistics.mean(every[variant])})
         for variant, got in rows.items():
             dump[f"{domain} {variant}"] = got
             ff_ms = statistics.mean(r["ff_s"] for r in got) * 1e3
             ex_ms = statistics.mean(r["expd_s"] for r in got) * 1e3
             su_ms = statistics.mean(r["setup_s"] for r in got) * 1e3
             cpu_ms = statistics.mean(r["cpu_s"] for r in got) * 1e3
+            mean_ms = statistics.mean(r["mean_cpu_s"] for r in got) * 1e3
             th = statistics.mean(r["theta_hat"] for r in got)
             print(f"{domain:10} {variant:3} {len(got):3} {ff_ms:8.2f} {ex_ms:9.2f} "
                   f"{su_ms:8.2f} {ex_ms - su_ms:8.2f} {ex_ms / ff_ms:6.1f}x {th:7.4f} "
-                  f"{cpu_ms:8.2f}", flush=True)
+                  f"{cpu_ms:8.2f} {mean_ms:8.2f}", flush=True)
     if args.dump:
         Path(args.dump).write_text(json.dumps(dump, indent=1))
     if profiler is not None:

@@ -1,14 +1,43 @@
-"""What every planner shares: the result type, search limits, search nodes and the
-:class:`Evaluator` protocol of FF's search."""
+"""What every planner shares: the result type, search limits, search nodes, the
+:class:`Evaluator` protocol of FF's search and :func:`collector_paused`."""
 
 from __future__ import annotations
 
+import functools
+import gc
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 from explicable.model.task import Operator
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def collector_paused(fn: _F) -> _F:
+    """``fn`` with Python's cyclic garbage collector paused while it runs (and enabled
+    again after, also on an error; nested calls leave it to the outermost). Reference
+    counting still frees everything that is not in a cycle at once; the collector's work
+    is the full collections that objects living through a search (nodes, per-state
+    tables) set off, each a walk over every object of the process. For FF-EXPD that was
+    about a third of a problem's CPU time in a long run (the mean CPU column of
+    ``benchmarks/bench_expd.py``), while the cycles a search leaves are few (its tables'
+    links to each other, a few thousand objects a problem), collected as soon as the
+    collector runs again. Results do not depend on it (caches keyed by ``id`` check the
+    object too)."""
+
+    @functools.wraps(fn)
+    def paused(*args: Any, **kwargs: Any) -> Any:
+        if not gc.isenabled():
+            return fn(*args, **kwargs)
+        gc.disable()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            gc.enable()
+
+    return paused  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)

@@ -135,7 +135,7 @@ from explicable.heuristics.layers import RelaxedLayers
 from explicable.heuristics.relaxed import INF, Relaxation, helpful
 from explicable.model.task import Operator, Task, iter_bits
 from explicable.search import ff
-from explicable.search.common import Node, SearchResult
+from explicable.search.common import Node, SearchResult, collector_paused
 from explicable.synthesis import beam, improve
 from explicable.synthesis.rollout import Rollouts
 
@@ -658,6 +658,7 @@ def _choose(evaluator: ExpdEvaluator, plans: Sequence[list[Operator]], by: int,
     return best, got
 
 
+@collector_paused
 def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None = None,
           weights: Mapping[str, float] | str | None = None, time_limit: float | None = None,
           node_limit: int | None = None, best_improvement: bool = True,
