@@ -3,6 +3,7 @@ the whole sequence, and the θ weight makes plans more explicable than FF's."""
 
 from __future__ import annotations
 
+import gc
 import json
 import random
 import subprocess
@@ -219,3 +220,38 @@ def test_split_cost_needs_unit_costs(model):
     assert ff_expd.ExpdEvaluator(task, m, task.goal, suffix="relaxed").public is None
     with pytest.raises(InputError, match="unknown h_cost"):
         ff_expd.ExpdEvaluator(task, m, task.goal, h_cost="magic")
+
+
+def test_solve_pauses_the_garbage_collector_and_restores_it(model, monkeypatch):
+    """FF-EXPD searches with the cyclic collector paused and turns it on again after, also
+    when the search fails; a caller that paused it itself keeps it paused."""
+    m, _ = model
+    sc = scenarios(1, 3)[0]
+    task = scenario_task(sc)
+    seen = []
+    real = ff.solve
+
+    def spy(*args, **kwargs):
+        seen.append(gc.isenabled())
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(ff, "solve", spy)
+    assert gc.isenabled()
+    assert ff_expd.solve(task, m, public_goal(sc), ff_expd.THETA_ONLY).plan
+    assert seen and not any(seen) and gc.isenabled()
+
+    def fail(*args, **kwargs):
+        assert not gc.isenabled()
+        raise RuntimeError("search failed")
+
+    monkeypatch.setattr(ff, "solve", fail)
+    with pytest.raises(RuntimeError):
+        ff_expd.solve(task, m, public_goal(sc), ff_expd.THETA_ONLY)
+    assert gc.isenabled()
+    monkeypatch.setattr(ff, "solve", real)
+    gc.disable()
+    try:
+        ff_expd.solve(task, m, public_goal(sc), ff_expd.THETA_ONLY)
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
