@@ -98,7 +98,11 @@ VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 #: (:mod:`explicable.synthesis.improve`, at most :data:`~explicable.synthesis.improve.ROUNDS`
 #: rounds) and keeps the plan of highest predicted θ̂ within 1.25× the first's cost. On the
 #: sweep's 60 E3-like problems (seed 11) the improvement raised θ from 0.9171 to 0.9203 (the
-#: best within 1.25×: 0.9235) at the same search time (docs/results.md, session 8).
+#: best within 1.25×: 0.9235) at the same search time (docs/results.md, session 8). A beam
+#: search over plan prefixes (:mod:`explicable.synthesis.beam`) adds a third plan, and the
+#: improvement also completes with rollouts that weigh the hidden goals by 3: on the full
+#: run's problems θ 0.9076 -> 0.9101 (the rung: 0.9111) for about twice the search time
+#: (docs/results.md, session 9).
 SEARCH: dict[str, dict[str, Any]] = {
     "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False,
            "alternatives": ff_expd.THETA_DETOURS, "improve_rounds": improve.ROUNDS,
