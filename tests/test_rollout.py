@@ -53,6 +53,20 @@ def plan_states(task, sc):
     return out
 
 
+def checked_rollout(task, rollouts, state):
+    """The rollout's operators from ``state``, checked: as many as its length, each
+    applicable in turn, ending at a goal state."""
+    length, _ = rollouts.get(state)
+    ops = rollouts.plan(state)
+    assert len(ops) == length
+    s = state
+    for op in ops:
+        assert s & op.pre == op.pre, op.name
+        s = task.apply(s, op)
+    assert task.is_goal(s)
+    return ops
+
+
 def agent_cost(solver, rs, mask):
     return solver._cost(rs.cell, rs.loaded, rs.resources, rs.empty, rs.unobserved, mask)
 
@@ -64,14 +78,7 @@ def test_rollouts_are_plans_to_the_agents_goal_optimal_with_one_hidden_goal(mode
             assert ev.suffix == "rollout"
             solver = Solver(sc.grid)
             for state, rs in plan_states(task, sc):
-                length, _ = ev.rollouts.get(state)
-                ops = ev.rollouts.plan(state)
-                assert len(ops) == length
-                s = state
-                for op in ops:
-                    assert s & op.pre == op.pre, op.name
-                    s = task.apply(s, op)
-                assert task.is_goal(s)
+                length = len(checked_rollout(task, ev.rollouts, state))
                 best = agent_cost(solver, rs, rs.unvisited)
                 if hidden == (1, 1):
                     assert length == best
@@ -294,14 +301,6 @@ def test_the_improvements_policies_are_plans_and_differ_in_their_order(model):
         for state, _ in plan_states(task, sc):
             plans = []
             for ro in policies:
-                length, messages = ro.get(state)
-                ops = ro.plan(state)
-                assert len(ops) == length
-                s = state
-                for op in ops:
-                    assert s & op.pre == op.pre, op.name
-                    s = task.apply(s, op)
-                assert task.is_goal(s)
-                plans.append([op.index for op in ops])
+                plans.append([op.index for op in checked_rollout(task, ro, state)])
             differ += plans[2] != plans[0]
     assert differ

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Any
 
 from explicable.heuristics.layers import RelaxedLayers, graph_distances
 from explicable.model.task import Task
@@ -54,6 +55,8 @@ from explicable.model.task import Task
 UNSOLVABLE = 1 << 30
 
 _NO_MOVES: dict[int, int] = {}
+#: :meth:`ExactDistances._seed`'s answer when the base table does not know a state
+_FAILED = object()
 #: the most trigger-bit sets a transport keeps the candidates of (:meth:`_Transport.candidates`)
 _CANDIDATES_KEPT = 50_000
 
@@ -570,31 +573,17 @@ class ExactDistances:
             return
         known = self.dist
         keep_rest = self.relevant & ~tr.mask
-        mask, moves = tr.mask, tr.moves
-        by_value = self._edges
-        goal_rest, goal_value = tr.goal_rest, tr.goal_value
         index = {root: 0}
         states = [root]
         preds: list[list[tuple[int, int]]] = [[]]
         limit = self.max_states
-        extra, base = self._extra, self.base
+        extra = self._extra
         i = -1
         for s in states:  # grows while it is read
             i += 1
             if extra and s & extra == extra:  # at the base's distance
                 continue
-            here = s & mask
-            got = by_value.get(here)
-            if got is None:
-                got = by_value[here] = tr.indexed_edges(here, keep_rest)
-            edges, groups, t = got
-            t &= s
-            if t:
-                edges = list(edges)
-                while t:
-                    low = t & -t
-                    edges.extend(groups[low])
-                    t ^= low
+            edges = self._edges_of(s, tr, keep_rest)
             for pre, keep, add, w in edges:
                 if s & pre == pre:
                     n = (s & keep) | add
@@ -612,20 +601,47 @@ class ExactDistances:
         # bucket per distance
         buckets: list[list[int]] = []
         for j, s in enumerate(states):
-            d = None
-            if extra and s & extra == extra:
-                d = base(s)
-                if d is None:
-                    self.failed = True
-                    return
-            if d is None and s & goal_rest == goal_rest:
-                d = moves.get(s & mask, _NO_MOVES).get(goal_value) if goal_value else 0
+            d = self._seed(s, tr)
+            if d is _FAILED:
+                self.failed = True
+                return
             if d is not None and d < UNSOLVABLE:
                 while len(buckets) <= d:
                     buckets.append([])
                 buckets[d].append(j)
         known.update(zip(states, _dijkstra(buckets, preds), strict=True))
         self._graph = (index, states, preds)
+
+    def _edges_of(self, s: int, tr: _Transport, keep_rest: int) -> Any:
+        """The edges a compressed build tries from ``s``: those filed under its
+        transport value with no trigger bit, and those of each trigger bit ``s`` holds
+        (kept per value across builds, :meth:`_Transport.indexed_edges`)."""
+        here = s & tr.mask
+        got = self._edges.get(here)
+        if got is None:
+            got = self._edges[here] = tr.indexed_edges(here, keep_rest)
+        edges, groups, t = got
+        t &= s
+        if t:
+            edges = list(edges)
+            while t:
+                low = t & -t
+                edges.extend(groups[low])
+                t ^= low
+        return edges
+
+    def _seed(self, s: int, tr: _Transport) -> Any:
+        """The distance a compressed build's state ``s`` starts its Dijkstra at: the
+        base's where the marker holds, the moves to the goal's value where the rest of the
+        goal holds, else None; :data:`_FAILED` when the base does not know ``s``."""
+        extra = self._extra
+        if extra and s & extra == extra:
+            d = self.base(s)  # type: ignore[misc]
+            return _FAILED if d is None else d
+        if s & tr.goal_rest == tr.goal_rest:
+            return tr.moves.get(s & tr.mask, _NO_MOVES).get(tr.goal_value) \
+                if tr.goal_value else 0
+        return None
 
     def _build_more(self, root: int, tr: _Transport) -> None:
         """A later compressed search (some distances known, ``root`` not): as the first
@@ -639,9 +655,6 @@ class ExactDistances:
         known = self.dist
         self._graph = None
         keep_rest = self.relevant & ~tr.mask
-        mask, moves = tr.mask, tr.moves
-        by_value = self._edges
-        goal_rest, goal_value = tr.goal_rest, tr.goal_value
         #: new states -> their index; known ones -> -1
         index = {root: 0}
         states = [root]
@@ -649,25 +662,14 @@ class ExactDistances:
         #: per new state, the least ``w + d`` over its edges to known states
         via: list[int] = [UNSOLVABLE]
         limit = self.max_states
-        extra, base = self._extra, self.base
+        extra = self._extra
         get_known = known.get
         i = -1
         for s in states:  # grows while it is read (new states only)
             i += 1
             if extra and s & extra == extra:  # at the base's distance
                 continue
-            here = s & mask
-            got = by_value.get(here)
-            if got is None:
-                got = by_value[here] = tr.indexed_edges(here, keep_rest)
-            edges, groups, t = got
-            t &= s
-            if t:
-                edges = list(edges)
-                while t:
-                    low = t & -t
-                    edges.extend(groups[low])
-                    t ^= low
+            edges = self._edges_of(s, tr, keep_rest)
             best = UNSOLVABLE
             for pre, keep, add, w in edges:
                 if s & pre == pre:
@@ -695,14 +697,10 @@ class ExactDistances:
                 return
         buckets: list[list[int]] = []
         for j, s in enumerate(states):
-            d = None
-            if extra and s & extra == extra:
-                d = base(s)
-                if d is None:
-                    self.failed = True
-                    return
-            if d is None and s & goal_rest == goal_rest:
-                d = moves.get(s & mask, _NO_MOVES).get(goal_value) if goal_value else 0
+            d = self._seed(s, tr)
+            if d is _FAILED:
+                self.failed = True
+                return
             if d is None or d >= UNSOLVABLE or via[j] < d:
                 d = via[j]
             if d < UNSOLVABLE:
