@@ -78,7 +78,7 @@ def beam_plan(labeller: Labeller, policies: Sequence[Rollouts], bound: float,
                     continue
                 spent = cost + op.cost
                 last = task.is_goal(s1)
-                pay = None
+                pay = grow = None
                 for policy in policies:
                     got = policy.get(s1)
                     if got is None:
@@ -95,7 +95,9 @@ def beam_plan(labeller: Labeller, policies: Sequence[Rollouts], bound: float,
                         if removable(task, plan) is None:
                             best = (value, -total, plan)
                     if not last:
-                        grown.append((value, -total, s1, pay, spent, (*ops, op), seen | {s1}))
+                        if grow is None:
+                            grow = ((*ops, op), seen | {s1})
+                        grown.append((value, -total, s1, pay, spent, *grow))
         grown.sort(key=lambda g: g[:2], reverse=True)
         layer, taken = [], set()
         for _, _, s1, pay, spent, ops1, seen1 in grown:
