@@ -64,6 +64,22 @@ def test_removable_finds_a_repeated_action_and_a_useless_one_and_none_in_an_opti
     useless = [extra] + plan
     assert valid(task, useless)
     assert improve.removable(task, useless) == 0
+    # a way there and back after the goal, to a cell already visited: neither move can go
+    # alone, the two together can (the state after the plan comes again: a loop)
+    end = valid_end(task, plan)
+    pairs = [(a, b) for a in task.applicable(end) for b in task.applicable(task.apply(end, a))
+             if task.apply(end, a) != end and task.apply(task.apply(end, a), b) == end]
+    assert pairs
+    looped = plan + list(pairs[0])
+    assert valid(task, looped)
+    assert improve.removable(task, looped) == len(plan)
+
+
+def valid_end(task, plan):
+    s = task.init
+    for op in plan:
+        s = task.apply(s, op)
+    return s
 
 
 def problems(n, seed):

@@ -187,10 +187,18 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
 
 def removable(task: Task, plan: Sequence[Operator]) -> int | None:
     """The first position ``i`` such that ``plan`` without its action ``i`` is still a plan
-    for ``task`` (applicable, reaching the goal), or None when every action is needed."""
+    for ``task`` (applicable, reaching the goal), or that starts a loop (the state before
+    action ``i`` comes again later: the actions in between can go, e.g. a drop and a pick
+    of the same parcel), or None when every action is needed."""
     states = trajectory(task, plan)
     n = len(plan)
-    for i in range(n):
+    first: dict[int, int] = {}
+    loop = None
+    for j, s in enumerate(states):
+        i = first.setdefault(s, j)
+        if i != j and (loop is None or i < loop):
+            loop = i
+    for i in range(n if loop is None else loop):
         s = states[i]
         for j in range(i + 1, n + 1):
             if s == states[j]:  # the rest of the plan runs as before
@@ -203,7 +211,7 @@ def removable(task: Task, plan: Sequence[Operator]) -> int | None:
             if s & op.pre != op.pre:
                 break
             s = task.apply(s, op)
-    return None
+    return loop
 
 
 def _whole(labeller: Labeller, rollouts: Rollouts, plan: Sequence[Operator],
