@@ -30,7 +30,8 @@ costlier than ``bound`` are skipped, and so are actions that change nothing (a n
 never part of a sensible plan) and actions that lead back to a state of the prefix (a
 loop). Each round moves to the candidate of highest predicted measure (ties: the cheaper,
 then the earlier deviation) that beats the current plan's and has no removable action
-(:func:`removable`: an action whose removal leaves a plan), for at most ``rounds`` rounds.
+(:func:`removable`: an action whose removal leaves a plan, or a loop back to a state of
+the plan), for at most ``rounds`` rounds.
 The filter matters: the model is trained on FF's plans, which hold no removable action
 (none of 300 checked), and it labels such actions (observing a cell no goal names, a second
 ``observe``) as explicable with confidence; without the filter the improvement chose them
