@@ -255,3 +255,34 @@ def test_solve_pauses_the_garbage_collector_and_restores_it(model, monkeypatch):
         assert not gc.isenabled()
     finally:
         gc.enable()
+
+
+def test_the_search_pays_for_collecting_its_own_garbage(model, monkeypatch):
+    """Before the collector runs again, the young generation is collected once and that
+    time is part of the result's time_s (a slow stand-in collection shows it); nothing is
+    collected when a caller paused the collector itself."""
+    import time
+
+    m, _ = model
+    sc = scenarios(1, 3)[0]
+    task = scenario_task(sc)
+    calls = []
+    real = gc.collect
+
+    def slow(generation=2):
+        calls.append(generation)
+        time.sleep(0.2)
+        return real(generation)
+
+    fast = ff_expd.solve(task, m, public_goal(sc), ff_expd.THETA_ONLY)
+    monkeypatch.setattr(gc, "collect", slow)
+    got = ff_expd.solve(task, m, public_goal(sc), ff_expd.THETA_ONLY)
+    assert calls == [0]
+    assert got.names == fast.names
+    assert got.time_s >= 0.2 > fast.time_s
+    gc.disable()
+    try:
+        ff_expd.solve(task, m, public_goal(sc), ff_expd.THETA_ONLY)
+    finally:
+        gc.enable()
+    assert calls == [0]

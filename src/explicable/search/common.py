@@ -7,7 +7,7 @@ import functools
 import gc
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol, TypeVar
 
 from explicable.model.task import Operator
@@ -25,7 +25,15 @@ def collector_paused(fn: _F) -> _F:
     ``benchmarks/bench_expd.py``), while the cycles a search leaves are few (its tables'
     links to each other, a few thousand objects a problem), collected as soon as the
     collector runs again. Results do not depend on it (caches keyed by ``id`` check the
-    object too)."""
+    object too).
+
+    Before the collector is enabled again, one collection of the youngest generation
+    (what the call allocated) frees those cycles, and when ``fn`` returns a
+    :class:`SearchResult` its time is added to the result's ``time_s``: the search pays
+    for its own garbage. Left to the collector, that work came later, outside any timed
+    search, as full collections it set off: on 80 E3 rover problems in one process the
+    search took 113 ms a problem and the loop around it 143 ms; with the collection, 106 ms
+    (3.4 ms of it the collection) and 111 ms (a one-off script, session 9)."""
 
     @functools.wraps(fn)
     def paused(*args: Any, **kwargs: Any) -> Any:
@@ -33,9 +41,15 @@ def collector_paused(fn: _F) -> _F:
             return fn(*args, **kwargs)
         gc.disable()
         try:
-            return fn(*args, **kwargs)
+            result = fn(*args, **kwargs)
+            t0 = time.perf_counter()
+            gc.collect(0)
+            spent = time.perf_counter() - t0
         finally:
             gc.enable()
+        if isinstance(result, SearchResult):
+            result = replace(result, time_s=result.time_s + spent)
+        return result
 
     return paused  # type: ignore[return-value]
 
