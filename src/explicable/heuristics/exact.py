@@ -612,7 +612,8 @@ class ExactDistances:
         known.update(zip(states, _dijkstra(buckets, preds), strict=True))
         self._graph = (index, states, preds)
 
-    def _edges_of(self, s: int, tr: _Transport, keep_rest: int) -> Any:
+    def _edges_of(self, s: int, tr: _Transport, keep_rest: int
+                  ) -> tuple[_Edge, ...] | list[_Edge]:
         """The edges a compressed build tries from ``s``: those filed under its
         transport value with no trigger bit, and those of each trigger bit ``s`` holds
         (kept per value across builds, :meth:`_Transport.indexed_edges`)."""

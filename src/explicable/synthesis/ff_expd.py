@@ -282,12 +282,12 @@ class ExpdEvaluator:
         (kept with the evaluator: its searches and improvements share their rollouts)."""
         assert self.rollouts is not None
         out = [self.rollouts, *self.others]
-        for lam in weights:
-            if float(lam) == 1.0:
+        for lam in map(float, weights):
+            if lam == 1.0:
                 continue
-            got = self._improvers.get(float(lam))
+            got = self._improvers.get(lam)
             if got is None:
-                got = self._improvers[float(lam)] = [
+                got = self._improvers[lam] = [
                     Rollouts(self.task, self.public, self.featurizer, self.decoder,
                              reverse=rev, share=self.rollouts, private_weight=lam)
                     for rev in (False, True)]
