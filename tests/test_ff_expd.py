@@ -25,7 +25,7 @@ from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.search import ff
 from explicable.search.common import Node
-from explicable.synthesis import beam, ff_expd, improve
+from explicable.synthesis import beam, ff_expd, improve, optimal
 
 EXE = str(Path(sys.executable).with_name("explicable"))
 
@@ -122,17 +122,19 @@ def test_cli_ff_expd(tmp_path, model):
     assert got["policies"] == 2 and got["fallback_lookahead"] is True
     # E3's whole setting from the command line: the same plan as the library call
     full = subprocess.run(args + ["--weights", "theta=4,beta=0", "--policies", "2",
-                                  "--detours", "--improve", "--beam"],
+                                  "--detours", "--improve", "--beam", "--optimal"],
                           capture_output=True, text=True, timeout=120)
     assert full.returncode == 0, full.stderr
     got = json.loads(full.stdout)
-    assert got["alternatives"] == 1 + got["beam"] and len(got["improved"]) == 2 + got["beam"]
+    more = got["beam"] + (got["optimal"] is not None)
+    assert got["alternatives"] == 1 + more and len(got["improved"]) == 2 + more
     task = ground_texts(domain.read_text(), prob.read_text())
     lib = ff_expd.solve(task, LabelModel.load(path), public_goal(sc), "theta=4,beta=0", policies=2,
                         alternatives=({**ff_expd.parse_weights("theta=4,beta=0"),
                                        "detours": 1.0},),
-                        improve_rounds=improve.ROUNDS, beam_width=beam.WIDTH)
-    assert got["plan"] == lib.names
+                        improve_rounds=improve.ROUNDS, beam_width=beam.WIDTH,
+                        optimal_plans=optimal.CAP)
+    assert got["plan"] == lib.names and got["optimal"] == lib.info["optimal"]
     bad = subprocess.run(args + ["--policies", "3"], capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 2 and "--policies" in bad.stderr

@@ -57,6 +57,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "theta of prefix + rollout adds its plan to the final choice, "
                         "improved like the others with --improve (E3's setting; needs the "
                         "rollout completion; within --time-limit)")
+    p.add_argument("--optimal", action="store_true",
+                   help="ff-expd: the optimal plan of highest predicted theta (among the "
+                        "first 200 an A* over the exact distance tables finds) joins the "
+                        "final choice, improved like the others with --improve (E3's "
+                        "setting; needs the rollout completion; within --time-limit)")
     p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
                    help="an atom of the goal the human knows (ff-expd; default: the "
                         "problem's goal); repeat for several")
@@ -99,7 +104,8 @@ def run(args: argparse.Namespace) -> int:
                "human_domain": args.human_domain, "human_problem": args.human_problem,
                "explanation_cost": args.explanation_cost, "objective": args.objective,
                "length_bound": args.length_bound, "detours": args.detours,
-               "improve": args.improve, "beam": args.beam}
+               "improve": args.improve, "beam": args.beam,
+               "optimal": args.optimal}
     res = planner.solve(PlanRequest(task, read_text(args.domain, "domain"),
                                     read_text(args.problem, "problem"),
                                     args.time_limit, args.node_limit, options))

@@ -1,10 +1,9 @@
 """Every cost-optimal plan of a small task, counted and sampled uniformly.
 
-:class:`OptimalPlans` runs A* with ``h^max`` (admissible and consistent) and keeps
-expanding until every node with ``f <= C*`` is expanded: with a consistent heuristic
-every state on an optimal plan is then expanded with its optimal ``g``. The optimal plans
-are the paths of the DAG of edges ``s -> s'`` with ``g(s) + c = g(s')`` that end in a
-goal state at ``g = C*``; counting the paths from each state (in decreasing ``g``, costs
+:class:`OptimalPlans` takes the graph of the states on an optimal plan from
+:func:`explicable.search.optimal_dag.optimal_dag` (A* with ``h^max``, admissible and
+consistent, that expands every node with ``f <= C*``): the optimal plans are its paths
+from the initial state. Counting the paths from each state (in decreasing ``g``, costs
 are positive) gives their number and a uniform sampler (each step chosen in proportion to
 the plans through it), and small DAGs are enumerated outright. This is the optimal-plan
 oracle of E7 (``explicable.experiments.e7``) for domains without a solver of their own
@@ -21,14 +20,12 @@ from __future__ import annotations
 
 import random
 from collections.abc import Callable
-from heapq import heappop, heappush
 
 from explicable.heuristics.relaxed import INF, Relaxation
 from explicable.model.task import Operator, Task
+from explicable.search.optimal_dag import TooLarge, optimal_dag
 
-
-class TooLarge(Exception):
-    """The search for the optimal plans expanded more than its node limit."""
+__all__ = ["OptimalPlans", "TooLarge", "unit_distance_heuristic"]
 
 
 class OptimalPlans:
@@ -42,72 +39,26 @@ class OptimalPlans:
                  heuristic: Callable[[int], float] | None = None):
         self.task = task
         h = heuristic or Relaxation(task, unit=unit).hmax
-        g: dict[int, int] = {task.init: 0}
-        h0 = h(task.init)
-        self.cost: int | None = None
-        #: state -> [(operator, successor)] of the DAG (before pruning to optimal plans)
-        edges: dict[int, list[tuple[Operator, int]]] = {}
-        goals: set[int] = set()
-        if h0 == INF:
-            self.count = 0
-            self._count: dict[int, int] = {}
-            self._edges = edges
-            return
-        heap = [(h0, 0, task.init)]
-        best = INF
-        expanded = 0
-        closed: set[int] = set()
-        while heap:
-            f, gs, s = heappop(heap)
-            if f > best:
-                break
-            if s in closed or gs > g[s]:
-                continue
-            closed.add(s)
-            if task.is_goal(s):
-                best = gs if best == INF else best
-                if gs == best:
-                    goals.add(s)
-                continue
-            expanded += 1
-            if expanded > node_limit:
-                raise TooLarge(f"more than {node_limit} states with f <= C*")
-            out = edges[s] = []
-            for op in task.applicable(s):
-                t = task.apply(s, op)
-                gt = gs + (1 if unit else op.cost)
-                old = g.get(t)
-                if old is not None and gt > old:
-                    continue
-                out.append((op, t))
-                if old is None or gt < old:
-                    g[t] = gt
-                    ht = h(t)
-                    if ht < INF:
-                        heappush(heap, (gt + ht, gt, t))
-        if best == INF:
-            self.count = 0
-            self._count = {}
-            self._edges = edges
-            return
-        self.cost = int(best)
-        count: dict[int, int] = {s: 1 for s in goals}
-        for s in sorted(edges, key=g.__getitem__, reverse=True):
-            gs = g[s]
-            c = 0
-            kept = []
-            for op, t in edges[s]:
-                n = count.get(t, 0)
-                if n and g[t] == gs + (1 if unit else op.cost):
+        dag = optimal_dag(task, h, unit=unit, max_expansions=node_limit)
+        self.cost: int | None = None if dag is None else int(dag.cost)
+        self.expanded = 0 if dag is None else dag.expanded
+        #: state -> [(operator, successor)] of its steps on an optimal plan (none: a goal)
+        self._edges: dict[int, list[tuple[Operator, int]]] = {}
+        #: state -> the number of optimal plans from it
+        self._count: dict[int, int] = {}
+        if dag is not None:
+            for s in sorted(dag.alive, key=dag.g.__getitem__, reverse=True):
+                kept = self._edges[s] = []
+                c = 0
+                for op, t, goal in dag.steps(s, dag.g[s]):
+                    if goal:
+                        self._count[t] = 1
                     kept.append((op, t))
-                    c += n
-            edges[s] = kept
-            if c:
-                count[s] = c
-        self.count = count.get(task.init, 0)
-        self._count = count
-        self._edges = edges
-        self.expanded = expanded
+                    c += self._count[t]
+                self._count[s] = c
+            if task.is_goal(task.init):
+                self._count[task.init] = 1
+        self.count = self._count.get(task.init, 0)
 
     def sample(self, rng: random.Random) -> list[str]:
         """One optimal plan, uniformly at random among all of them."""

@@ -68,7 +68,7 @@ from explicable.experiments.report import check, fmt, fmt_p, pct, table
 from explicable.experiments.runner import Executor, Sizes, progress
 from explicable.experiments.schema import E3_KEYS
 from explicable.experiments.stats import mean, paired_t
-from explicable.synthesis import beam, ff_expd, improve, select
+from explicable.synthesis import beam, ff_expd, improve, optimal, select
 
 #: the per-problem key that carries a kept problem's scenario from the first pass to K*
 SCENARIO = "scenario_json"
@@ -106,7 +106,7 @@ VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 SEARCH: dict[str, dict[str, Any]] = {
     "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False,
            "alternatives": ff_expd.THETA_DETOURS, "improve_rounds": improve.ROUNDS,
-           "beam_width": beam.WIDTH},
+           "beam_width": beam.WIDTH, "optimal_plans": optimal.CAP},
     "E4": {"lookahead": True, "policies": 1, "fallback_lookahead": False},
 }
 

@@ -83,6 +83,10 @@ def expd_settings(facts: Mapping[str, Any]) -> list[str]:
         ahead += (f"; a beam search of width {search['beam_width']} over plan prefixes "
                   "(each scored by the predicted θ of prefix + rollout) adds its plan to the "
                   "choice")
+    if search.get("optimal_plans"):
+        ahead += (f"; the optimal plan of highest predicted θ among at most "
+                  f"{search['optimal_plans']} (every optimal plan, from an A* over the exact "
+                  "distance tables) joins it")
     return [f"FF-EXPD weights: `{facts['weights']}`; the plan so far is "
             "completed by a rollout down the exact distance tables (priced in the "
             "agent's costs where actions have costs; by FF's relaxed plan where there "

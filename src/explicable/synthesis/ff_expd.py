@@ -80,6 +80,13 @@ beam search over plan prefixes scored by the predicted θ̂ of prefix + rollout
 final choice, improved like the others. E3 and E7 use a width of
 :data:`explicable.synthesis.beam.WIDTH`.
 
+**Optimal plans** (``optimal_plans``). What the searches and the beam still miss on E3's
+rover problems are mostly optimal plans that serve the tasks in another order; with the
+exact tables, A* with their consistent lower bound finds every state on an optimal plan
+(:mod:`explicable.search.optimal_dag`), and the optimal plan of highest predicted θ̂ among
+the first ``optimal_plans`` (:mod:`explicable.synthesis.optimal`) joins the final choice,
+improved like the others. E3 and E7 label at most :data:`explicable.synthesis.optimal.CAP`.
+
 **The cost-to-go** ``h_cost`` of the relaxed completion. ``"ff"`` is FF's ``h_FF`` for the
 agent's goal. ``"split"`` (the default) separates what the human knows from what they do
 not:
@@ -136,7 +143,8 @@ from explicable.heuristics.relaxed import INF, Relaxation, helpful
 from explicable.model.task import Operator, Task, iter_bits
 from explicable.search import ff
 from explicable.search.common import Node, SearchResult, collector_paused
-from explicable.synthesis import beam, improve
+from explicable.search.optimal_dag import OptimalDag, TooLarge, optimal_dag
+from explicable.synthesis import beam, improve, optimal
 from explicable.synthesis.rollout import Rollouts
 
 #: weights of the combination function, chosen on E3's kind of problem (up to 6 hidden
@@ -569,6 +577,32 @@ class _PublicDistance:
             extra += d - hstar
         return hstar, extra
 
+    def admissible(self, state: int) -> float | None:
+        """``h*_G`` plus the largest extra cost of one private goal fact ``max_g (h*_{G+g}
+        − h*_G)``, in actions: a lower bound on the actions to the agent's goal ``G'``, and
+        consistent (a maximum of exact distances of projections); ``inf`` for a dead end
+        (``G`` or a private fact cannot be reached), None when a table does not know the
+        state (too large a state space, or no per-fact tables)."""
+        looks = self._looks
+        if looks is None or self.exact.failed:
+            return None
+        hstar = self.exact(state)
+        if hstar is None:
+            return None
+        if hstar >= UNSOLVABLE:
+            return INF
+        extra = 0
+        for skip, _, _, table in looks:
+            if state & skip:
+                continue
+            d = table(state)
+            if d is None:
+                return None
+            if d >= UNSOLVABLE:
+                return INF
+            extra = max(extra, d - hstar)
+        return hstar + extra
+
     def cost(self, state: int, h_ff: float, h_ff_public: float, w_private: float) -> float:
         """``h_cost`` of ``state`` given FF's relaxed plan cost for ``G'`` and its public
         part's: ``inf`` when some private fact cannot be reached with ``G`` (a dead end),
@@ -669,7 +703,7 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
           select_ratio: float = SELECT_RATIO, detours: int | str = 0,
           improve_rounds: int = 0, improve_depth: int = 1,
           improve_weights: Sequence[float] = improve.PRIVATE_WEIGHTS,
-          beam_width: int = 0) -> SearchResult:
+          beam_width: int = 0, optimal_plans: int = 0) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -700,7 +734,13 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
 
     ``beam_width`` > 0: a beam search of that width adds its plan to the final choice
     (:mod:`explicable.synthesis.beam`; rollout completions only, the explicable objective
-    only; ``info["beam"]``: whether it found a plan within the bound)."""
+    only; ``info["beam"]``: whether it found a plan within the bound).
+
+    ``optimal_plans`` > 0: the optimal plan of highest predicted measure among at most that
+    many joins the final choice (module docstring; with the exact tables only, the
+    explicable objective only; ``info["optimal"]``: the optimal cost, the plans labelled
+    and whether the cap stopped them, or None when there is no graph of optimal plans:
+    no exact tables, or A* gave up)."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
@@ -743,16 +783,19 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     if beam_width < 0:
         raise InputError(f"the beam width must be at least 0, not {beam_width}")
     width = beam_width if not obfuscate and evaluator.rollouts is not None else 0
+    if optimal_plans < 0:
+        raise InputError(f"the number of optimal plans must be at least 0, not {optimal_plans}")
+    cap = optimal_plans if not obfuscate and evaluator.rollouts is not None else 0
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
                       name="ff-expd", first_improvement=not best_improvement)
     chosen: dict[str, Any] = {}
     first_cost = result.cost
     improving = (improve_rounds, improve_depth, tuple(improve_weights)) \
         if improve_rounds and not obfuscate and evaluator.rollouts is not None else None
-    if (others or width) and result.plan is not None:
+    if (others or width or cap) and result.plan is not None:
         result, chosen = _alternatives(evaluator, result, others, looks, time_limit,
                                        node_limit, best_improvement, select_ratio, improving,
-                                       width)
+                                       width, cap)
     elif improving is not None and result.plan is not None:
         deadline = None if time_limit is None else start + setup + time_limit
         result, more = _improved(evaluator, result, select_ratio * first_cost, improving,
@@ -792,6 +835,46 @@ def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float,
         "improve_predicted": [round(got.start, 6), round(got.predicted, 6)]}
 
 
+def optimal_graph(evaluator: ExpdEvaluator) -> OptimalDag | None:
+    """The graph of the optimal plans of the evaluator's task
+    (:func:`explicable.search.optimal_dag.optimal_dag`), by A* with the exact tables' lower
+    bound (:meth:`_PublicDistance.admissible`, times the cheapest action's cost) on the
+    states by their facts relevant to the agent's goal; None without the tables, when a
+    table does not know a state or A* gives up (more than
+    :data:`~explicable.search.optimal_dag.MAX_EXPANSIONS` expansions)."""
+    task, public = evaluator.task, evaluator.public
+    if public is None or public.private is None:
+        return None
+    unit = min((op.cost for op in task.operators), default=1)
+
+    def lower_bound(state: int) -> float:
+        d = public.admissible(state)
+        if d is None:
+            raise TooLarge("an exact table does not know a state")
+        return d if d == INF or unit == 1 else d * unit
+
+    key = -1 if task.axioms else RelaxedLayers(task, task.goal,
+                                                relaxation_index(task)).relevant
+    try:
+        return optimal_dag(task, lower_bound, key)
+    except TooLarge:
+        return None
+
+
+def _best_optimal(evaluator: ExpdEvaluator, cap: int, by: int, deadline: float | None
+                  ) -> tuple[optimal.OptimalChoice, dict[str, Any]] | None:
+    """The optimal plan of highest predicted measure (:func:`optimal.best_optimal`) and
+    what to report of it, or None when there is no graph of optimal plans."""
+    assert evaluator.rollouts is not None
+    dag = optimal_graph(evaluator)
+    if dag is None:
+        return None
+    got = optimal.best_optimal(evaluator, dag, evaluator.rollouts, cap, by, deadline)
+    if got is None:
+        return None
+    return got, {"cost": dag.cost, "plans": got.plans, "capped": got.capped}
+
+
 #: the detour modes of hill-climbing's candidates (:attr:`ExpdEvaluator.detours`): none
 #: (the actions that lower the rollouts' estimate), every applicable action, or the
 #: sideways ones too (those that raise the estimate by less than 1)
@@ -827,7 +910,7 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
                   time_limit: float | None,
                   node_limit: int | None, best_improvement: bool, ratio: float,
                   improving: tuple[int, int, tuple[float, ...]] | None = None,
-                  width: int = 0) -> tuple[SearchResult, dict[str, Any]]:
+                  width: int = 0, cap: int = 0) -> tuple[SearchResult, dict[str, Any]]:
     """The further searches of :func:`solve`'s ``alternatives`` and the final choice:
     (the chosen result, its time and node counts those of every search, the info to
     add)."""
@@ -861,6 +944,12 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
                                width, by, deadline)
         if found is not None:
             plans.append(found.plan)
+    best_optimal: dict[str, Any] | None = None
+    if cap:
+        got_optimal = _best_optimal(evaluator, cap, by, deadline)
+        if got_optimal is not None:
+            plans.append(got_optimal[0].plan)
+            best_optimal = got_optimal[1]
     if improving is not None:  # each plan improved within the bound before the choice
         policies = evaluator.improvement_policies(improving[2])
         for k, plan in enumerate(plans):
@@ -876,6 +965,8 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
     more = {"improved": moves} if improving is not None else {}
     if width:
         more["beam"] = found is not None
+    if cap:
+        more["optimal"] = best_optimal
     return result, {**more, "chosen": best, "alternatives": len(plans) - 1,
                     "select_ratio": ratio,
                     "predicted": [None if m is None else round(m[by], 6) for m in measures]}

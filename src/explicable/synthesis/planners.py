@@ -104,7 +104,7 @@ def _astar(req: PlanRequest) -> PlanOutcome:
 
 #: the FF-EXPD settings reported with its plan (``--json``)
 EXPD_INFO = ("h_cost", "suffix", "lookahead", "policies", "fallback_lookahead", "weights",
-             "chosen", "alternatives", "improved", "beam")
+             "chosen", "alternatives", "improved", "beam", "optimal")
 #: and with the obfuscating objective, its guard
 OBFUSCATE_INFO = ("objective", "length_bound", "ff_length", "guard")
 
@@ -113,7 +113,7 @@ def _ff_expd(req: PlanRequest) -> PlanOutcome:
     # lazy: the learned model brings CRFsuite, joblib and NumPy, which the other planners
     # (and ``explicable plan``'s start-up) do not need
     from explicable.crf.estimator import LabelModel
-    from explicable.synthesis import beam, ff_expd, improve
+    from explicable.synthesis import beam, ff_expd, improve, optimal
 
     o = req.options
     model = LabelModel.load(o["model"])
@@ -130,7 +130,8 @@ def _ff_expd(req: PlanRequest) -> PlanOutcome:
                            length_ratio=o.get("length_bound") or ff_expd.LENGTH_RATIO,
                            alternatives=detour,
                            improve_rounds=improve.ROUNDS if o.get("improve") else 0,
-                           beam_width=beam.WIDTH if o.get("beam") else 0)
+                           beam_width=beam.WIDTH if o.get("beam") else 0,
+                           optimal_plans=optimal.CAP if o.get("optimal") else 0)
     return _outcome(result, {k: result.info[k] for k in (*EXPD_INFO, *OBFUSCATE_INFO)
                              if k in result.info})
 
