@@ -120,7 +120,8 @@ def test_cli_ff_expd(tmp_path, model):
     assert e3.returncode == 0, e3.stderr
     got = json.loads(e3.stdout)
     assert got["policies"] == 2 and got["fallback_lookahead"] is True
-    # E3's whole setting from the command line: the same plan as the library call
+    # E3's whole setting (--detours --improve --optimal) and the beam from the command line:
+    # the same plan as the library call
     full = subprocess.run(args + ["--weights", "theta=4,beta=0", "--policies", "2",
                                   "--detours", "--improve", "--beam", "--optimal"],
                           capture_output=True, text=True, timeout=120)

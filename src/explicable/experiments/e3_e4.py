@@ -68,7 +68,7 @@ from explicable.experiments.report import check, fmt, fmt_p, pct, table
 from explicable.experiments.runner import Executor, Sizes, progress
 from explicable.experiments.schema import E3_KEYS
 from explicable.experiments.stats import mean, paired_t
-from explicable.synthesis import beam, ff_expd, improve, optimal, select
+from explicable.synthesis import ff_expd, improve, optimal, select
 
 #: the per-problem key that carries a kept problem's scenario from the first pass to K*
 SCENARIO = "scenario_json"
@@ -98,15 +98,17 @@ VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 #: (:mod:`explicable.synthesis.improve`, at most :data:`~explicable.synthesis.improve.ROUNDS`
 #: rounds) and keeps the plan of highest predicted θ̂ within 1.25× the first's cost. On the
 #: sweep's 60 E3-like problems (seed 11) the improvement raised θ from 0.9171 to 0.9203 (the
-#: best within 1.25×: 0.9235) at the same search time (docs/results.md, session 8). A beam
-#: search over plan prefixes (:mod:`explicable.synthesis.beam`) adds a third plan, and the
-#: improvement also completes with rollouts that weigh the hidden goals by 3: on the full
-#: run's problems θ 0.9076 -> 0.9101 (the rung: 0.9111) for about twice the search time
-#: (docs/results.md, session 9).
+#: best within 1.25×: 0.9235) at the same search time (docs/results.md, session 8). The
+#: improvement also completes with rollouts that weigh the hidden goals by 3 (session 9),
+#: and the optimal plan of highest predicted θ̂ (:mod:`explicable.synthesis.optimal`)
+#: joins the choice: on 150 E3-like problems a seed θ 0.9135 -> 0.9165 and 0.9020 ->
+#: 0.9032 (the rung: 0.9161, 0.9020). The beam search over plan prefixes
+#: (:mod:`explicable.synthesis.beam`, session 9's) then adds 0.0001 for about 40 % more
+#: search time and is left out (docs/results.md, session 10).
 SEARCH: dict[str, dict[str, Any]] = {
     "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False,
            "alternatives": ff_expd.THETA_DETOURS, "improve_rounds": improve.ROUNDS,
-           "beam_width": beam.WIDTH, "optimal_plans": optimal.CAP},
+           "optimal_plans": optimal.CAP},
     "E4": {"lookahead": True, "policies": 1, "fallback_lookahead": False},
 }
 

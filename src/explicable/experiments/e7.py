@@ -73,7 +73,7 @@ from explicable.experiments.runner import Executor, Settings, Sizes, progress, t
 from explicable.experiments.schema import E7_PREDICTION_KEYS, E7_SYNTHESIS_KEYS
 from explicable.experiments.stats import mean, paired_t
 from explicable.features.task_progress import MAX_STATES, table_sizes
-from explicable.synthesis import beam, ff_expd, improve, optimal
+from explicable.synthesis import ff_expd, improve, optimal
 
 DOMAINS = domains.NAMES
 #: the feature configuration of every E7 model: with ``progress.tasks`` (the exact distance
@@ -88,12 +88,11 @@ RELAXED_FEATURES = "plan,progress.relaxed"
 ABLATION_KEYS = ("theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean", "beta_ratio_std",
                  "label_accuracy")
 #: FF-EXPD's main setting: E3's (θ only, lookahead, two rollout policies, the final
-#: choice with a detour search)
+#: choice with a detour search, the improvement and the best optimal plan)
 WEIGHTS = "theta"
 SEARCH: dict[str, Any] = {"lookahead": True, "policies": 2, "fallback_lookahead": False,
                           "alternatives": ff_expd.THETA_DETOURS,
-                          "improve_rounds": improve.ROUNDS, "beam_width": beam.WIDTH,
-                          "optimal_plans": optimal.CAP}
+                          "improve_rounds": improve.ROUNDS, "optimal_plans": optimal.CAP}
 #: the per-problem measures averaged into a domain's synthesis row
 PLANNERS = ("ff", "expd", "relaxed")
 #: the per-problem key that carries a problem's scenario from the first pass to K*

@@ -33,7 +33,7 @@ INF = float("inf")
 
 #: A*'s expansions before :func:`optimal_dag` gives up by default (FF-EXPD's; the rover's
 #: E3 problems take at most a few hundred)
-MAX_EXPANSIONS = 20_000
+MAX_EXPANSIONS = 5_000
 
 
 class TooLarge(Exception):
