@@ -77,8 +77,9 @@ E3 and E7 use it.
 time from one plan, so they keep the order in which the first steps serve the tasks; a
 beam search over plan prefixes scored by the predicted θ̂ of prefix + rollout
 (:mod:`explicable.synthesis.beam`, the search's rollout policies) adds its best plan to the
-final choice, improved like the others. E3 and E7 use a width of
-:data:`explicable.synthesis.beam.WIDTH`.
+final choice, improved like the others (``plan --beam``: a width of
+:data:`explicable.synthesis.beam.WIDTH`; E3 and E7 used it until the optimal plans below
+made it nearly redundant, docs/results.md, session 10).
 
 **Optimal plans** (``optimal_plans``). What the searches and the beam still miss on E3's
 rover problems are mostly optimal plans that serve the tasks in another order; with the
