@@ -136,6 +136,9 @@ def test_limits_and_a_dead_end(model):
     with pytest.raises(TooLarge):
         optimal_dag(task, lambda s: 0, max_expansions=3)
     assert optimal_dag(task, lambda s: INF) is None
+    with pytest.raises(TooLarge, match="time limit"):
+        optimal_dag(task, lambda s: 0, deadline=time.perf_counter() - 1.0)
+    assert ff_expd.optimal_graph(ev, deadline=time.perf_counter() - 1.0) is None
     # the blind heuristic on the same states: the same optimal plans, more expansions
     blind = optimal_dag(task, lambda s: 0 if task.is_goal(s) else 1, key=dag.key,
                         max_expansions=200_000)

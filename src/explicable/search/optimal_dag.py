@@ -23,6 +23,7 @@ with the exact tables' lower bound).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from heapq import heappop, heappush
@@ -75,12 +76,13 @@ class OptimalDag:
 
 
 def optimal_dag(task: Task, heuristic: Callable[[int], float], key: int = -1,
-                unit: bool = False, max_expansions: int = MAX_EXPANSIONS
-                ) -> OptimalDag | None:
+                unit: bool = False, max_expansions: int = MAX_EXPANSIONS,
+                deadline: float | None = None) -> OptimalDag | None:
     """The optimal plans of ``task`` (``unit``: fewest actions) as an :class:`OptimalDag`,
     by A* with ``heuristic`` (consistent and admissible for those costs; ``inf`` for a dead
     end; it may raise :class:`TooLarge`); None when the goal cannot be reached.
-    :class:`TooLarge` when A* would expand more than ``max_expansions`` states."""
+    :class:`TooLarge` when A* would expand more than ``max_expansions`` states, or is still
+    expanding at ``deadline`` (a :func:`time.perf_counter` value)."""
     s0 = task.init
     g: dict[int, float] = {s0 & key: 0}
     h0 = heuristic(s0)
@@ -103,6 +105,8 @@ def optimal_dag(task: Task, heuristic: Callable[[int], float], key: int = -1,
             continue
         if len(edges) >= max_expansions:
             raise TooLarge(f"more than {max_expansions} states with f <= C*")
+        if deadline is not None and not len(edges) % 64 and time.perf_counter() > deadline:
+            raise TooLarge("the time limit came first")
         out = edges[k] = []
         for op in task.applicable(s):
             s1 = task.apply(s, op)

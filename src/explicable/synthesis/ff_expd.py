@@ -836,13 +836,15 @@ def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float,
         "improve_predicted": [round(got.start, 6), round(got.predicted, 6)]}
 
 
-def optimal_graph(evaluator: ExpdEvaluator) -> OptimalDag | None:
+def optimal_graph(evaluator: ExpdEvaluator, deadline: float | None = None
+                  ) -> OptimalDag | None:
     """The graph of the optimal plans of the evaluator's task
     (:func:`explicable.search.optimal_dag.optimal_dag`), by A* with the exact tables' lower
     bound (:meth:`_PublicDistance.admissible`, times the cheapest action's cost) on the
     states by their facts relevant to the agent's goal; None without the tables, when a
     table does not know a state or A* gives up (more than
-    :data:`~explicable.search.optimal_dag.MAX_EXPANSIONS` expansions)."""
+    :data:`~explicable.search.optimal_dag.MAX_EXPANSIONS` expansions, or at ``deadline``,
+    a :func:`time.perf_counter` value)."""
     task, public = evaluator.task, evaluator.public
     if public is None or public.private is None:
         return None
@@ -857,7 +859,7 @@ def optimal_graph(evaluator: ExpdEvaluator) -> OptimalDag | None:
     key = -1 if task.axioms else RelaxedLayers(task, task.goal,
                                                 relaxation_index(task)).relevant
     try:
-        return optimal_dag(task, lower_bound, key)
+        return optimal_dag(task, lower_bound, key, deadline=deadline)
     except TooLarge:
         return None
 
@@ -867,7 +869,7 @@ def _best_optimal(evaluator: ExpdEvaluator, cap: int, by: int, deadline: float |
     """The optimal plan of highest predicted measure (:func:`optimal.best_optimal`) and
     what to report of it, or None when there is no graph of optimal plans."""
     assert evaluator.rollouts is not None
-    dag = optimal_graph(evaluator)
+    dag = optimal_graph(evaluator, deadline)
     if dag is None:
         return None
     got = optimal.best_optimal(evaluator, dag, evaluator.rollouts, cap, by, deadline)
