@@ -955,9 +955,15 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
             best_optimal = got_optimal[1]
     if improving is not None:  # each plan improved within the bound before the choice
         policies = evaluator.improvement_policies(improving[2])
+        #: a plan found twice (the searches and the optimal plans often agree) is improved
+        #: once: the same plan gives the same improvement
+        done: dict[tuple[int, ...], improve.Improvement] = {}
         for k, plan in enumerate(plans):
-            got = improve.improve(evaluator, policies, plan, ratio * base, improving[0], by,
-                                  improving[1], deadline)
+            key = tuple(op.index for op in plan)
+            got = done.get(key)
+            if got is None:
+                got = done[key] = improve.improve(evaluator, policies, plan, ratio * base,
+                                                  improving[0], by, improving[1], deadline)
             plans[k] = got.plan
             moves.append(got.moves)
     best, measures = _choose(evaluator, plans, by, ratio, base)
