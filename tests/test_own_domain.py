@@ -101,6 +101,15 @@ def test_walk_through_on_a_users_domain(tmp_path):
     check = validate(task, out["plan"])
     assert check.valid, check.reason
     assert out["length"] >= 8  # pick at c2, drop at c6, and the visit of c8
+    # E3's setting: the optimal plans' graph exists on the user's domain too, and its cost
+    # is Fast Downward's optimal cost
+    from explicable.search import fast_downward
+
+    e3 = json.loads(run(*args, "--policies", "2", "--detours", "--improve",
+                        "--optimal").stdout)
+    assert validate(task, e3["plan"]).valid
+    assert e3["optimal"] is not None and e3["optimal"]["plans"] >= 1
+    assert e3["optimal"]["cost"] == fast_downward.solve(DOMAIN, text).cost
 
 
 def test_split_cost_applies_to_a_users_unit_cost_domain():
