@@ -30,9 +30,10 @@ too), ``alt=theta:8|theta:16;cost:0.5`` (further
 weight settings searched after the first, ``|`` between them, ``;`` between a setting's
 weights; the plan of highest predicted θ̂ within ``select_ratio`` × the first plan's cost is
 kept, default 1.25), ``beam=W`` (a beam search of width W adds its plan to the final choice,
-:mod:`explicable.synthesis.beam`), ``optimal=N`` (the optimal plan of highest predicted θ̂
-among at most N joins it, :mod:`explicable.synthesis.optimal`). E3's setting:
-``theta=4,policies=2,alt=theta:4;detours:1,improve=4,beam=4,optimal=200``.
+:mod:`explicable.synthesis.beam`), ``optimal=N`` (the plan of highest predicted θ̂ among at
+most N optimal plans joins it, :mod:`explicable.synthesis.optimal`; ``slack=S``: among plans
+at most S costlier than optimal). E3's setting:
+``theta=4,policies=2,alt=theta:4;detours:1,improve=4,optimal=200,slack=2``.
 Settings run one after the other on the same tasks, whose caches (exact tables, label
 scores) the later ones inherit: compare times of settings run in separate processes.
 Without ``--model`` a model is trained on 1,000
@@ -99,6 +100,8 @@ def _parse(setting: str) -> tuple[dict, dict]:
         kw["beam_width"] = int(opts.pop("beam"))
     if "optimal" in opts:
         kw["optimal_plans"] = int(opts.pop("optimal"))
+    if "slack" in opts:
+        kw["optimal_slack"] = float(opts.pop("slack"))
     for name in EXTRA_OPTIONS:
         if name in opts:
             kw[name] = float(opts.pop(name))

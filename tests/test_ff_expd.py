@@ -134,7 +134,7 @@ def test_cli_ff_expd(tmp_path, model):
                         alternatives=({**ff_expd.parse_weights("theta=4,beta=0"),
                                        "detours": 1.0},),
                         improve_rounds=improve.ROUNDS, beam_width=beam.WIDTH,
-                        optimal_plans=optimal.CAP)
+                        optimal_plans=optimal.CAP, optimal_slack=optimal.SLACK)
     assert got["plan"] == lib.names and got["optimal"] == lib.info["optimal"]
     bad = subprocess.run(args + ["--policies", "3"], capture_output=True, text=True,
                          timeout=120)

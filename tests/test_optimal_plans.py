@@ -99,6 +99,48 @@ def test_the_rover_graph_holds_kstars_optimal_plans(model, seed):
     assert set(every_plan(dag)) == set(res.plans)
 
 
+def loop_free_plans(dag, bound):
+    """Every plan of ``dag`` of cost at most ``bound`` that never comes back to a state."""
+    out = []
+
+    def walk(s, g, prefix, seen):
+        for op, s1, goal in dag.steps(s, g, bound):
+            if goal:
+                out.append((*prefix, op.name))
+            elif s1 not in seen:
+                walk(s1, g + op.cost, (*prefix, op.name), seen | {s1})
+
+    walk(dag.task.init, 0, (), {dag.task.init})
+    return out
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_a_slack_holds_kstars_plans_within_it(model, seed):
+    # with a slack of 2: every plan K* finds within C* + 2 and nothing else, among the
+    # plans without a removable action (what the choice keeps; K*'s translation drops
+    # actions no goal needs, e.g. observing a cell no goal names, which such a plan would
+    # hold); the plans of one cost, as the choice walks them
+    scn = generate_scenario(random.Random(450 + seed), max_hidden=2, min_hidden=1)
+    task, ev, _ = rover_graph(model, scn)
+    dag = ff_expd.optimal_graph(ev, slack=2)
+    assert dag is not None and dag.bound == dag.cost + 2
+    res = top_plans(BUILTIN["rover"].read_text(), problem_pddl(scn),
+                    quality=(dag.cost + 2.5) / dag.cost, max_plans=20_000)
+    assert res.complete
+
+    def needed(names):
+        return improve.removable(task, task.plan_operators(names)) is None
+
+    expected = {p for p in res.plans if needed(p)}
+    got = loop_free_plans(dag, dag.bound)
+    assert len(got) == len(set(got)) and {p for p in got if needed(p)} == expected
+    assert {len(p) for p in expected} > {dag.cost}   # longer plans too: not vacuous
+    assert set(loop_free_plans(dag, dag.cost)) == set(every_plan(ff_expd.optimal_graph(ev)))
+    # the choice labels the cheaper plans first: with a cap of 1 a plan of each cost
+    got = optimal.best_optimal(ev, dag, ev.rollouts, cap=1)
+    assert got.plans == 3 and got.capped
+
+
 @pytest.fixture(scope="module")
 def errand_models():
     return {d: LabelModel(cv=False, seed=0).fit(ds.generate(d, 20, max_hidden=2, seed=5))

@@ -58,10 +58,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "improved like the others with --improve (E3's setting; needs the "
                         "rollout completion; within --time-limit)")
     p.add_argument("--optimal", action="store_true",
-                   help="ff-expd: the optimal plan of highest predicted theta (among the "
-                        "first 200 an A* over the exact distance tables finds) joins the "
-                        "final choice, improved like the others with --improve (E3's "
-                        "setting; needs the rollout completion; within --time-limit)")
+                   help="ff-expd: the plan of highest predicted theta among those at most "
+                        "2 costlier than optimal (the first 50 of each cost, from an A* "
+                        "over the exact distance tables) joins the final choice, improved "
+                        "like the others with --improve (E3's setting; needs the rollout "
+                        "completion; within --time-limit)")
     p.add_argument("--public-goal", action="append", default=None, metavar="ATOM",
                    help="an atom of the goal the human knows (ff-expd; default: the "
                         "problem's goal); repeat for several")

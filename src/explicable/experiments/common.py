@@ -155,17 +155,19 @@ def expd_plan(task: Any, model: Any, public_goal: Sequence[str], weights: dict[s
               time_limit: float | None, node_limit: int | None = None,
               lookahead: bool = True, policies: int = 1, fallback_lookahead: bool = False,
               alternatives: Sequence[Mapping[str, float]] = (), improve_rounds: int = 0,
-              beam_width: int = 0, optimal_plans: int = 0) -> Any:
+              beam_width: int = 0, optimal_plans: int = 0, optimal_slack: float = 0) -> Any:
     """FF-EXPD's :class:`~explicable.search.common.SearchResult` for ``task``
     (``alternatives``: :func:`explicable.synthesis.ff_expd.solve`'s final choice;
     ``improve_rounds``: its plan improvement, :mod:`explicable.synthesis.improve`;
     ``beam_width``: its beam search, :mod:`explicable.synthesis.beam`;
-    ``optimal_plans``: its choice among optimal plans, :mod:`explicable.synthesis.optimal`)."""
+    ``optimal_plans``, ``optimal_slack``: its choice among the plans within that slack of
+    the optimal cost, :mod:`explicable.synthesis.optimal`)."""
     return ff_expd.solve(task, model, list(public_goal), weights=dict(weights),
                          time_limit=time_limit, node_limit=node_limit, lookahead=lookahead,
                          policies=policies, fallback_lookahead=fallback_lookahead,
                          alternatives=alternatives, improve_rounds=improve_rounds,
-                         beam_width=beam_width, optimal_plans=optimal_plans)
+                         beam_width=beam_width, optimal_plans=optimal_plans,
+                         optimal_slack=optimal_slack)
 
 
 def plan_names(result: Any) -> list[str] | None:

@@ -108,7 +108,7 @@ VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 SEARCH: dict[str, dict[str, Any]] = {
     "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False,
            "alternatives": ff_expd.THETA_DETOURS, "improve_rounds": improve.ROUNDS,
-           "optimal_plans": optimal.CAP},
+           "optimal_plans": optimal.CAP, "optimal_slack": optimal.SLACK},
     "E4": {"lookahead": True, "policies": 1, "fallback_lookahead": False},
 }
 

@@ -92,7 +92,8 @@ ABLATION_KEYS = ("theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean", "beta
 WEIGHTS = "theta"
 SEARCH: dict[str, Any] = {"lookahead": True, "policies": 2, "fallback_lookahead": False,
                           "alternatives": ff_expd.THETA_DETOURS,
-                          "improve_rounds": improve.ROUNDS, "optimal_plans": optimal.CAP}
+                          "improve_rounds": improve.ROUNDS, "optimal_plans": optimal.CAP,
+                          "optimal_slack": optimal.SLACK}
 #: the per-problem measures averaged into a domain's synthesis row
 PLANNERS = ("ff", "expd", "relaxed")
 #: the per-problem key that carries a problem's scenario from the first pass to K*

@@ -84,9 +84,11 @@ def expd_settings(facts: Mapping[str, Any]) -> list[str]:
                   "(each scored by the predicted θ of prefix + rollout) adds its plan to the "
                   "choice")
     if search.get("optimal_plans"):
-        ahead += (f"; the optimal plan of highest predicted θ among at most "
-                  f"{search['optimal_plans']} (every optimal plan, from an A* over the exact "
-                  "distance tables) joins it")
+        slack = search.get("optimal_slack") or 0
+        within = f"plans at most {slack:g} costlier than optimal" if slack else "optimal plans"
+        ahead += (f"; the plan of highest predicted θ among at most "
+                  f"{search['optimal_plans']} {within} (from an A* over the exact distance "
+                  "tables) joins it")
     return [f"FF-EXPD weights: `{facts['weights']}`; the plan so far is "
             "completed by a rollout down the exact distance tables (priced in the "
             "agent's costs where actions have costs; by FF's relaxed plan where there "

@@ -1,24 +1,33 @@
-"""Every optimal plan of a task at once: the graph of the states on some optimal plan.
+"""Every optimal plan of a task at once, or every plan within a slack of the optimal cost:
+the graph of the states on such a plan.
 
 :func:`optimal_dag` runs A* from the initial state with a *consistent* heuristic and does
-not stop at the first goal: it expands every state whose ``f = g + h`` is at most the
-optimal cost ``C*``. With a consistent heuristic each of these states is expanded with its
-least cost from the initial state ``g*``, and every state on an optimal plan has
-``f ≤ C*``, so a step ``s → s'`` lies on an optimal plan exactly when ``g*(s') = g*(s) +
-cost`` and ``s'`` is a goal state at ``C*`` or itself *alive* (such a step leaves it); the
-alive states are found by one backward sweep over the expanded steps. Walking the alive
-steps forward from the initial state (:meth:`OptimalDag.steps`) gives the optimal plans,
-and nothing else.
+not stop at the first goal: it expands every state whose ``f = g + h`` is at most the bound
+``B = C* + slack`` (``C*`` the optimal cost). With a consistent heuristic each of these
+states is expanded with its least cost from the initial state ``g*``, and every state ``s``
+on a plan of cost at most ``B`` has ``f(s) ≤ g*(s) + h*(s) ≤ B``, so the whole plan lies in
+the expanded graph. One backward sweep over the expanded steps then gives each state's
+distance to a goal state *within that graph*, ``d(s)``: at least ``h*(s)``, and exact along
+every plan within ``B``. A step ``s → s'`` taken at cost ``g`` from the initial state
+continues a plan within the bound exactly when ``g + cost + d(s') ≤ B``
+(:meth:`OptimalDag.steps`), so walking such steps forward gives the plans within the bound
+and nothing else, without a dead end. With ``slack`` 0 these are the optimal plans, and the
+graph is a DAG (every step raises ``g*``); with a slack a walk may come back to a state (a
+loop), which a walker must leave out.
 
 States are identified by ``state & key`` (all facts by default). With the facts relevant
 to the goal as ``key`` (:class:`explicable.heuristics.layers.RelaxedLayers`), states that
 differ only in facts no goal needs are one, as the exact distance tables
 (:mod:`explicable.heuristics.exact`) identify them: such facts enable nothing the goal
-needs, so both states have the same optimal plans.
+needs, so both states have the same plans.
+
+Where the expansion limit or the deadline stops A* after it found ``C*`` with every state
+of ``f < F`` expanded, the bound becomes ``F − 1`` (costs are integers) if that is still at
+least ``C*``: fewer plans, all of them within the bound.
 
 Used for E7's optimal-plan oracle (:class:`explicable.datasets.optimal.OptimalPlans`, with
-``h^max``) and for FF-EXPD's choice among optimal plans (:mod:`explicable.synthesis.optimal`,
-with the exact tables' lower bound).
+``h^max``) and for FF-EXPD's choice among the plans within a slack of the optimal cost
+(:mod:`explicable.synthesis.optimal`, with the exact tables' lower bound).
 """
 
 from __future__ import annotations
@@ -33,7 +42,8 @@ from explicable.model.task import Operator, Task
 INF = float("inf")
 
 #: A*'s expansions before :func:`optimal_dag` gives up by default (FF-EXPD's; the rover's
-#: E3 problems take at most a few hundred)
+#: E3 problems take at most a few hundred for the optimal plans, a few thousand with a
+#: slack of 2)
 MAX_EXPANSIONS = 5_000
 
 
@@ -44,45 +54,54 @@ class TooLarge(Exception):
 
 @dataclass(frozen=True)
 class OptimalDag:
-    """The states on an optimal plan of ``task`` (module docstring): the optimal ``cost``
-    (in actions when ``unit``), the least cost ``g`` from the initial state of every state
-    seen and the ``alive`` states (each by ``state & key``), and A*'s expansions."""
+    """The states on a plan of ``task`` of cost at most ``bound`` (module docstring): the
+    optimal ``cost`` (in actions when ``unit``), the least cost ``g`` from the initial state
+    of every state seen, each state's distance ``to_goal`` within the graph, the ``alive``
+    states (on a plan within the bound; each state by ``state & key``), and A*'s
+    expansions."""
 
     task: Task
     cost: float
+    bound: float
     key: int
     unit: bool
     g: dict[int, float]
+    to_goal: dict[int, float]
     alive: frozenset[int]
     expanded: int
 
-    def steps(self, state: int, g: float) -> Iterator[tuple[Operator, int, bool]]:
-        """The steps from ``state`` (reached at cost ``g`` on an optimal plan: the initial
-        state or an alive state) that continue an optimal plan: ``(operator, next state,
-        whether it is a goal state)``, in the task's operator order."""
-        task, key, best, alive, cost, unit = (self.task, self.key, self.g, self.alive,
-                                              self.cost, self.unit)
+    def steps(self, state: int, g: float, bound: float | None = None
+              ) -> Iterator[tuple[Operator, int, bool]]:
+        """The steps from ``state``, reached at cost ``g`` by a walk of :meth:`steps` from
+        the initial state, that continue a plan of cost at most ``bound`` (default and at
+        most: the graph's): ``(operator, next state, whether it is a goal state)``, in the
+        task's operator order."""
+        task, key, to_goal, unit = self.task, self.key, self.to_goal, self.unit
+        bound = self.bound if bound is None else min(bound, self.bound)
         for op in task.applicable(state):
             s1 = task.apply(state, op)
             g1 = g + (1 if unit else op.cost)
-            k1 = s1 & key
-            if best.get(k1) != g1:
-                continue
             if task.is_goal(s1):
-                if g1 == cost:
+                if g1 <= bound:
                     yield op, s1, True
-            elif k1 in alive:
+                continue
+            d = to_goal.get(s1 & key)
+            if d is not None and g1 + d <= bound:
                 yield op, s1, False
 
 
 def optimal_dag(task: Task, heuristic: Callable[[int], float], key: int = -1,
                 unit: bool = False, max_expansions: int = MAX_EXPANSIONS,
-                deadline: float | None = None) -> OptimalDag | None:
-    """The optimal plans of ``task`` (``unit``: fewest actions) as an :class:`OptimalDag`,
-    by A* with ``heuristic`` (consistent and admissible for those costs; ``inf`` for a dead
-    end; it may raise :class:`TooLarge`); None when the goal cannot be reached.
-    :class:`TooLarge` when A* would expand more than ``max_expansions`` states, or is still
-    expanding at ``deadline`` (a :func:`time.perf_counter` value)."""
+                deadline: float | None = None, slack: float = 0) -> OptimalDag | None:
+    """The plans of ``task`` (``unit``: in actions) of cost at most the optimal cost plus
+    ``slack`` as an :class:`OptimalDag`, by A* with ``heuristic`` (consistent and admissible
+    for those costs; ``inf`` for a dead end; it may raise :class:`TooLarge`); None when the
+    goal cannot be reached. :class:`TooLarge` when A* would expand more than
+    ``max_expansions`` states or is still expanding at ``deadline`` (a
+    :func:`time.perf_counter` value) before every state of ``f ≤ C*`` is expanded (later,
+    the bound shrinks: module docstring)."""
+    if slack < 0:
+        raise ValueError(f"the slack must be at least 0, not {slack}")
     s0 = task.init
     g: dict[int, float] = {s0 & key: 0}
     h0 = heuristic(s0)
@@ -90,28 +109,33 @@ def optimal_dag(task: Task, heuristic: Callable[[int], float], key: int = -1,
         return None
     heap: list[tuple[float, float, int, int]] = [(h0, 0, 0, s0)]
     counter = 1
-    cost = INF
-    #: expanded key -> (successor key, its cost from the root, whether a goal state)
+    cost = bound = INF
+    #: expanded key -> (successor key, the step's cost, whether a goal state)
     edges: dict[int, list[tuple[int, float, bool]]] = {}
     while heap:
         f, gs, _, s = heappop(heap)
-        if f > cost:
+        if f > bound:
             break
         k = s & key
         if gs > g[k] or k in edges:
             continue
         if task.is_goal(s):
-            cost = min(cost, gs)
+            if gs < cost:
+                cost, bound = gs, gs + slack
             continue
-        if len(edges) >= max_expansions:
-            raise TooLarge(f"more than {max_expansions} states with f <= C*")
-        if deadline is not None and not len(edges) % 64 and time.perf_counter() > deadline:
-            raise TooLarge("the time limit came first")
+        late = deadline is not None and not len(edges) % 64 and time.perf_counter() > deadline
+        if len(edges) >= max_expansions or late:
+            if f - 1 >= cost:   # every state of f < F expanded: plans of cost < F
+                bound = f - 1
+                break
+            raise TooLarge("the time limit came first" if late
+                           else f"more than {max_expansions} states with f <= C*")
         out = edges[k] = []
         for op in task.applicable(s):
             s1 = task.apply(s, op)
-            k1, g1 = s1 & key, gs + (1 if unit else op.cost)
-            out.append((k1, g1, task.is_goal(s1)))
+            k1, c = s1 & key, (1 if unit else op.cost)
+            out.append((k1, c, task.is_goal(s1)))
+            g1 = gs + c
             if g1 < g.get(k1, INF):
                 g[k1] = g1
                 h1 = heuristic(s1)
@@ -120,25 +144,28 @@ def optimal_dag(task: Task, heuristic: Callable[[int], float], key: int = -1,
                     counter += 1
     if cost == INF:
         return None
-    # the backward sweep: a state is alive when one of its optimal steps reaches a goal
-    # state at the optimal cost or an alive state
-    into: dict[int, list[int]] = {}
-    alive: set[int] = set()
-    todo: list[int] = []
+    # the backward sweep: each state's distance to a goal state within the graph
+    # (Dijkstra over the expanded steps reversed)
+    into: dict[int, list[tuple[int, float]]] = {}
+    to_goal: dict[int, float] = {}
+    queue: list[tuple[float, int]] = []
     for k, out in edges.items():
-        for k1, g1, goal in out:
-            if g.get(k1) != g1:
-                continue
+        for k1, c, goal in out:
             if goal:
-                if g1 == cost and k not in alive:
-                    alive.add(k)
-                    todo.append(k)
+                if c < to_goal.get(k, INF):
+                    to_goal[k] = c
+                    heappush(queue, (c, k))
             else:
-                into.setdefault(k1, []).append(k)
-    while todo:
-        k1 = todo.pop()
-        for k in into.get(k1, ()):
-            if k not in alive:
-                alive.add(k)
-                todo.append(k)
-    return OptimalDag(task, cost, key, unit, g, frozenset(alive), len(edges))
+                into.setdefault(k1, []).append((k, c))
+    done: set[int] = set()
+    while queue:
+        d, k1 = heappop(queue)
+        if k1 in done:
+            continue
+        done.add(k1)
+        for k, c in into.get(k1, ()):
+            if d + c < to_goal.get(k, INF):
+                to_goal[k] = d + c
+                heappush(queue, (d + c, k))
+    alive = frozenset(k for k, d in to_goal.items() if g[k] + d <= bound)
+    return OptimalDag(task, cost, bound, key, unit, g, to_goal, alive, len(edges))

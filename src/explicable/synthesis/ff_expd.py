@@ -81,12 +81,15 @@ final choice, improved like the others (``plan --beam``: a width of
 :data:`explicable.synthesis.beam.WIDTH`; E3 and E7 used it until the optimal plans below
 made it nearly redundant, docs/results.md, session 10).
 
-**Optimal plans** (``optimal_plans``). What the searches and the beam still miss on E3's
-rover problems are mostly optimal plans that serve the tasks in another order; with the
-exact tables, A* with their consistent lower bound finds every state on an optimal plan
-(:mod:`explicable.search.optimal_dag`), and the optimal plan of highest predicted θ̂ among
-the first ``optimal_plans`` (:mod:`explicable.synthesis.optimal`) joins the final choice,
-improved like the others. E3 and E7 label at most :data:`explicable.synthesis.optimal.CAP`.
+**Optimal plans** (``optimal_plans``, ``optimal_slack``). What the searches and the beam
+still miss on E3's rover problems are mostly optimal plans, or plans one or two actions
+longer, that serve the tasks in another order; with the exact tables, A* with their
+consistent lower bound finds every state on a plan within ``optimal_slack`` of the optimal
+cost (:mod:`explicable.search.optimal_dag`), and the plan of highest predicted θ̂ among
+the first ``optimal_plans`` of them (:mod:`explicable.synthesis.optimal`) joins the final
+choice, improved like the others. E3 and E7 label at most
+:data:`explicable.synthesis.optimal.CAP` within a slack of
+:data:`~explicable.synthesis.optimal.SLACK`.
 
 **The cost-to-go** ``h_cost`` of the relaxed completion. ``"ff"`` is FF's ``h_FF`` for the
 agent's goal. ``"split"`` (the default) separates what the human knows from what they do
@@ -704,7 +707,8 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
           select_ratio: float = SELECT_RATIO, detours: int | str = 0,
           improve_rounds: int = 0, improve_depth: int = 1,
           improve_weights: Sequence[float] = improve.PRIVATE_WEIGHTS,
-          beam_width: int = 0, optimal_plans: int = 0) -> SearchResult:
+          beam_width: int = 0, optimal_plans: int = 0,
+          optimal_slack: float = 0) -> SearchResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -737,11 +741,12 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     (:mod:`explicable.synthesis.beam`; rollout completions only, the explicable objective
     only; ``info["beam"]``: whether it found a plan within the bound).
 
-    ``optimal_plans`` > 0: the optimal plan of highest predicted measure among at most that
-    many joins the final choice (module docstring; with the exact tables only, the
-    explicable objective only; ``info["optimal"]``: the optimal cost, the plans labelled
-    and whether the cap stopped them, or None when there is no graph of optimal plans:
-    no exact tables, or A* gave up)."""
+    ``optimal_plans`` > 0: the plan of highest predicted measure among at most that many
+    optimal plans, or with ``optimal_slack`` plans of cost at most the optimal plus it,
+    joins the final choice (module docstring; with the exact tables only, the explicable
+    objective only; ``info["optimal"]``: the optimal cost, the bound, the plans labelled
+    and whether the cap stopped them, or None when there is no graph of those plans: no
+    exact tables, or A* gave up)."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
@@ -786,6 +791,9 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     width = beam_width if not obfuscate and evaluator.rollouts is not None else 0
     if optimal_plans < 0:
         raise InputError(f"the number of optimal plans must be at least 0, not {optimal_plans}")
+    if optimal_slack < 0:
+        raise InputError(f"the slack over the optimal cost must be at least 0, not "
+                         f"{optimal_slack}")
     cap = optimal_plans if not obfuscate and evaluator.rollouts is not None else 0
     result = ff.solve(task, time_limit=time_limit, node_limit=node_limit, evaluator=evaluator,
                       name="ff-expd", first_improvement=not best_improvement)
@@ -796,7 +804,7 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     if (others or width or cap) and result.plan is not None:
         result, chosen = _alternatives(evaluator, result, others, looks, time_limit,
                                        node_limit, best_improvement, select_ratio, improving,
-                                       width, cap)
+                                       width, cap, optimal_slack)
     elif improving is not None and result.plan is not None:
         deadline = None if time_limit is None else start + setup + time_limit
         result, more = _improved(evaluator, result, select_ratio * first_cost, improving,
@@ -836,10 +844,10 @@ def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float,
         "improve_predicted": [round(got.start, 6), round(got.predicted, 6)]}
 
 
-def optimal_graph(evaluator: ExpdEvaluator, deadline: float | None = None
-                  ) -> OptimalDag | None:
-    """The graph of the optimal plans of the evaluator's task
-    (:func:`explicable.search.optimal_dag.optimal_dag`), by A* with the exact tables' lower
+def optimal_graph(evaluator: ExpdEvaluator, deadline: float | None = None,
+                  slack: float = 0) -> OptimalDag | None:
+    """The graph of the optimal plans of the evaluator's task, or with ``slack`` of the plans
+    within it (:func:`explicable.search.optimal_dag.optimal_dag`), by A* with the exact tables' lower
     bound (:meth:`_PublicDistance.admissible`, times the cheapest action's cost) on the
     states by their facts relevant to the agent's goal; None without the tables, when a
     table does not know a state or A* gives up (more than
@@ -859,23 +867,25 @@ def optimal_graph(evaluator: ExpdEvaluator, deadline: float | None = None
     key = -1 if task.axioms else RelaxedLayers(task, task.goal,
                                                 relaxation_index(task)).relevant
     try:
-        return optimal_dag(task, lower_bound, key, deadline=deadline)
+        return optimal_dag(task, lower_bound, key, deadline=deadline, slack=slack)
     except TooLarge:
         return None
 
 
-def _best_optimal(evaluator: ExpdEvaluator, cap: int, by: int, deadline: float | None
-                  ) -> tuple[optimal.OptimalChoice, dict[str, Any]] | None:
-    """The optimal plan of highest predicted measure (:func:`optimal.best_optimal`) and
-    what to report of it, or None when there is no graph of optimal plans."""
+def _best_optimal(evaluator: ExpdEvaluator, cap: int, slack: float, by: int,
+                  deadline: float | None) -> tuple[optimal.OptimalChoice, dict[str, Any]] | None:
+    """The plan within ``slack`` of the optimal cost of highest predicted measure
+    (:func:`optimal.best_optimal`) and what to report of it, or None when there is no
+    graph of those plans."""
     assert evaluator.rollouts is not None
-    dag = optimal_graph(evaluator, deadline)
+    dag = optimal_graph(evaluator, deadline, slack)
     if dag is None:
         return None
     got = optimal.best_optimal(evaluator, dag, evaluator.rollouts, cap, by, deadline)
     if got is None:
         return None
-    return got, {"cost": dag.cost, "plans": got.plans, "capped": got.capped}
+    return got, {"cost": dag.cost, "bound": dag.bound, "plans": got.plans,
+                 "capped": got.capped}
 
 
 #: the detour modes of hill-climbing's candidates (:attr:`ExpdEvaluator.detours`): none
@@ -913,7 +923,8 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
                   time_limit: float | None,
                   node_limit: int | None, best_improvement: bool, ratio: float,
                   improving: tuple[int, int, tuple[float, ...]] | None = None,
-                  width: int = 0, cap: int = 0) -> tuple[SearchResult, dict[str, Any]]:
+                  width: int = 0, cap: int = 0, slack: float = 0
+                  ) -> tuple[SearchResult, dict[str, Any]]:
     """The further searches of :func:`solve`'s ``alternatives`` and the final choice:
     (the chosen result, its time and node counts those of every search, the info to
     add)."""
@@ -949,7 +960,7 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
             plans.append(found.plan)
     best_optimal: dict[str, Any] | None = None
     if cap:
-        got_optimal = _best_optimal(evaluator, cap, by, deadline)
+        got_optimal = _best_optimal(evaluator, cap, slack, by, deadline)
         if got_optimal is not None:
             plans.append(got_optimal[0].plan)
             best_optimal = got_optimal[1]

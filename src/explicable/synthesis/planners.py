@@ -131,7 +131,8 @@ def _ff_expd(req: PlanRequest) -> PlanOutcome:
                            alternatives=detour,
                            improve_rounds=improve.ROUNDS if o.get("improve") else 0,
                            beam_width=beam.WIDTH if o.get("beam") else 0,
-                           optimal_plans=optimal.CAP if o.get("optimal") else 0)
+                           optimal_plans=optimal.CAP if o.get("optimal") else 0,
+                           optimal_slack=optimal.SLACK)
     return _outcome(result, {k: result.info[k] for k in (*EXPD_INFO, *OBFUSCATE_INFO)
                              if k in result.info})
 
