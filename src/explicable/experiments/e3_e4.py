@@ -104,7 +104,8 @@ VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 #: joins the choice: on 150 E3-like problems a seed θ 0.9135 -> 0.9165 and 0.9020 ->
 #: 0.9032 (the rung: 0.9161, 0.9020). The beam search over plan prefixes
 #: (:mod:`explicable.synthesis.beam`, session 9's) then adds 0.0001 for about 40 % more
-#: search time and is left out (docs/results.md, session 10).
+#: search time and is left out. The plans at most 2 costlier than optimal too: 0.9171 and
+#: 0.9040, for about 45 % more time (docs/results.md, session 10).
 SEARCH: dict[str, dict[str, Any]] = {
     "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False,
            "alternatives": ff_expd.THETA_DETOURS, "improve_rounds": improve.ROUNDS,
