@@ -12,15 +12,7 @@ from explicable.domains import errands
 from explicable.heuristics.exact import ExactDistances
 from explicable.heuristics.layers import RelaxedLayers
 from explicable.model.task import iter_bits
-
-
-def _walk(task, rng, steps):
-    s = task.init
-    out = [s]
-    for _ in range(steps):
-        s = task.apply(s, rng.choice(list(task.applicable(s))))
-        out.append(s)
-    return out
+from walks import random_walk
 
 
 @pytest.mark.parametrize("domain", ["warehouse", "household", "building"])
@@ -37,7 +29,7 @@ def test_compressed_tables_equal_the_plain_search_on_e7_domains(domain):
         public = task.goal_from_atoms(list(scn.public))
         goals = [public] + [public | (1 << f) for f in iter_bits(task.goal & ~public)]
         goals += [1 << f for f in iter_bits(public)]
-        walks = [s for _ in range(3) for s in _walk(task, rng, 25)]
+        walks = [s for _ in range(3) for s in random_walk(task, rng, 25)]
         for goal in goals:
             layers = RelaxedLayers(task, goal)
             fast = ExactDistances(task, goal, layers)

@@ -29,17 +29,9 @@ from explicable.heuristics.relaxed import INF, Relaxation
 from explicable.labels.pairs import pair
 from explicable.labels.records import Record
 from explicable.search.astar import distance
+from walks import random_walk
 
 TASKS = ["COLLECT", "STORE", "OBSERVE"]
-
-
-def _walk(task, rng, steps):
-    s = task.init
-    out = [s]
-    for _ in range(steps):
-        s = task.apply(s, rng.choice(list(task.applicable(s))))
-        out.append(s)
-    return out
 
 
 def _record(sc: Scenario, plan: list[str], rid: str = "r", labels=None) -> Record:
@@ -57,7 +49,7 @@ def test_layers_equal_hmax_of_every_fact():
         task = scenario_task(sc)
         goal = task.goal_from_atoms(public_goal(sc))
         rl, rel = RelaxedLayers(task, goal), Relaxation(task, unit=True)
-        for s in _walk(task, rng, 8):
+        for s in random_walk(task, rng, 8):
             ex = rl.explore(s)
             for f in range(len(task.facts)):
                 if rl.relevant >> f & 1:
@@ -99,7 +91,7 @@ def test_exact_distance_equals_astar_on_a_small_task():
     goal = task.goal_from_atoms(public_goal(sc))
     ed = ExactDistances(task, goal, RelaxedLayers(task, goal))
     pub = task.replace(goal=goal)
-    for s in _walk(task, random.Random(1), 4):
+    for s in random_walk(task, random.Random(1), 4):
         assert ed(s) == distance(pub, s, unit=True)
 
 
@@ -123,7 +115,7 @@ def test_compressed_exact_distances_equal_the_plain_search():
         plain = ExactDistances(task, goal, layers, compress=False)
         assert fast.transport is not None and plain.transport is None
         other = scenario_task(generate_scenario(rng, 2)).init
-        for s in _walk(task, rng, 30) + _walk(task.replace(init=other), rng, 10):
+        for s in random_walk(task, rng, 30) + random_walk(task.replace(init=other), rng, 10):
             assert fast(s) == plain(s)
             checked += 1
     assert checked == 24 * 42
@@ -136,7 +128,7 @@ def test_compressed_exact_distances_equal_the_plain_search():
         fast = ExactDistances(task, goal, layers)
         assert fast.transport is None
         plain = ExactDistances(task, goal, layers, compress=False)
-        for s in _walk(task, rng, 8):
+        for s in random_walk(task, rng, 8):
             assert fast(s) == plain(s)
 
 
@@ -166,7 +158,7 @@ def test_compressed_exact_distances_with_marker_facts_equal_the_plain_search():
         based = ExactDistances(task, goal, layers,
                                base=ExactDistances(task, public, RelaxedLayers(task, public)))
         assert based.base is not None
-        states = _walk(task, rng, 30)
+        states = random_walk(task, rng, 30)
         # the rover on a hidden cell it has not visited (a state no plan reaches)
         cell = sc.hidden[0]
         at = task.fact(f"(at l{cell[1] * sc.grid[0] + cell[0]})")
@@ -210,7 +202,7 @@ def test_a_hidden_goal_table_from_the_public_graph_equals_its_own_search():
             shared._build_compressed = no_search  # the first build is the shared one
             assert shared(task.init) == plain(task.init)
             del shared._build_compressed
-            states = _walk(task, rng, 30)
+            states = random_walk(task, rng, 30)
             at = task.fact(task.facts[f].replace("visited", "at"))  # its cell
             s0 = states[0] & ~task.var_masks[task.fact_var[at]] | (1 << at)
             for s in states + [s0]:
@@ -379,7 +371,7 @@ def test_state_feature_scores_are_the_unpacked_atoms_product():
                            gen.normal(size=(3, 3)))
     dec = ViterbiDecoder(weights)
     ex = StateFeatures()
-    for s in _walk(task, rng, 40):
+    for s in random_walk(task, rng, 40):
         op = next(iter(task.applicable(s)))
         after = task.apply(s, op)
         got = ex.step_scores(FeatureContext(task, task.goal, [op], [s, after], fz.cache), dec)

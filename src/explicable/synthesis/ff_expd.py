@@ -856,13 +856,13 @@ def optimal_graph(evaluator: ExpdEvaluator, deadline: float | None = None,
     task, public = evaluator.task, evaluator.public
     if public is None or public.private is None:
         return None
-    unit = min((op.cost for op in task.operators), default=1)
+    cheapest = min((op.cost for op in task.operators), default=1)
 
     def lower_bound(state: int) -> float:
         d = public.admissible(state)
         if d is None:
             raise TooLarge("an exact table does not know a state")
-        return d if d == INF or unit == 1 else d * unit
+        return d if d == INF or cheapest == 1 else d * cheapest
 
     key = -1 if task.axioms else RelaxedLayers(task, task.goal,
                                                 relaxation_index(task)).relevant
