@@ -11,7 +11,9 @@ each problem's least over the repeats, except the last column, ``mean CPU``: the
 every run, as a long run (``reproduce``) spends it, the garbage collector's pauses
 included (the least of a few runs mostly misses them; FF-EXPD pauses the collector,
 :func:`explicable.search.common.collector_paused`, and before it did that column was
-about 45 % above the least on the rover).
+about 45 % above the least on the rover). Every planner call meets its problem fresh (the
+per-problem caches cleared, as the experiments do), and FF runs on the compiled relaxed
+plans, as it does in a ``reproduce`` run once the kernels are loaded.
 
     .venv/bin/python benchmarks/bench_expd.py --models reproduce-out/models \\
         --domain rover household warehouse building --problems 20
@@ -94,8 +96,8 @@ def main() -> None:
                     help="the experiments' settings, run in this order on each problem "
                          "(as E3/E4 do: E3 then E4)")
     ap.add_argument("--repeat", type=int, default=1,
-                    help="solve each problem this many times from cold caches and keep the "
-                         "least time (steadier on a loaded machine)")
+                    help="solve each problem this many times and keep the least time "
+                         "(steadier on a loaded machine)")
     ap.add_argument("--dump", help="write the plans and times as JSON here")
     ap.add_argument("--profile", action="store_true", help="pyinstrument profile of FF-EXPD")
     args = ap.parse_args()
@@ -104,6 +106,9 @@ def main() -> None:
     from explicable.experiments.common import ff_plan
     from explicable.experiments.e3_e4 import SEARCH
     from explicable.features.cache import clear_caches
+    from explicable.heuristics.relaxed import load_compiled
+
+    load_compiled()  # FF's relaxed plans compiled, as in a reproduce run (after its first second)
 
     profiler = None
     if args.profile:
@@ -118,13 +123,15 @@ def main() -> None:
                              model, 6 if domain == "rover" else 4)
         rows: dict[str, list] = {v: [] for v in args.variant}
         for task, public in problems:
+            clear_caches(problems_only=True)
             ff = ff_plan(task)
             best: dict[str, dict] = {}
             every: dict[str, list[float]] = {v: [] for v in args.variant}
             for _ in range(args.repeat):
-                if args.repeat > 1:
-                    clear_caches()
                 for variant in args.variant:
+                    # each planner meets the problem fresh, as the experiments' planners do
+                    # (:func:`explicable.experiments.common.fresh_problem`)
+                    clear_caches(problems_only=True)
                     got = _solve(task, model, public, variant, SEARCH[variant], profiler)
                     every[variant].append(got["cpu_s"])
                     if variant not in best or got["cpu_s"] < best[variant]["cpu_s"]:

@@ -22,6 +22,7 @@ from explicable.crf.estimator import LabelModel
 from explicable.datasets.rover_human import label_plan
 from explicable.domains.rover.scenario import TASKS, problem_pddl, public_goal
 from explicable.domains.rover.template import scenario_task
+from explicable.features.cache import clear_caches
 from explicable.labels.measures import beta, theta
 from explicable.labels.pairs import LabelPair
 from explicable.labels.records import Record
@@ -136,6 +137,17 @@ def rover_truth(scenario: Any, plan: Sequence[str]) -> tuple[float, float]:
 def rover_task(scenario: Any) -> Any:
     """The grounded task of ``scenario`` with the agent's goal ``G'``."""
     return scenario_task(scenario, "agent")
+
+
+def fresh_problem() -> None:
+    """Forget what earlier work on the current problem left in the per-problem caches
+    (the exact distance tables of its goals, the feature summaries of its states), before
+    a timed planner call: each planner's time is then that of a first call on the problem,
+    as ``explicable plan`` makes it, rather than of a call after the experiment's keep test,
+    oracle or other planners labelled its states (E4's FF-EXPD after E3's took a third of
+    its time on a fresh problem). What depends only on the domain's operators stays, as in
+    any run over problems of one domain."""
+    clear_caches(problems_only=True)
 
 
 def ff_plan(task: Any, time_limit: float | None = None) -> Any:

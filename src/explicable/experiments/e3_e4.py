@@ -53,6 +53,7 @@ from explicable.experiments.common import (
     expd_plan,
     expd_weights,
     ff_plan,
+    fresh_problem,
     needed_plans,
     plan_names,
     predicted,
@@ -122,6 +123,7 @@ def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
     rng = random.Random(seed)
     scn = generate_scenario(rng, max_hidden=sizes.e3_max_hidden, min_hidden=1)
     task = rover_task(scn)
+    fresh_problem()
     ff = ff_plan(task)
     plan = plan_names(ff) or []
     rid = f"e3-t{trial}-p{index:03d}"
@@ -141,6 +143,7 @@ def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
     row[SCENARIO] = scn.to_json()  # for the ladder's second pass (run pops it)
     goal = public_goal(scn)
     for name in variants:
+        fresh_problem()
         res = expd_plan(task, model, goal, weights[name], sizes.expd_time_limit,
                         sizes.expd_node_limit, **SEARCH[name])
         p = plan_names(res)
@@ -209,6 +212,7 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
     # top-k + EXPD-SELECT over the cheapest candidates without a removable action, by
     # predicted θ (E3) and β (E4)
     k = min(sizes.kstar_candidates, len(res.plans))
+    fresh_problem()
     t0 = time.perf_counter()
     keep = needed_plans(rover_task(scn), res.plans[:k])
     sub = dataclasses.replace(res, plans=[res.plans[i] for i in keep],

@@ -24,6 +24,7 @@ from explicable.experiments.common import (
     ModelRef,
     expd_plan,
     expd_weights,
+    fresh_problem,
     plan_names,
     rounded,
     significant,
@@ -50,6 +51,7 @@ def problem_task(item: tuple[Any, ModelRef, Sizes, dict[str, float]],
     opt = fast_downward.solve(domain_text(), prob.problem, time_limit=sizes.expd_time_limit)
     if opt.plan is None:
         raise RuntimeError(f"Fast Downward found no plan for {prob.group}")
+    fresh_problem()
     res = expd_plan(task, ref.get(), public_goal(prob.scenario), weights,
                     sizes.expd_time_limit, sizes.expd_node_limit)
     expd = plan_names(res)

@@ -60,6 +60,7 @@ from explicable.experiments.common import (
     ModelRef,
     expd_weights,
     ff_plan,
+    fresh_problem,
     measures,
     needed_plans,
     plan_names,
@@ -193,6 +194,7 @@ def problem_task(item: tuple[str, int, Sizes, ModelRef], seed: int) -> dict[str,
     row: dict[str, Any] = {"domain": domain, "problem": index, "hidden": len(scn.hidden)}
     row.update(exact_info(task, public))
     row[SCENARIO] = scn.to_json()  # for K*'s pass (run pops it)
+    fresh_problem()  # (exact_info built the public goal's tables)
     ff = ff_plan(task)
     plans: dict[str, list[str] | None] = {"ff": plan_names(ff)}
     if plans["ff"] is None:
@@ -203,6 +205,7 @@ def problem_task(item: tuple[str, int, Sizes, ModelRef], seed: int) -> dict[str,
     runs = {"expd": (expd_weights(WEIGHTS), "rollout", SEARCH),
             "relaxed": (expd_weights("default"), "relaxed", {})}
     for name, (weights, suffix, search) in runs.items():
+        fresh_problem()
         res = _expd(task, model, public, weights, sz, suffix, search)
         p = plan_names(res)
         row[f"{name}_fallback"] = p is None
@@ -292,6 +295,7 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
         out[f"oracle_q125_{name}"] = measured(i)[m]
         out[f"oracle_q125_{name}_cost_ratio"] = res.costs[i] / best
     k = min(sizes.e7_kstar_candidates, len(res.plans))
+    fresh_problem()
     t0 = time.perf_counter()
     keep = needed_plans(errands.agent_task(scn), res.plans[:k])  # as E3's top-k
     records = [errands.make_record(f"{rid}-{i:04d}", scn, list(res.plans[i]), source="kstar")

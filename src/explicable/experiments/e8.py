@@ -39,6 +39,7 @@ from explicable.experiments.common import (
     expd_plan,
     expd_weights,
     ff_plan,
+    fresh_problem,
     plan_names,
     predicted,
     rounded,
@@ -143,6 +144,7 @@ def obfuscate_task(item: tuple[int, ModelRef, Sizes], seed: int) -> Row:
     if not row["kept"]:
         return row
     nodes = min(OBFUSCATE_NODES, sizes.expd_node_limit or OBFUSCATE_NODES)
+    fresh_problem()
     res = ff_expd.solve(task, model, rover_public_goal(scn), expd_weights("theta"),
                         sizes.expd_time_limit, nodes, objective="obfuscate", **OBFUSCATE_SEARCH)
     obf = plan_names(res) or plan
