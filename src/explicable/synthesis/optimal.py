@@ -53,56 +53,74 @@ def best_optimal(labeller: Labeller, dag: OptimalDag, rows: Rollouts, cap: int =
     """The plan of ``dag`` (``labeller.task``'s: its optimal plans, or those within its
     bound) of highest predicted θ̂ (``by`` 0) or β̂ (1) without a removable action, labelled
     with ``rows``' label scores (:meth:`Rollouts.row`; ties: the cheaper, then the first);
-    None when none is labelled. The plans go by cost: the optimal ones first, then those
-    one costlier, and so on up to the graph's bound (costs are integers), at most ``cap``
-    of each cost in depth-first order. ``deadline`` (a :func:`time.perf_counter` value): no
-    plan is labelled after it."""
+    None when none is labelled. At most ``cap`` plans of each cost are labelled (costs are
+    integers, the optimal one to the graph's bound), the first of that cost in depth-first
+    order. ``deadline`` (a :func:`time.perf_counter` value): no plan is labelled after it.
+
+    One depth-first walk serves every cost: it labels each prefix once, whatever the cost
+    of the plans below it, and leaves out a subtree whose plans can only have costs whose
+    cap is reached. A plan of cost ``c`` comes in the same order among those of cost ``c``
+    as in a walk bounded by ``c`` (the steps come in the task's operator order either way),
+    so the plans labelled are the first ``cap`` of each cost, and the choice replays them
+    cheapest cost first."""
     if cap < 1:
         raise ValueError(f"the number of optimal plans must be at least 1, not {cap}")
     task = labeller.task
     s0 = task.init
-    best: tuple[float, list[Operator]] | None = None
-    plans = 0
+    unit, key, to_goal = dag.unit, dag.key, dag.to_goal
+    low, high = dag.cost, dag.bound
+    #: per cost, its plans labelled so far: (predicted measure, plan)
+    found: dict[float, list[tuple[float, list[Operator]]]] = {}
+    #: the cheapest cost whose cap is not reached yet (costs below it are all full)
+    open_from = low
     stopped = False
-    unit = dag.unit
-    root = labeller.root_payload(s0)
-    level = dag.cost
-    while level <= dag.bound and not (deadline is not None and time.perf_counter() > deadline):
-        ops: list[Operator] = []
-        #: the depth-first stack: (state, its cost, prefix labelling, its steps left), one
-        #: entry per action of ``ops`` plus the root
-        stack: list[tuple[int, float, Any, Any]] = [(s0, 0, root, dag.steps(s0, 0, level))]
-        found = 0
-        while stack:
-            s, g, payload, steps = stack[-1]
-            step = next(steps, None)
-            if step is None:
-                stack.pop()
-                if ops:
-                    ops.pop()
-                continue
-            op, s1, goal = step
-            g1 = g + (1 if unit else op.cost)
-            if goal and g1 < level:
-                continue   # labelled with the cheaper plans
-            if found >= cap or deadline is not None and time.perf_counter() > deadline:
+    ops: list[Operator] = []
+    #: the depth-first stack: (state, its cost, prefix labelling, its steps left), one
+    #: entry per action of ``ops`` plus the root
+    stack: list[tuple[int, float, Any, Any]] = [(s0, 0, labeller.root_payload(s0),
+                                                 dag.steps(s0, 0))]
+    while stack:
+        s, g, payload, steps = stack[-1]
+        step = next(steps, None)
+        if step is None:
+            stack.pop()
+            if ops:
+                ops.pop()
+            continue
+        if deadline is not None and time.perf_counter() > deadline:
+            stopped = True
+            break
+        op, s1, goal = step
+        g1 = g + (1 if unit else op.cost)
+        if goal:
+            got = found.setdefault(g1, [])
+            if len(got) >= cap:
                 stopped = True
-                break
-            if not goal and any(s1 == entry[0] for entry in stack):
-                continue   # a loop
-            pay = payload.extend_scores(rows.row(s, op, s1, last=goal))
-            if goal:
-                found += 1
-                value = measure(pay, None, by)
-                if best is None or value > best[0] + EPS:
-                    plan = [*ops, op]
-                    if removable(task, plan) is None:
-                        best = (value, plan)
                 continue
-            ops.append(op)
-            stack.append((s1, g1, pay, dag.steps(s1, g1, level)))
-        plans += found
-        level += 1
+            pay = payload.extend_scores(rows.row(s, op, s1, last=True))
+            got.append((measure(pay, None, by), [*ops, op]))
+            while open_from <= high and len(found.get(open_from, ())) >= cap:
+                open_from += 1
+            if open_from > high:   # every cost's cap reached: capped if a step is left
+                stopped = any(next(entry[3], None) is not None for entry in stack)
+                break
+            continue
+        if any(s1 == entry[0] for entry in stack):
+            continue   # a loop
+        # the plans below cost between g1 + its distance to a goal and the bound
+        cheapest = g1 + to_goal[s1 & key]
+        if all(len(found.get(c, ())) >= cap for c in range(max(int(cheapest), open_from),
+                                                          int(high) + 1)):
+            stopped = True
+            continue
+        pay = payload.extend_scores(rows.row(s, op, s1))
+        ops.append(op)
+        stack.append((s1, g1, pay, dag.steps(s1, g1)))
+    best: tuple[float, list[Operator]] | None = None
+    for c in sorted(found):
+        for value, plan in found[c]:
+            if (best is None or value > best[0] + EPS) and removable(task, plan) is None:
+                best = (value, plan)
     if best is None:
         return None
-    return OptimalChoice(best[1], best[0], plans, stopped)
+    return OptimalChoice(best[1], best[0], sum(len(v) for v in found.values()), stopped)
