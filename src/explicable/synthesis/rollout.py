@@ -83,8 +83,11 @@ class Rollouts:
         #: (state, operator index) -> label scores of that step's item when it is not a
         #: plan's last action: what the search's own prefix items need too
         self.rows: dict[tuple[int, int], Any] = {}
+        #: the same for steps that are a plan's last action (their items differ)
+        self._last_rows: dict[tuple[int, int], Any] = {}
         if share is not None:
             self._succ, self._estimates, self.rows = share._succ, share._estimates, share.rows
+            self._last_rows = share._last_rows
         #: the policy whose rollouts this one's take over where they coincide (a reverse
         #: policy sharing a forward one's tables): where both take the same step to states
         #: with the same rollout, the rollouts are the same, and so is the tuple
@@ -194,10 +197,15 @@ class Rollouts:
 
     def row(self, state: int, op: Operator, after: int, last: bool = False) -> Any:
         """The label scores of the step ``op`` from ``state`` to ``after`` (``last``: the
-        plan's last action); kept in :attr:`rows` unless ``last``, and taken from there."""
-        if last:
-            return self.decoder.item_scores(self.featurizer.step(op, state, after, last=True))
+        plan's last action); kept in :attr:`rows` (the last actions' apart), and taken from
+        there."""
         key = (state, op.index)
+        if last:
+            got = self._last_rows.get(key)
+            if got is None:
+                got = self._last_rows[key] = self.decoder.item_scores(
+                    self.featurizer.step(op, state, after, last=True))
+            return got
         got = self.rows.get(key)
         if got is None:
             got = self.rows[key] = self.featurizer.step_scores(op, state, after, self.decoder)
