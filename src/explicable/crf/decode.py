@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from itertools import chain, repeat
 from typing import Any
@@ -229,28 +229,41 @@ class SuffixMessages:
         return out
 
 
-@dataclass(frozen=True, eq=False)
 class PrefixState:
     """The Viterbi decoding of a prefix ``a_0 … a_t`` of items, for planning.
 
-    Immutable (its arrays are read-only), so search nodes can share it. ``delta[y]`` is the
-    best score of a labelling of the prefix that ends with label ``y``; ``back`` the
+    Not to be changed (its arrays are read-only), so search nodes can share it. ``delta[y]``
+    is the best score of a labelling of the prefix that ends with label ``y``; ``back`` the
     backpointers of the last item (``None`` for the first); the other arrays are the
-    per-last-label summary described in the module docstring.
+    per-last-label summary described in the module docstring. A plain class with slots,
+    as :class:`SuffixMessages` (search builds one per node and candidate: a frozen
+    dataclass's constructor took five times as long).
+
+    ``fixed``, ``cond``, ``tail``, ``counts``: the β summary; None in a θ-only state
+    (:meth:`ViterbiDecoder.start` with ``beta=False``), which gives θ̂ alone
+    (:meth:`finish_theta`) for a quarter of the work.
     """
 
-    decoder: ViterbiDecoder
-    n: int
-    delta: np.ndarray
-    back: np.ndarray | None
-    parent: PrefixState | None
-    theta_count: np.ndarray
-    #: the β summary; None in a θ-only state (:meth:`ViterbiDecoder.start` with
-    #: ``beta=False``), which gives θ̂ alone (:meth:`finish_theta`) for a quarter of the work
-    fixed: np.ndarray | None
-    cond: np.ndarray | None
-    tail: np.ndarray | None
-    counts: np.ndarray | None = field(repr=False)
+    __slots__ = ("decoder", "n", "delta", "back", "parent", "theta_count", "fixed", "cond",
+                 "tail", "counts")
+
+    def __init__(self, decoder: ViterbiDecoder, n: int, delta: np.ndarray,
+                 back: np.ndarray | None, parent: PrefixState | None,
+                 theta_count: np.ndarray, fixed: np.ndarray | None, cond: np.ndarray | None,
+                 tail: np.ndarray | None, counts: np.ndarray | None):
+        self.decoder = decoder
+        self.n = n
+        self.delta = delta
+        self.back = back
+        self.parent = parent
+        self.theta_count = theta_count
+        self.fixed = fixed
+        self.cond = cond
+        self.tail = tail
+        self.counts = counts
+
+    def __repr__(self) -> str:
+        return f"PrefixState(n={self.n}, beta={self.counts is not None})"
 
     def extend(self, item: Item) -> PrefixState:
         """The state after one more item (``O(L²)``, independent of the prefix length)."""

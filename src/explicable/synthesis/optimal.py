@@ -68,9 +68,10 @@ def best_optimal(labeller: Labeller, dag: OptimalDag, rows: Rollouts, cap: int =
     task = labeller.task
     s0 = task.init
     unit, key, to_goal = dag.unit, dag.key, dag.to_goal
-    low, high = dag.cost, dag.bound
-    #: per cost, its plans labelled so far: (predicted measure, plan)
-    found: dict[float, list[tuple[float, list[Operator]]]] = {}
+    low, high = int(dag.cost), int(dag.bound)
+    #: per cost from ``low`` to ``high``, its plans labelled so far: (predicted measure,
+    #: plan)
+    found: list[list[tuple[float, list[Operator]]]] = [[] for _ in range(low, high + 1)]
     #: the cheapest cost whose cap is not reached yet (costs below it are all full)
     open_from = low
     stopped = False
@@ -79,11 +80,12 @@ def best_optimal(labeller: Labeller, dag: OptimalDag, rows: Rollouts, cap: int =
     #: entry per action of ``ops`` plus the root
     stack: list[tuple[int, float, Any, Any]] = [(s0, 0, labeller.root_payload(s0),
                                                  dag.steps(s0, 0))]
+    on_stack = {s0}
     while stack:
         s, g, payload, steps = stack[-1]
         step = next(steps, None)
         if step is None:
-            stack.pop()
+            on_stack.discard(stack.pop()[0])
             if ops:
                 ops.pop()
             continue
@@ -93,34 +95,34 @@ def best_optimal(labeller: Labeller, dag: OptimalDag, rows: Rollouts, cap: int =
         op, s1, goal = step
         g1 = g + (1 if unit else op.cost)
         if goal:
-            got = found.setdefault(g1, [])
+            got = found[int(g1) - low]
             if len(got) >= cap:
                 stopped = True
                 continue
             pay = payload.extend_scores(rows.row(s, op, s1, last=True))
             got.append((measure(pay, None, by), [*ops, op]))
-            while open_from <= high and len(found.get(open_from, ())) >= cap:
+            while open_from <= high and len(found[open_from - low]) >= cap:
                 open_from += 1
             if open_from > high:   # every cost's cap reached: capped if a step is left
                 stopped = any(next(entry[3], None) is not None for entry in stack)
                 break
             continue
-        if any(s1 == entry[0] for entry in stack):
+        if s1 in on_stack:
             continue   # a loop
         # the plans below cost between g1 + its distance to a goal and the bound
-        cheapest = g1 + to_goal[s1 & key]
-        if all(len(found.get(c, ())) >= cap for c in range(max(int(cheapest), open_from),
-                                                          int(high) + 1)):
+        cheapest = int(g1 + to_goal[s1 & key])
+        if all(len(found[c - low]) >= cap for c in range(max(cheapest, open_from), high + 1)):
             stopped = True
             continue
         pay = payload.extend_scores(rows.row(s, op, s1))
         ops.append(op)
         stack.append((s1, g1, pay, dag.steps(s1, g1)))
+        on_stack.add(s1)
     best: tuple[float, list[Operator]] | None = None
-    for c in sorted(found):
-        for value, plan in found[c]:
+    for level in found:
+        for value, plan in level:
             if (best is None or value > best[0] + EPS) and removable(task, plan) is None:
                 best = (value, plan)
     if best is None:
         return None
-    return OptimalChoice(best[1], best[0], sum(len(v) for v in found.values()), stopped)
+    return OptimalChoice(best[1], best[0], sum(map(len, found)), stopped)
