@@ -27,7 +27,10 @@ model's features, the state-based ones too, describe it. Each step's label score
 folded into backward Viterbi messages (:meth:`ViterbiDecoder.prepend_messages`), and a
 state's rollout is its first step plus the rollout of the state after it: rollouts are
 cached per state and rollouts that meet share everything after the meeting point, so a
-node costs one feature item per state no rollout has visited before.
+node costs one feature item per state no rollout has visited before. The policies of one
+task share the messages too: a step followed by the same messages object gives the same
+messages, so rollouts of different policies that end alike end in the same objects (about
+30 % of the steps of E3's rollouts on the rover).
 """
 
 from __future__ import annotations
@@ -85,9 +88,13 @@ class Rollouts:
         self.rows: dict[tuple[int, int], Any] = {}
         #: the same for steps that are a plan's last action (their items differ)
         self._last_rows: dict[tuple[int, int], Any] = {}
+        #: (state, operator index, id of the messages after the step) -> the messages from
+        #: the state: rollouts of several policies that end the same way share their
+        #: messages object by object (the key's messages stay alive in the value's tail)
+        self._messages: dict[tuple[int, int, int], SuffixMessages] = {}
         if share is not None:
             self._succ, self._estimates, self.rows = share._succ, share._estimates, share.rows
-            self._last_rows = share._last_rows
+            self._last_rows, self._messages = share._last_rows, share._messages
         #: the policy whose rollouts this one's take over where they coincide (a reverse
         #: policy sharing a forward one's tables): where both take the same step to states
         #: with the same rollout, the rollouts are the same, and so is the tuple
@@ -164,7 +171,7 @@ class Rollouts:
             return None
         n, messages = end
         cost = self._costs[s]
-        dec = self.decoder
+        dec, memo = self.decoder, self._messages
         twin = self._twin
         if twin is not None:
             t_done, t_next = twin._done, twin._next
@@ -179,8 +186,12 @@ class Rollouts:
                     self._next[s0] = (op, s1)
                     continue
                 same = False
-            row = self.row(s0, op, s1, last=n == 0)
-            messages = dec.prepend_messages(row, messages)
+            key = (s0, op.index, id(messages))
+            got = memo.get(key)
+            if got is None:
+                got = memo[key] = dec.prepend_messages(self.row(s0, op, s1, last=n == 0),
+                                                       messages)
+            messages = got
             n += 1
             cost += op.cost
             done[s0] = (n, messages)
