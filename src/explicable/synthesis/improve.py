@@ -155,6 +155,7 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
                                 steps.append(((op, op2), s2, after, cost + op.cost))
                 for ops, s2, pay, spent in steps:
                     last_op, last_from = ops[-1], s if len(ops) == 1 else s1
+                    extended = None   # the prefix and the step, the same for every policy
                     for policy in policies:
                         got = policy.get(s2)
                         if got is None:
@@ -162,8 +163,10 @@ def improve(labeller: Labeller, policies: Sequence[Rollouts], plan: Sequence[Ope
                         total = spent + last_op.cost + (policy.cost(s2) or 0)
                         if total > bound + EPS:
                             continue
-                        row = first.row(last_from, last_op, s2, last=got[0] == 0)
-                        value = measure(pay.extend_scores(row), got[1], by)
+                        if extended is None:  # (the step is the last one at a goal state)
+                            extended = pay.extend_scores(
+                                first.row(last_from, last_op, s2, last=got[0] == 0))
+                        value = measure(extended, got[1], by)
                         labelled += 1
                         if value > score + EPS:
                             found.append((value, -total, -i, i, ops, policy))
