@@ -103,9 +103,8 @@ def main() -> None:
     args = ap.parse_args()
 
     from explicable.crf.estimator import LabelModel
-    from explicable.experiments.common import ff_plan
+    from explicable.experiments.common import ff_plan, fresh_problem
     from explicable.experiments.e3_e4 import SEARCH
-    from explicable.features.cache import clear_caches
     from explicable.heuristics.relaxed import load_compiled
 
     load_compiled()  # FF's relaxed plans compiled, as in a reproduce run (after its first second)
@@ -123,7 +122,7 @@ def main() -> None:
                              model, 6 if domain == "rover" else 4)
         rows: dict[str, list] = {v: [] for v in args.variant}
         for task, public in problems:
-            clear_caches(problems_only=True)
+            fresh_problem()
             ff = ff_plan(task)
             best: dict[str, dict] = {}
             every: dict[str, list[float]] = {v: [] for v in args.variant}
@@ -131,7 +130,7 @@ def main() -> None:
                 for variant in args.variant:
                     # each planner meets the problem fresh, as the experiments' planners do
                     # (:func:`explicable.experiments.common.fresh_problem`)
-                    clear_caches(problems_only=True)
+                    fresh_problem()
                     got = _solve(task, model, public, variant, SEARCH[variant], profiler)
                     every[variant].append(got["cpu_s"])
                     if variant not in best or got["cpu_s"] < best[variant]["cpu_s"]:

@@ -141,13 +141,15 @@ def rover_task(scenario: Any) -> Any:
 
 def fresh_problem() -> None:
     """Forget what earlier work on the current problem left in the per-problem caches
-    (the exact distance tables of its goals, the feature summaries of its states), before
-    a timed planner call: each planner's time is then that of a first call on the problem,
-    as ``explicable plan`` makes it, rather than of a call after the experiment's keep test,
-    oracle or other planners labelled its states (E4's FF-EXPD after E3's took a third of
-    its time on a fresh problem). What depends only on the domain's operators stays, as in
-    any run over problems of one domain."""
+    (the exact distance tables of its goals, the feature summaries of its states, FF-EXPD's
+    split estimators and rollout tables), before a timed planner call: each planner's time
+    is then that of a first call on the problem, as ``explicable plan`` makes it, rather
+    than of a call after the experiment's keep test, oracle or other planners labelled its
+    states (E4's FF-EXPD after E3's took a third of its time on a fresh problem). What
+    depends only on the domain's operators stays, as in any run over problems of one
+    domain."""
     clear_caches(problems_only=True)
+    ff_expd.forget_problems()
 
 
 def ff_plan(task: Any, time_limit: float | None = None) -> Any:

@@ -630,6 +630,14 @@ _ESTIMATORS: OrderedDict[tuple[int, int, int], tuple[TaskCache, _PublicDistance]
     OrderedDict()
 
 
+def forget_problems() -> None:
+    """Forget the split estimators kept for the searches that follow each other on a
+    problem (:meth:`_PublicDistance.create`): the next search of any problem builds its
+    exact tables and rollout tables afresh, as the first search of a problem does (for
+    timing a search on its own: :func:`explicable.experiments.common.fresh_problem`)."""
+    _ESTIMATORS.clear()
+
+
 #: the objectives of :func:`solve`: plans people understand, or (the adversarial use the
 #: paper mentions: deterring observers, testing defences) plans they do not
 OBJECTIVES = ("explicable", "obfuscate")
