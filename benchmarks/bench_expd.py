@@ -18,6 +18,10 @@ plans, as it does in a ``reproduce`` run once the kernels are loaded.
     .venv/bin/python benchmarks/bench_expd.py --models reproduce-out/models \\
         --domain rover household warehouse building --problems 20
 
+``--variant E3-first E3-detours E3-optimal E3 E4``: E3's setting cut after each of its
+stages too (the first search alone; with the detour search; with the choice among the plans
+within the slack; ``E3`` adds the plan improvement), for what each stage costs and gives.
+
 ``--models DIR``: the ``models/`` folder of a ``reproduce`` run (``rover.crfmodel``,
 ``household.crfmodel``, ...). ``--dump FILE`` writes every problem's plans and times as
 JSON (to compare two versions of the code: same plans?). ``--profile``: a pyinstrument
@@ -65,12 +69,30 @@ def _problems(domain: str, n: int, seed: int, model, max_hidden: int):
     return out
 
 
+#: E3's setting cut after each of its stages (``--variant``): the first search alone, then
+#: with the detour search, then with the choice among the plans within the slack; ``E3``
+#: adds the plan improvement
+STAGES = {"E3-first": ("lookahead", "policies", "fallback_lookahead"),
+          "E3-detours": ("lookahead", "policies", "fallback_lookahead", "alternatives"),
+          "E3-optimal": ("lookahead", "policies", "fallback_lookahead", "alternatives",
+                         "optimal_plans", "optimal_slack")}
+
+
+def _setting(variant: str) -> dict:
+    """The search settings of ``variant`` (E3, E4 or a :data:`STAGES` cut of E3)."""
+    from explicable.experiments.e3_e4 import SEARCH
+
+    if variant in SEARCH:
+        return SEARCH[variant]
+    return {k: SEARCH["E3"][k] for k in STAGES[variant]}
+
+
 def _solve(task, model, public, variant, search, profiler) -> dict:
     """One FF-EXPD run: its times, plan and the plan's predicted θ̂."""
     from explicable.experiments.common import expd_weights
     from explicable.synthesis import ff_expd
 
-    weights = expd_weights("theta" if variant == "E3" else "beta")
+    weights = expd_weights("beta" if variant == "E4" else "theta")
     if profiler is not None:
         profiler.start()
     t0, c0 = time.perf_counter(), time.process_time()
@@ -92,9 +114,9 @@ def main() -> None:
                                                     "building"])
     ap.add_argument("--problems", type=int, default=20)
     ap.add_argument("--seed", type=int, default=101)
-    ap.add_argument("--variant", nargs="+", choices=("E3", "E4"), default=["E3"],
-                    help="the experiments' settings, run in this order on each problem "
-                         "(as E3/E4 do: E3 then E4)")
+    ap.add_argument("--variant", nargs="+", choices=("E3", "E4", *STAGES), default=["E3"],
+                    help="the experiments' settings, run in this order on each problem; "
+                         "E3-first, E3-detours, E3-optimal: E3's cut after that stage")
     ap.add_argument("--repeat", type=int, default=1,
                     help="solve each problem this many times and keep the least time "
                          "(steadier on a loaded machine)")
@@ -104,7 +126,6 @@ def main() -> None:
 
     from explicable.crf.estimator import LabelModel
     from explicable.experiments.common import ff_plan, fresh_problem
-    from explicable.experiments.e3_e4 import SEARCH
     from explicable.heuristics.relaxed import load_compiled
 
     load_compiled()  # FF's relaxed plans compiled, as in a reproduce run (after its first second)
@@ -114,7 +135,7 @@ def main() -> None:
         from pyinstrument import Profiler
         profiler = Profiler(interval=0.0005)
     dump: dict[str, list] = {}
-    print(f"{'domain':10} {'var':3} {'n':>3} {'FF ms':>8} {'EXPD ms':>9} {'set-up':>8} "
+    print(f"{'domain':10} {'variant':10} {'n':>3} {'FF ms':>8} {'EXPD ms':>9} {'set-up':>8} "
           f"{'search':>8} {'ratio':>7} {'θ̂':>7} {'CPU ms':>8} {'mean CPU':>8}")
     for domain in args.domain:
         model = LabelModel.load(str(Path(args.models) / f"{domain}.crfmodel"))
@@ -131,7 +152,7 @@ def main() -> None:
                     # each planner meets the problem fresh, as the experiments' planners do
                     # (:func:`explicable.experiments.common.fresh_problem`)
                     fresh_problem()
-                    got = _solve(task, model, public, variant, SEARCH[variant], profiler)
+                    got = _solve(task, model, public, variant, _setting(variant), profiler)
                     every[variant].append(got["cpu_s"])
                     if variant not in best or got["cpu_s"] < best[variant]["cpu_s"]:
                         best[variant] = got
@@ -146,7 +167,7 @@ def main() -> None:
             cpu_ms = statistics.mean(r["cpu_s"] for r in got) * 1e3
             mean_ms = statistics.mean(r["mean_cpu_s"] for r in got) * 1e3
             th = statistics.mean(r["theta_hat"] for r in got)
-            print(f"{domain:10} {variant:3} {len(got):3} {ff_ms:8.2f} {ex_ms:9.2f} "
+            print(f"{domain:10} {variant:10} {len(got):3} {ff_ms:8.2f} {ex_ms:9.2f} "
                   f"{su_ms:8.2f} {ex_ms - su_ms:8.2f} {ex_ms / ff_ms:6.1f}x {th:7.4f} "
                   f"{cpu_ms:8.2f} {mean_ms:8.2f}", flush=True)
     if args.dump:

@@ -11,6 +11,7 @@ explicable as it."""
 
 from __future__ import annotations
 
+import itertools
 import random
 import time
 
@@ -226,3 +227,40 @@ def test_solve_adds_the_best_optimal_plan_to_the_final_choice(model):
         assert ff_expd.predicted_measures(ev, got.plan)[0] >= best.predicted - 1e-9
     with pytest.raises(Exception, match="optimal plans"):
         ff_expd.solve(task, model, public_goal(scn), ff_expd.THETA_ONLY, optimal_plans=-1)
+
+
+def test_the_cutoff_gives_the_same_graph(model, errand_models):
+    # the lower bound told the largest value that matters (and skipping the rest of its
+    # tables above it) gives the graph of the full lower bound: the same states, distances
+    # and bound, and the same expansions
+    cases = []
+    for k in range(3):
+        scn = generate_scenario(random.Random(500 + k), max_hidden=4, min_hidden=2)
+        cases.append((model, scenario_task(scn), public_goal(scn)))
+    for domain in errands.NAMES:
+        scn = errands.generate(domain, random.Random(f"cut-{domain}"), 2)
+        cases.append((errand_models[domain], ds.agent_task(scn), scn.public))
+    calls = {"skipped": 0, "graphs": 0}
+    for (m, task, public), slack in itertools.product(cases, (0, 2)):
+        ev = ff_expd.ExpdEvaluator(task, m, task.goal_from_atoms(public), ff_expd.THETA_ONLY)
+        cut = ff_expd.optimal_graph(ev, slack=slack)
+        if cut is None:
+            continue
+        cheapest = min(op.cost for op in task.operators)
+
+        def full(state, ev=ev, cheapest=cheapest):
+            return ev.public.admissible(state) * cheapest
+
+        def counted(state, cutoff, ev=ev, cheapest=cheapest, calls=calls):
+            value = ev.public.admissible(state, cutoff / cheapest) * cheapest
+            calls["skipped"] += value > cutoff
+            return value
+
+        ref = optimal_dag(task, full, cut.key, slack=slack)
+        again = optimal_dag(task, counted, cut.key, slack=slack, cutoff=True)
+        for dag in (cut, again):
+            assert (dag.cost, dag.bound, dag.expanded) == (ref.cost, ref.bound, ref.expanded)
+            assert dag.to_goal == ref.to_goal and dag.alive == ref.alive
+            assert {k: dag.g[k] for k in dag.alive} == {k: ref.g[k] for k in ref.alive}
+        calls["graphs"] += 1
+    assert calls["graphs"] >= 8 and calls["skipped"]   # the cutoff did cut: not vacuous

@@ -455,15 +455,15 @@ class E3E4:
     def sections(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
                  names: tuple[str, ...]) -> list[Section]:
         out = []
+        fresh = ["Times are seconds of search a problem, each planner's on the problem "
+                 "fresh: no exact tables or feature summaries left by the keep test or "
+                 "another planner (`experiments.common.fresh_problem`).", ""]
         if "E3" in results:
             out.append(Section("E3", "E3 — FF vs FF-EXPD, θ only", PAPER["E3"],
-                               trial_lines(results["E3"], False)))
+                               fresh + trial_lines(results["E3"], False)))
         if "E4" in results:
-            shared = ["FF-EXPD's time in E4 follows E3's search of the same problem and "
-                      "reuses its exact tables and step scores (the same plans as a search "
-                      "alone; `tests/test_expd_sharing.py`).", ""] if "E3" in results else []
             out.append(Section("E4", "E4 — FF vs FF-EXPD, β only", PAPER["E4"],
-                               shared + trial_lines(results["E4"], True)))
+                               fresh + trial_lines(results["E4"], True)))
             if "E5" in names:
                 out.append(Section("E5", "E5 — plan length of E4", PAPER["E5"],
                                    e5_lines(results["E4"])))

@@ -546,9 +546,8 @@ def report(results: dict[str, Any]) -> list[str]:
           str(r["fallbacks"])]
          for r in syn])
     out += ["", "Means over every problem, except the optimal cost (over the problems with an "
-            "oracle). Times include FF-EXPD's set-up (features, exact tables); the relaxed "
-            "completion's search follows FF-EXPD's on the same problem and reuses the exact "
-            "tables both use.", ""]
+            "oracle). Times include FF-EXPD's set-up (features, exact tables); each planner "
+            "meets its problem fresh (no tables or feature summaries left by another).", ""]
     for r in syn:
         better = r["p_theta"] is not None and r["expd_theta"] > r["ff_theta"] \
             and r["p_theta"] < 0.001

@@ -92,19 +92,26 @@ class OptimalDag:
 
 def optimal_dag(task: Task, heuristic: Callable[[int], float], key: int = -1,
                 unit: bool = False, max_expansions: int = MAX_EXPANSIONS,
-                deadline: float | None = None, slack: float = 0) -> OptimalDag | None:
+                deadline: float | None = None, slack: float = 0,
+                cutoff: bool = False) -> OptimalDag | None:
     """The plans of ``task`` (``unit``: in actions) of cost at most the optimal cost plus
     ``slack`` as an :class:`OptimalDag`, by A* with ``heuristic`` (consistent and admissible
     for those costs; ``inf`` for a dead end; it may raise :class:`TooLarge`); None when the
     goal cannot be reached. :class:`TooLarge` when A* would expand more than
     ``max_expansions`` states or is still expanding at ``deadline`` (a
     :func:`time.perf_counter` value) before every state of ``f ≤ C*`` is expanded (later,
-    the bound shrinks: module docstring)."""
+    the bound shrinks: module docstring).
+
+    ``cutoff``: the heuristic takes a second argument, the largest value that matters
+    (``inf`` until the bound is known, then the bound less the state's ``g``), and may
+    return any value above it when its own is above it: a state beyond the bound is never
+    expanded, so its exact value is not needed (FF-EXPD's lower bound then skips the rest of
+    its tables). The graph is the same."""
     if slack < 0:
         raise ValueError(f"the slack must be at least 0, not {slack}")
     s0 = task.init
     g: dict[int, float] = {s0 & key: 0}
-    h0 = heuristic(s0)
+    h0 = heuristic(s0, INF) if cutoff else heuristic(s0)  # type: ignore[call-arg]
     if h0 == INF:
         return None
     heap: list[tuple[float, float, int, int]] = [(h0, 0, 0, s0)]
@@ -138,7 +145,12 @@ def optimal_dag(task: Task, heuristic: Callable[[int], float], key: int = -1,
             g1 = gs + c
             if g1 < g.get(k1, INF):
                 g[k1] = g1
-                h1 = heuristic(s1)
+                if cutoff:
+                    h1 = heuristic(s1, bound - g1)  # type: ignore[call-arg]
+                    if g1 + h1 > bound:
+                        continue   # beyond the bound: never expanded
+                else:
+                    h1 = heuristic(s1)
                 if h1 < INF:
                     heappush(heap, (g1 + h1, g1, counter, s1))
                     counter += 1

@@ -581,12 +581,14 @@ class _PublicDistance:
             extra += d - hstar
         return hstar, extra
 
-    def admissible(self, state: int) -> float | None:
+    def admissible(self, state: int, cutoff: float = INF) -> float | None:
         """``h*_G`` plus the largest extra cost of one private goal fact ``max_g (h*_{G+g}
         − h*_G)``, in actions: a lower bound on the actions to the agent's goal ``G'``, and
         consistent (a maximum of exact distances of projections); ``inf`` for a dead end
         (``G`` or a private fact cannot be reached), None when a table does not know the
-        state (too large a state space, or no per-fact tables)."""
+        state (too large a state space, or no per-fact tables). Once the value so far is
+        above ``cutoff`` it is returned as it is, without the remaining tables (A* with a
+        bound, :func:`explicable.search.optimal_dag.optimal_dag`'s ``cutoff``)."""
         looks = self._looks
         if looks is None or self.exact.failed:
             return None
@@ -595,8 +597,10 @@ class _PublicDistance:
             return None
         if hstar >= UNSOLVABLE:
             return INF
-        extra = 0
+        best = hstar
         for skip, _, _, table in looks:
+            if best > cutoff:
+                return best
             if state & skip:
                 continue
             d = table(state)
@@ -604,8 +608,9 @@ class _PublicDistance:
                 return None
             if d >= UNSOLVABLE:
                 return INF
-            extra = max(extra, d - hstar)
-        return hstar + extra
+            if d > best:
+                best = d
+        return best
 
     def cost(self, state: int, h_ff: float, h_ff_public: float, w_private: float) -> float:
         """``h_cost`` of ``state`` given FF's relaxed plan cost for ``G'`` and its public
@@ -866,8 +871,8 @@ def optimal_graph(evaluator: ExpdEvaluator, deadline: float | None = None,
         return None
     cheapest = min((op.cost for op in task.operators), default=1)
 
-    def lower_bound(state: int) -> float:
-        d = public.admissible(state)
+    def lower_bound(state: int, cutoff: float) -> float:
+        d = public.admissible(state, cutoff if cheapest == 1 else cutoff / cheapest)
         if d is None:
             raise TooLarge("an exact table does not know a state")
         return d if d == INF or cheapest == 1 else d * cheapest
@@ -875,7 +880,8 @@ def optimal_graph(evaluator: ExpdEvaluator, deadline: float | None = None,
     key = -1 if task.axioms else RelaxedLayers(task, task.goal,
                                                 relaxation_index(task)).relevant
     try:
-        return optimal_dag(task, lower_bound, key, deadline=deadline, slack=slack)
+        return optimal_dag(task, lower_bound, key, deadline=deadline, slack=slack,
+                           cutoff=True)
     except TooLarge:
         return None
 
