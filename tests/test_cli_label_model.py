@@ -122,9 +122,13 @@ def test_progress_on_a_terminal_and_ctrl_c(tmp_path):
     out = tmp_path / "out.jsonl"
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    # (a test run started in the background of a shell without job control inherits
+    # SIGINT ignored, and Python then installs no KeyboardInterrupt for it: the command
+    # gets the default disposition, as from a terminal)
     proc = subprocess.Popen([EXE, "label", "model", str(tmp_path / "in.jsonl"),
                              "--human-domain", str(tmp_path / "log.pddl"), "--max-states", "1",
-                             "--out", str(out)], stderr=slave, stdout=subprocess.DEVNULL)
+                             "--out", str(out)], stderr=slave, stdout=subprocess.DEVNULL,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     os.close(slave)
     seen = b""
     start = time.monotonic()
