@@ -65,7 +65,7 @@ from explicable.experiments.common import (
 )
 from explicable.experiments.plots import PAPER_E5_EXPD, PAPER_E5_FF
 from explicable.experiments.protocol import Context, Outcome, Row, Section
-from explicable.experiments.report import check, fmt, fmt_p, pct, table
+from explicable.experiments.report import SLOWER, check, fmt, fmt_p, pct, table
 from explicable.experiments.runner import Executor, Sizes, progress
 from explicable.experiments.schema import E3_KEYS
 from explicable.experiments.stats import mean, paired_t
@@ -332,8 +332,10 @@ def trial_lines(rows: Sequence[Row], beta_target: bool) -> list[str]:
     out.append(f"* FF-EXPD {sym} at or above the oracle's on average ({fmt(ex_mean, 4)} vs "
                f"{fmt(or_mean, 4)} over the {n} kept problems): "
                + check(None if not n else ex_mean >= or_mean - 1e-9))
-    out.append("* FF-EXPD search time at most 5× FF's in every trial: " + check(every(
-        lambda r: r["expd_time_s"] <= 5 * r["ff_time_s"])))
+    fast = every(lambda r: r["expd_time_s"] <= 5 * r["ff_time_s"])
+    out.append("* FF-EXPD search time at most 5× FF's in every trial: " + check(fast))
+    if fast is False:
+        out += ["", SLOWER]
     if ok and all("oracle_all_theta" in r for r in ok):
         out += [""] + ladder_lines(ok, m, sym, targets=not beta_target)
     return out

@@ -69,7 +69,7 @@ from explicable.experiments.common import (
     significant,
 )
 from explicable.experiments.protocol import Context, Outcome, Section
-from explicable.experiments.report import check, fmt, fmt_p, table
+from explicable.experiments.report import SLOWER, check, fmt, fmt_p, table
 from explicable.experiments.runner import Executor, Settings, Sizes, progress, task_seed
 from explicable.experiments.schema import E7_PREDICTION_KEYS, E7_SYNTHESIS_KEYS
 from explicable.experiments.stats import mean, paired_t
@@ -563,6 +563,8 @@ def report(results: dict[str, Any]) -> list[str]:
                       "the relaxed plan" if not r["rollout_share"] else "mixed")
                    + ("" if r["exact_share"] == 1 else
                       f"; exact tables on {_pc(r['exact_share'])} of the problems"))
+    if any(r["ff_time_s"] and r["expd_time_s"] > 3 * r["ff_time_s"] for r in syn):
+        out += ["", SLOWER]
     out += ["", "### Oracle ladder and top-k + EXPD-SELECT (K*)", ""] + ladder_lines(syn)
     out += ["", "### Exact tables (item 5 of the issue)", ""] + exact_lines(results)
     return out

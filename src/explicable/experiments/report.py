@@ -139,3 +139,13 @@ def render(results: Mapping[str, Any], info: Mapping[str, Any],
         lines += table(["setting", "value"], [[k, f"`{v}`"] for k, v in sizes.items()])
         lines.append("")
     return "\n".join(lines)
+
+
+#: why FF-EXPD's search takes many times FF's (the reports of E3, E4 and E7)
+SLOWER = ("FF-EXPD's time: FF's relaxed plans are compiled (numba) and its whole search "
+          "costs about as much as labelling twenty new states; FF-EXPD labels every state "
+          "its rollouts, its choice among the plans within the slack and its improvement "
+          "meet (features, label scores, a Viterbi step, in Python): about 170 a rover "
+          "problem in its first search, about 1,600 in E3's setting "
+          "(`benchmarks/bench_expd.py --variant E3-first E3-detours E3-optimal E3`, "
+          "docs/results.md, session 11).")
