@@ -116,13 +116,13 @@ not labelling the whole prefix. FF-EXPD still achieves the agent's full goal ``G
 completions and the goal test use it.
 
 **Shared work.** The searches of one problem (the alternatives of :func:`solve`, and the
-calls that follow each other on the same task and goals: E3's then E4's, E7's rollout
-then relaxed completion) share the split estimator (its exact tables) and the rollouts'
+calls that follow each other on the same task and goals, e.g. a user's second ``solve``
+with other weights) share the split estimator (its exact tables) and the rollouts'
 per-state tables: successors, estimates and each step's label scores, which depend on the
 state alone; each search keeps its own rollouts, whose tie-breaks depend on what it met,
-so every search finds the plan it finds alone (``tests/test_expd_sharing.py``). On E3's
-kind of problem that makes E4's search 1.7× faster, on E7's domains 2-4.5× (E3's, the
-first of a problem, is unchanged; ``benchmarks/bench_expd.py``).
+so every search finds the plan it finds alone (``tests/test_expd_sharing.py``). A second
+search of an E3-like problem is about 3× faster than the first. The experiments time each
+search on its own (:func:`forget_problems` before it): that is what a first call costs.
 """
 
 from __future__ import annotations
