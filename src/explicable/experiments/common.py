@@ -122,6 +122,24 @@ def needed_plans(task: Any, plans: Sequence[Sequence[str]]) -> list[int]:
 
 # --------------------------------------------------------------------------- rover
 
+def near_rung(res: Any, optimal: int, candidates: int, best_of: Any, measured: Any
+              ) -> dict[str, Any]:
+    """The oracle ladder's 1.25× rung of one problem from K*'s plans ``res`` (a
+    :class:`~explicable.datasets.candidates.TopPlans`, cheapest first, its first
+    ``optimal`` plans optimal): the best ground truth over the cheapest ``candidates`` plans
+    and every optimal one, by θ and by β, each with its cost ratio to the optimal cost, and
+    whether K* had more plans than were looked at (``measured(i)``: plan ``i``'s (θ, β);
+    ``best_of(indices, m)``: the index best by measure ``m``, ties the cheapest)."""
+    near = range(max(optimal, min(candidates, len(res.plans))))
+    out: dict[str, Any] = {"oracle_q125_plans": len(near),
+                           "oracle_q125_capped": len(near) < len(res.plans) or not res.complete}
+    for m, name in ((0, "theta"), (1, "beta")):
+        i = best_of(near, m)
+        out[f"oracle_q125_{name}"] = measured(i)[m]
+        out[f"oracle_q125_{name}_cost_ratio"] = res.costs[i] / res.costs[0]
+    return out
+
+
 def rover_record(scenario: Any, plan: Sequence[str], rid: str) -> Record:
     """An unlabelled dataset record of a rover plan for ``scenario`` (goal ``G'``)."""
     return Record(id=rid, domain="rover", plan=list(plan), tasks=list(TASKS),

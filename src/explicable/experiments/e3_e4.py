@@ -54,6 +54,7 @@ from explicable.experiments.common import (
     expd_weights,
     ff_plan,
     fresh_problem,
+    near_rung,
     needed_plans,
     plan_names,
     predicted,
@@ -202,13 +203,7 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
     out["oracle_all_capped"] = n_opt == len(res.plans) and not res.complete
     out["oracle_all_theta"] = measured(best_of(every, 0))[0]
     out["oracle_all_beta"] = measured(best_of(every, 1))[1]
-    near = range(max(n_opt, min(sizes.kstar_candidates, len(res.plans))))
-    out["oracle_q125_plans"] = len(near)
-    out["oracle_q125_capped"] = len(near) < len(res.plans) or not res.complete
-    for m, name in ((0, "theta"), (1, "beta")):
-        i = best_of(near, m)
-        out[f"oracle_q125_{name}"] = measured(i)[m]
-        out[f"oracle_q125_{name}_cost_ratio"] = res.costs[i] / best
+    out.update(near_rung(res, n_opt, sizes.kstar_candidates, best_of, measured))
     # top-k + EXPD-SELECT over the cheapest candidates without a removable action, by
     # predicted θ (E3) and β (E4)
     k = min(sizes.kstar_candidates, len(res.plans))

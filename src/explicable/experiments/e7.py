@@ -62,6 +62,7 @@ from explicable.experiments.common import (
     ff_plan,
     fresh_problem,
     measures,
+    near_rung,
     needed_plans,
     plan_names,
     predicted,
@@ -287,13 +288,7 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
     out: dict[str, Any] = {"kstar_plans": len(res.plans), "kstar_time_s": res.time_s,
                            "kstar_time_limit_hit": res.time_limit_hit,
                            "kstar_cap_hit": res.cap_hit, "kstar_optimal_cost": best}
-    near = range(max(n_opt, min(sizes.e7_kstar_candidates, len(res.plans))))
-    out["oracle_q125_plans"] = len(near)
-    out["oracle_q125_capped"] = len(near) < len(res.plans) or not res.complete
-    for m, name in ((0, "theta"), (1, "beta")):
-        i = best_of(near, m)
-        out[f"oracle_q125_{name}"] = measured(i)[m]
-        out[f"oracle_q125_{name}_cost_ratio"] = res.costs[i] / best
+    out.update(near_rung(res, n_opt, sizes.e7_kstar_candidates, best_of, measured))
     k = min(sizes.e7_kstar_candidates, len(res.plans))
     fresh_problem()
     t0 = time.perf_counter()
