@@ -107,6 +107,30 @@ def test_shared_estimator_is_the_tasks_and_not_shared_once_it_gave_up(rover_mode
     assert c.public is not a.public and c.rollouts.rows is not a.rollouts.rows
 
 
+def test_fresh_problem_forgets_what_a_search_left(rover_model):
+    # the experiments time each search on its problem fresh: after fresh_problem a second
+    # search builds its own estimator (exact tables, rollout tables), as a first one does,
+    # and finds the same plan; what depends on the operators alone stays
+    from explicable.experiments.common import fresh_problem
+    from explicable.features.cache import task_cache
+
+    sc = generate_scenario(random.Random(8), max_hidden=3, min_hidden=2)
+    task = scenario_task(sc)
+    goal = task.goal_from_atoms(public_goal(sc))
+    clear_caches()
+    first = ff_expd.ExpdEvaluator(task, rover_model, goal, ff_expd.BETA_ONLY)
+    cache = task_cache(task)
+    plan = _names(ff_expd.solve(task, rover_model, goal, node_limit=5_000, **E4))
+    assert ff_expd.ExpdEvaluator(task, rover_model, goal, ff_expd.BETA_ONLY).public \
+        is first.public   # shared until then
+    fresh_problem()
+    again = ff_expd.ExpdEvaluator(task, rover_model, goal, ff_expd.BETA_ONLY)
+    assert again.public is not first.public and again.rollouts.rows is not first.rollouts.rows
+    assert not again.public.exact.dist   # its tables start empty
+    assert task_cache(task) is cache     # the operators' cache stays
+    assert _names(ff_expd.solve(task, rover_model, goal, node_limit=5_000, **E4)) == plan
+
+
 def test_e7_searches_share_without_changing_plans(warehouse_model):
     rng = random.Random(17)
     for _ in range(3):
