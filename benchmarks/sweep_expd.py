@@ -33,7 +33,7 @@ kept, default 1.25), ``beam=W`` (a beam search of width W adds its plan to the f
 :mod:`explicable.synthesis.beam`), ``optimal=N`` (the plan of highest predicted θ̂ among at
 most N optimal plans joins it, :mod:`explicable.synthesis.optimal`; ``slack=S``: among plans
 at most S costlier than optimal). E3's setting:
-``theta=4,policies=2,alt=theta:4;detours:1,improve=4,optimal=200,slack=2``.
+``theta=4,policies=2,alt=theta:4;detours:1,improve=4,optimal=50,slack=2``.
 Settings run one after the other on the same tasks, whose caches (exact tables, label
 scores) the later ones inherit: compare times of settings run in separate processes.
 Without ``--model`` a model is trained on 1,000

@@ -120,8 +120,6 @@ def needed_plans(task: Any, plans: Sequence[Sequence[str]]) -> list[int]:
             if improve.removable(task, task.plan_operators(p)) is None]
 
 
-# --------------------------------------------------------------------------- rover
-
 def near_rung(res: Any, optimal: int, candidates: int, best_of: Any, measured: Any
               ) -> dict[str, Any]:
     """The oracle ladder's 1.25× rung of one problem from K*'s plans ``res`` (a
@@ -140,6 +138,21 @@ def near_rung(res: Any, optimal: int, candidates: int, best_of: Any, measured: A
     return out
 
 
+def fresh_problem() -> None:
+    """Forget what earlier work on the current problem left in the per-problem caches
+    (the exact distance tables of its goals, the feature summaries of its states, FF-EXPD's
+    split estimators and rollout tables), before a timed planner call: each planner's time
+    is then that of a first call on the problem, as ``explicable plan`` makes it, rather
+    than of a call after the experiment's keep test, oracle or other planners labelled its
+    states (E4's FF-EXPD after E3's took a third of its time on a fresh problem). What
+    depends only on the domain's operators stays, as in any run over problems of one
+    domain."""
+    clear_caches(problems_only=True)
+    ff_expd.forget_problems()
+
+
+# --------------------------------------------------------------------------- rover
+
 def rover_record(scenario: Any, plan: Sequence[str], rid: str) -> Record:
     """An unlabelled dataset record of a rover plan for ``scenario`` (goal ``G'``)."""
     return Record(id=rid, domain="rover", plan=list(plan), tasks=list(TASKS),
@@ -155,19 +168,6 @@ def rover_truth(scenario: Any, plan: Sequence[str]) -> tuple[float, float]:
 def rover_task(scenario: Any) -> Any:
     """The grounded task of ``scenario`` with the agent's goal ``G'``."""
     return scenario_task(scenario, "agent")
-
-
-def fresh_problem() -> None:
-    """Forget what earlier work on the current problem left in the per-problem caches
-    (the exact distance tables of its goals, the feature summaries of its states, FF-EXPD's
-    split estimators and rollout tables), before a timed planner call: each planner's time
-    is then that of a first call on the problem, as ``explicable plan`` makes it, rather
-    than of a call after the experiment's keep test, oracle or other planners labelled its
-    states (E4's FF-EXPD after E3's took a third of its time on a fresh problem). What
-    depends only on the domain's operators stays, as in any run over problems of one
-    domain."""
-    clear_caches(problems_only=True)
-    ff_expd.forget_problems()
 
 
 def ff_plan(task: Any, time_limit: float | None = None) -> Any:

@@ -69,13 +69,14 @@ from explicable.experiments.common import (
     rounded,
     significant,
 )
+from explicable.experiments.e3_e4 import SEARCH as E3_SEARCH
 from explicable.experiments.protocol import Context, Outcome, Section
 from explicable.experiments.report import SLOWER, check, fmt, fmt_p, table
 from explicable.experiments.runner import Executor, Settings, Sizes, progress, task_seed
 from explicable.experiments.schema import E7_PREDICTION_KEYS, E7_SYNTHESIS_KEYS
 from explicable.experiments.stats import mean, paired_t
 from explicable.features.task_progress import MAX_STATES, table_sizes
-from explicable.synthesis import ff_expd, improve, optimal
+from explicable.synthesis import ff_expd
 
 DOMAINS = domains.NAMES
 #: the feature configuration of every E7 model: with ``progress.tasks`` (the exact distance
@@ -92,10 +93,7 @@ ABLATION_KEYS = ("theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean", "beta
 #: FF-EXPD's main setting: E3's (θ only, lookahead, two rollout policies, the final
 #: choice with a detour search, the improvement and the best optimal plan)
 WEIGHTS = "theta"
-SEARCH: dict[str, Any] = {"lookahead": True, "policies": 2, "fallback_lookahead": False,
-                          "alternatives": ff_expd.THETA_DETOURS,
-                          "improve_rounds": improve.ROUNDS, "optimal_plans": optimal.CAP,
-                          "optimal_slack": optimal.SLACK}
+SEARCH: dict[str, Any] = E3_SEARCH["E3"]
 #: the per-problem measures averaged into a domain's synthesis row
 PLANNERS = ("ff", "expd", "relaxed")
 #: the per-problem key that carries a problem's scenario from the first pass to K*
@@ -312,8 +310,6 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
 
 def _expd(task: Any, model: Any, public: list[str], weights: dict[str, float], sz: Sizes,
           suffix: str, search: dict[str, Any]) -> Any:
-    from explicable.synthesis import ff_expd
-
     return ff_expd.solve(task, model, public, weights=weights, time_limit=sz.expd_time_limit,
                          node_limit=sz.expd_node_limit, suffix=suffix, **search)
 

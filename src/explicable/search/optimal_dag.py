@@ -90,7 +90,7 @@ class OptimalDag:
                 yield op, s1, False
 
 
-def optimal_dag(task: Task, heuristic: Callable[[int], float], key: int = -1,
+def optimal_dag(task: Task, heuristic: Callable[..., float], key: int = -1,
                 unit: bool = False, max_expansions: int = MAX_EXPANSIONS,
                 deadline: float | None = None, slack: float = 0,
                 cutoff: bool = False) -> OptimalDag | None:
@@ -111,7 +111,7 @@ def optimal_dag(task: Task, heuristic: Callable[[int], float], key: int = -1,
         raise ValueError(f"the slack must be at least 0, not {slack}")
     s0 = task.init
     g: dict[int, float] = {s0 & key: 0}
-    h0 = heuristic(s0, INF) if cutoff else heuristic(s0)  # type: ignore[call-arg]
+    h0 = heuristic(s0, INF) if cutoff else heuristic(s0)
     if h0 == INF:
         return None
     heap: list[tuple[float, float, int, int]] = [(h0, 0, 0, s0)]
@@ -146,7 +146,7 @@ def optimal_dag(task: Task, heuristic: Callable[[int], float], key: int = -1,
             if g1 < g.get(k1, INF):
                 g[k1] = g1
                 if cutoff:
-                    h1 = heuristic(s1, bound - g1)  # type: ignore[call-arg]
+                    h1 = heuristic(s1, bound - g1)
                     if g1 + h1 > bound:
                         continue   # beyond the bound: never expanded
                 else:
