@@ -59,3 +59,27 @@ def test_nothing_when_not_a_terminal():
     proc = subprocess.run([sys.executable, "-c", CODE.replace("2.5", "0.1")],
                           capture_output=True, text=True, timeout=30)
     assert proc.returncode == 0 and proc.stderr == ""
+
+
+class _InterruptOnDelete:
+    def __del__(self):
+        raise KeyboardInterrupt
+
+
+def test_an_interrupt_python_ignores_is_delivered_again():
+    """A Ctrl-C that lands in a finalizer (or an at-fork handler, as logging's after a
+    subprocess's fork) is only reported as "Exception ignored" by Python; the command line
+    delivers it again, so the command ends with exit code 130 rather than running on."""
+    import pytest
+
+    from explicable.cli import interrupts_kept
+
+    with pytest.raises(KeyboardInterrupt), interrupts_kept():
+        _InterruptOnDelete()
+        end = time.monotonic() + 5
+        while time.monotonic() < end:
+            pass
+    hook = sys.unraisablehook
+    with interrupts_kept():
+        pass
+    assert sys.unraisablehook is hook

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import _thread
 import argparse
 import importlib
 import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from explicable import __version__
 from explicable.errors import InputError, NoPlanError
@@ -24,6 +28,9 @@ COMMANDS = (
     "label",
     "explain",
 )
+
+#: seconds after which an interrupt Python ignored is delivered again (:func:`interrupts_kept`)
+REDELIVER_S = 0.01
 
 
 class _Parser(argparse.ArgumentParser):
@@ -58,12 +65,39 @@ def requested_command(argv: list[str]) -> str | None:
     return None
 
 
+@contextmanager
+def interrupts_kept() -> Iterator[None]:
+    """Ctrl-C is not lost where Python ignores exceptions: a KeyboardInterrupt raised in a
+    finalizer, a weakref callback or an at-fork handler (e.g. logging's, after each
+    ``fork`` of a subprocess) is only reported as "Exception ignored", and the command would
+    run on to exit code 0. Inside this block such an interrupt is delivered again to the
+    main thread a moment later (from a timer thread: delivered at once, it would land in
+    the hook, where it is ignored too), where it ends the command as any other."""
+    previous = sys.unraisablehook
+
+    def hook(unraisable: sys.UnraisableHookArgs) -> None:
+        if unraisable.exc_type is not None and issubclass(unraisable.exc_type,
+                                                          KeyboardInterrupt):
+            timer = threading.Timer(REDELIVER_S, _thread.interrupt_main)
+            timer.daemon = True
+            timer.start()
+        else:
+            previous(unraisable)
+
+    sys.unraisablehook = hook
+    try:
+        yield
+    finally:
+        sys.unraisablehook = previous
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     parser = build_parser(requested_command(argv))
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with interrupts_kept():
+            return int(args.func(args) or 0)
     except (InputError, NoPlanError) as exc:
         if args.debug:
             raise
