@@ -36,8 +36,9 @@ def test_choose_weighs_cost_against_explanation():
     assert choose(6, 6, 3, 0.0).chosen == "explicable"      # the explicable plan is optimal
     c = choose(10, 6, 1, 0.5)
     assert c.scores == {"explicable": 10, "explain": 6.5} and "6.5" in c.reason
-    with pytest.raises(InputError):
-        choose(10, 6, 1, -1)
+    for bad in (-1, float("nan"), float("inf")):  # NaN and inf passed, as "explicable"
+        with pytest.raises(InputError, match="--explanation-cost must be a number >= 0"):
+            choose(10, 6, 1, bad)
 
 
 @pytest.fixture(scope="module")
@@ -80,6 +81,12 @@ def test_negative_weights_obfuscate_and_tight_bound_falls_back_to_ff(rover_model
         ff_expd.parse_weights("cost=-1")
     with pytest.raises(InputError, match="at least 1"):
         ff_expd.solve(task, m, public_goal(sc), objective="obfuscate", length_ratio=0.5)
+    for bad in ("theta=nan", "cost=inf"):  # accepted: a NaN score, or "unsolvable"
+        with pytest.raises(InputError, match="must be a finite number"):
+            ff_expd.parse_weights(bad)
+    for ratio in (float("nan"), float("inf")):  # a ValueError / OverflowError traceback
+        with pytest.raises(InputError, match="at least 1"):
+            ff_expd.solve(task, m, public_goal(sc), objective="obfuscate", length_ratio=ratio)
 
 
 def test_cli_obfuscate(rover_model, tmp_path):

@@ -133,6 +133,11 @@ def test_scenario_json_round_trip_and_validation():
                 {"stacks": [[]], "height": 2}, {"stacks": "a", "height": 2}):
         with pytest.raises(InputError):
             Scenario.from_json(bad)
+    # tasks that ran out of memory (a hang for one dataset line)
+    for bad, msg in (({"stacks": [["a"]], "height": 10**9}, "tower height 1000000000 is more"),
+                     ({"stacks": [[f"b{i}"] for i in range(3000)], "height": 2}, "3000 blocks")):
+        with pytest.raises(InputError, match=msg):
+            Scenario.from_json(bad)
 
 
 def test_stacks_of_atoms():

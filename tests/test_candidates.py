@@ -112,6 +112,17 @@ def test_unsolvable_and_bad_settings():
         top_plans(ROVER, CORNER.replace("(:init", "(:init (", 1), quality=1.0)
 
 
+def test_settings_beyond_what_kstar_and_the_wait_take():
+    """Huge settings: a time limit of 1e300 s (an OverflowError traceback) and a cap of
+    10^20 plans (K* failed with "parse error") run as practically unlimited; a quality
+    bound whose cost overflows K*'s ints (it returned the optimal plans only, "complete")
+    is an error."""
+    res = top_plans(ROVER, CORNER, quality=1.0, time_limit=1e300, max_plans=10**20)
+    assert res.costs and set(res.costs) == {res.optimal_cost} and not res.time_limit_hit
+    with pytest.raises(InputError, match="more than K\\*'s costs reach"):
+        top_plans(ROVER, CORNER, quality=1e10, max_plans=5)
+
+
 def test_records_keep_cost_and_rank():
     res = top_plans(ROVER, CORNER, quality=1.5)
     recs = candidate_records(res, domain="rover", problem_text=CORNER, tasks=["OBSERVE"],
@@ -188,6 +199,9 @@ def test_cli_bad_input_one_error_line(tmp_path):
         ([p, p, "--k", "1", "--out", o], 2, "domain"),
         ([str(tmp_path / "dom.pddl"), p, "--k", "1", "--out", o], 2, "--task NAME"),
         (["rover", p, "--k", "1", "--task", "START", "--out", o], 2, "invalid task"),
+        # records of a task twice: a dataset its readers refuse
+        ([str(tmp_path / "dom.pddl"), p, "--k", "1", "--task", "A", "--task", "A", "--out",
+          o], 2, "--task: 'A' is given twice"),
         (["rover", str(tmp_path / "stuck.pddl"), "--quality", "1", "--out", o], 1,
          "unsolvable"),
     ]

@@ -68,3 +68,15 @@ def test_render(tmp_path, capsys):
     assert "no record 9 (the dataset has 3)" in capsys.readouterr().err
     assert main(["render", str(data), "--out", str(tmp_path / "q.gif")]) == 2
     assert ".png or .svg" in capsys.readouterr().err
+
+
+def test_a_grid_too_large_to_ground_is_a_usage_error(tmp_path, capsys):
+    """--grid 100000x100000 ran out of memory after minutes instead of an error line."""
+    out = tmp_path / "o.jsonl"
+    with pytest.raises(SystemExit) as exc:
+        main(["generate", "rover", "--count", "1", "--grid", "100000x100000", "--out", str(out)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: ")
+    assert "a grid of at most 10000 cells, not 100000x100000" in err
+    assert not out.exists()

@@ -160,3 +160,31 @@ def test_progress_on_a_terminal_and_ctrl_c(tmp_path):
     assert lines == ["error: interrupted"], text
     assert not out.exists()
     assert not list(tmp_path.glob("*.tmp*"))
+
+
+def test_errors_name_the_human_domain_or_the_records_line(tmp_path):
+    """A broken human domain is its own file's error (it was reported at the first
+    record's line of the dataset); a record's error names its line of the file, blank
+    lines counted (it counted records)."""
+    data, dom = setup(tmp_path)
+    out = tmp_path / "out.jsonl"
+    broken = tmp_path / "broken.pddl"
+    broken.write_text(DOMAIN.rstrip()[:-1])
+    proc = run("label", "model", data, "--human-domain", str(broken), "--task", "visited=V",
+               "--out", str(out))
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    assert proc.stderr.startswith(f"error: {broken}: cannot parse domain file")
+    (rec,) = read_dataset(data)
+    rec.plan = ["(move l1 l3)", *PLAN[1:]]
+    write_dataset(tmp_path / "in.jsonl", [rec])
+    Path(data).write_text("\n" + Path(data).read_text())
+    proc = run("label", "model", data, "--human-domain", dom, "--task", "visited=V",
+               "--out", str(out))
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    assert proc.stderr.startswith(f"error: {data}:2: record 'r0': step 1")
+    for limit in ("nan", "inf"):
+        proc = run("label", "model", data, "--human-domain", dom, "--task", "visited=V",
+                   "--fd-time-limit", limit, "--out", str(out))
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+        assert "--fd-time-limit must be a positive number of seconds" in proc.stderr
+    assert not out.exists()

@@ -4,6 +4,7 @@ exit codes, and one ``error:`` line (never a traceback) for bad input."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -122,3 +123,95 @@ def test_bad_plans_and_files(tmp_path, rover):
     assert flag.returncode == 2 and one_error_line(flag)
     expd = run("plan", str(dom), str(prob), "--planner", "ff-expd")
     assert expd.returncode == 2 and "--model" in one_error_line(expd)
+
+
+GRID = """(define (domain g) (:requirements :strips :typing) (:types cell)
+  (:predicates (at ?c - cell) (adj ?a ?b - cell))
+  (:action go :parameters (?a ?b - cell) :precondition (and (at ?a) (adj ?a ?b))
+   :effect (and (at ?b) (not (at ?a)))))"""
+GRID_PROBLEM = """(define (problem g1) (:domain g) (:objects a b - cell)
+  (:init (at a) (adj a b)) (:goal (at b)))"""
+
+
+def test_undefined_types_and_the_file_to_blame(tmp_path):
+    """A type that is used but never declared is an error naming its file (the translator
+    grounded such a parameter over no object: "unsolvable"); the domain given as the
+    problem and vice versa, and duplicate objects, name the file at fault."""
+    dom = write(tmp_path, "d.pddl", GRID)
+    prob = write(tmp_path, "p.pddl", GRID_PROBLEM)
+    cases = [
+        (write(tmp_path, "d_place.pddl", GRID.replace("(?a ?b - cell) :pre",
+                                                      "(?a ?b - place) :pre")), prob,
+         "d_place.pddl: undefined type 'place' (parameter ?a of action go)"),
+        (dom, write(tmp_path, "p_room.pddl", GRID_PROBLEM.replace("a b - cell", "a b - room")),
+         "p_room.pddl: undefined type 'room' (object a)"),
+        (prob, dom, "p.pddl: invalid PDDL: Parsing domain"),
+        (dom, write(tmp_path, "p_dup.pddl", GRID_PROBLEM.replace("a b - cell", "a b a - cell")),
+         "p_dup.pddl: invalid PDDL: Found the following duplicate objects: a"),
+    ]
+    for d, p, expected in cases:
+        proc = run("plan", str(d), str(p))
+        assert proc.returncode == 2, proc.stdout
+        assert f"error: {tmp_path}/{expected}" in one_error_line(proc)
+    assert run("plan", str(dom), str(prob)).returncode == 0
+
+
+def test_bad_numbers_and_outputs(tmp_path):
+    """NaN and infinite limits are refused (an infinite time limit crashed Fast Downward's
+    call); a folder as --out is an error, and a pipe or device as --out is written into,
+    never replaced by a regular file."""
+    dom = write(tmp_path, "d.pddl", GRID)
+    prob = write(tmp_path, "p.pddl", GRID_PROBLEM)
+    for flags in (["--time-limit", "nan"], ["--planner", "opt", "--time-limit", "inf"]):
+        proc = run("plan", str(dom), str(prob), *flags)
+        assert proc.returncode == 2
+        assert "--time-limit must be a positive number of seconds" in one_error_line(proc)
+    # a limit beyond what the wait for Fast Downward takes (an OverflowError traceback)
+    proc = run("plan", str(dom), str(prob), "--planner", "opt", "--time-limit", "1e300")
+    assert proc.returncode == 0 and proc.stdout.startswith("(go a b)"), proc.stderr
+    folder = tmp_path / "out"
+    folder.mkdir()
+    proc = run("plan", str(dom), str(prob), "--out", str(folder))
+    assert proc.returncode == 2
+    assert f"{folder}: cannot write: it is a directory" in one_error_line(proc)
+    assert list(folder.iterdir()) == [] and sorted(p.name for p in tmp_path.iterdir()) == [
+        "d.pddl", "out", "p.pddl"]
+    for out in (prob, tmp_path / "out" / ".." / "d.pddl"):  # the plan replaced the input
+        proc = run("plan", str(dom), str(prob), "--out", str(out))
+        assert proc.returncode == 2 and "cannot write: it is the input file" in one_error_line(
+            proc)
+    assert prob.read_text() == GRID_PROBLEM and dom.read_text() == GRID
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    reader = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)
+    try:
+        proc = run("plan", str(dom), str(prob), "--out", str(fifo))
+        assert proc.returncode == 0, proc.stderr
+        assert fifo.is_fifo() and os.read(reader, 1 << 16).startswith(b"(go a b)")
+    finally:
+        os.close(reader)
+
+
+COST = """(define (domain cd) (:requirements :strips :action-costs) (:predicates (p) (q))
+  (:functions (total-cost) - number)
+  (:action a :parameters () :precondition (p) :effect (and (q) (increase (total-cost) C))))"""
+COST_PROBLEM = """(define (problem cp) (:domain cd) (:init (p) (= (total-cost) 0)) (:goal (q))
+  (:metric minimize (total-cost)))"""
+
+
+def test_costs_of_undefined_functions_and_too_large_for_fast_downward(tmp_path):
+    """An action cost of an undeclared function (the translator dropped the action: "the
+    task is unsolvable") is an error naming the domain; a cost too large for Fast Downward
+    no longer says "check --search" when there is no --search."""
+    prob = write(tmp_path, "p.pddl", COST_PROBLEM)
+    dom = write(tmp_path, "d.pddl", COST.replace(" C)", " (price))"))
+    proc = run("plan", str(dom), str(prob))
+    assert proc.returncode == 2
+    assert one_error_line(proc) == (f"error: {dom}: undefined function 'price' (the cost of "
+                                    "action a)")
+    dom = write(tmp_path, "d.pddl", COST.replace(" C)", " 1" + "0" * 30 + ")"))
+    assert run("plan", str(dom), str(prob)).returncode == 0
+    proc = run("plan", str(dom), str(prob), "--planner", "opt")
+    assert proc.returncode == 2
+    line = one_error_line(proc)
+    assert "Fast Downward failed" in line and "--search" not in line

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -122,3 +123,59 @@ def test_bad_inputs_exit_2(data, tmp_path):
     write_dataset(broken, recs)
     msg = _one_error(run("train", str(broken), "--out", str(tmp_path / "m"), "--no-cv"))
     assert f"{broken}:3:" in msg and "step 1" in msg
+
+
+def test_errors_in_a_record_name_the_dataset_line(data, tmp_path):
+    """A record's bad scenario or problem text is an error at the record's line of the
+    dataset (it named no file, or a pseudo-file "record ID"); of two records with one id
+    (concatenated datasets) the second's error named the first's line."""
+    from explicable.domains import BUILTIN
+
+    recs = read_dataset(data / "test.jsonl")[:3]
+    recs[1].scenario = {"grid": "x", "rover": [0, 0]}
+    path = tmp_path / "scenario.jsonl"
+    write_dataset(path, recs)
+    msg = _one_error(run("score", str(data / "model.json"), str(path)))
+    assert msg.startswith(f"error: {path}:2: record {recs[1].id!r}: scenario")
+    (tmp_path / "domain.pddl").write_text(BUILTIN["rover"].read_text())
+    recs = read_dataset(data / "test.jsonl")[:2]
+    recs[1].domain, recs[1].scenario, recs[1].problem = "domain.pddl", None, "(define ((("
+    path = tmp_path / "problem.jsonl"
+    write_dataset(path, recs)
+    for args in (["score", str(data / "model.json"), str(path)],
+                 ["train", str(path), "--no-cv", "--out", str(tmp_path / "m")]):
+        msg = _one_error(run(*args))
+        assert msg.startswith(f"error: {path}:2: record {recs[1].id!r}: problem: cannot parse")
+    (first,) = read_dataset(data / "test.jsonl")[:1]
+    recs = [first, dataclasses.replace(first, plan=["(fly l0 l1)", *first.plan[1:]])]
+    twice = tmp_path / "twice.jsonl"
+    write_dataset(twice, recs)
+    msg = _one_error(run("score", str(data / "model.json"), str(twice)))
+    assert msg.startswith(f"error: {twice}:2: record {first.id!r}: step 1: unknown action")
+    msg = _one_error(run("train", str(twice), "--no-cv", "--out", str(tmp_path / "m")))
+    assert msg.startswith(f"error: {twice}: record {first.id!r}: step 1: unknown action")
+    assert msg.endswith("(records of this id: lines 1, 2)")
+    assert not (tmp_path / "m").exists()
+
+
+def test_bad_model_files_flags_and_outputs(data, tmp_path):
+    """A model file naming an unknown feature extractor is the model file's error (it was
+    blamed on the dataset); NaN or infinite L1/L2 weights and a negative seed are refused
+    (a NaN model; numpy's traceback); the model is never written over its dataset."""
+    model = json.loads((data / "model.json").read_text())
+    model["features"] = "plan,bogus"
+    odd = tmp_path / "odd.json"
+    odd.write_text(json.dumps(model))
+    msg = _one_error(run("score", str(odd), str(data / "test.jsonl")))
+    assert msg.startswith(f"error: {odd}: malformed model file: unknown feature family")
+    train = ["train", str(data / "train.jsonl"), "--out", str(tmp_path / "m")]
+    for value in ("nan", "inf"):
+        msg = _one_error(run(*train, "--c1", value))
+        assert f"--c1 must be a number >= 0, not {value}" in msg
+    assert "argument --seed: must be >= 0, not -1" in _one_error(run(*train, "--seed", "-1"))
+    assert not (tmp_path / "m").exists()
+    path = tmp_path / "copy.jsonl"
+    path.write_bytes((data / "test.jsonl").read_bytes())
+    msg = _one_error(run("train", str(path), "--no-cv", "--out", str(path)))
+    assert "cannot write: it is the input file" in msg
+    assert path.read_bytes() == (data / "test.jsonl").read_bytes()

@@ -578,6 +578,16 @@ def test_malformed_model_files_are_input_errors_naming_the_file(model, tmp_path)
     cases[_corrupt(tmp_path, model, "feat.json", lambda o: o.update(features=" "))] = "no feature"
     cases[_corrupt(tmp_path, model, "c2.json",
                    lambda o: o["hyperparameters"].update(c2="big"))] = "bad hyper-parameters"
+    cases[_corrupt(tmp_path, model, "c1.json",
+                   lambda o: o["hyperparameters"].update(c1=float("nan")))] = "c1 must be"
+    cases[_corrupt(tmp_path, model, "family.json",
+                   lambda o: o.update(features="plan,nonsense"))] = "'nonsense'"
+    p = tmp_path / "deep.json"
+    p.write_text("[" * 100_000 + "]" * 100_000)
+    cases[p] = "not an explicable model file"
+    p = tmp_path / "digits.json"
+    p.write_text('{"format": ' + "9" * 5000 + "}")
+    cases[p] = "not an explicable model file"
     cases[tmp_path / "missing.json"] = "not found"
     for path, msg in cases.items():
         with pytest.raises(InputError, match=msg) as info:

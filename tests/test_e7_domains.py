@@ -201,3 +201,25 @@ def test_more_generated_problems_against_fast_downward(domain):
         plan = opt.sample(random.Random(0))
         assert task.plan_cost([task.operator(a) for a in plan]) == fd.cost
     assert checked >= 0.75 * total
+
+
+def test_render_errors_name_the_dataset_line_or_the_picture(tmp_path, capsys):
+    """A record the drawing cannot use is an error at its line of the dataset (it named
+    the record id as if it were a file); a folder as the picture is one error line (it was
+    a traceback: the E7 drawings wrote the file directly)."""
+    from explicable.cli import main
+    from explicable.labels.records import write_dataset
+
+    recs = ds.generate("household", 2, max_hidden=2, seed=1)
+    recs[1].scenario = {**recs[1].scenario, "objects": "x"}
+    data = tmp_path / "d.jsonl"
+    write_dataset(data, recs)
+    capsys.readouterr()
+    assert main(["render", str(data), "--index", "1", "--out", str(tmp_path / "p.png")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {data}:2: record {recs[1].id!r}: ")
+    folder = tmp_path / "pic.png"
+    folder.mkdir()
+    assert main(["render", str(data), "--out", str(folder)]) == 2
+    assert capsys.readouterr().err == f"error: {folder}: cannot write: it is a directory\n"
+    assert list(folder.iterdir()) == [] and not (tmp_path / "p.png").exists()

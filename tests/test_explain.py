@@ -213,6 +213,14 @@ def test_cli_bad_inputs(files, capsys):
     assert err.count("\n") == 1 and "not valid in the agent's model" in err
     assert main(["explain", d, p, plan, "--human-domain", h, "--public-goal", "(at q)"]) == 2
     capsys.readouterr()
+    # a search Fast Downward cannot read (a traceback: it was taken for a time limit)
+    assert main(["explain", d, p, plan, "--human-domain", h, "--search", "astar(((("]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: Fast Downward failed (exit code")
+    assert "check --search" in err
+    for limit in ("nan", "inf"):
+        assert main(["explain", d, p, plan, "--human-domain", h, "--time-limit", limit]) == 2
+        assert "--time-limit must be a positive number" in capsys.readouterr().err
 
 
 def test_cli_suboptimal_plan_and_time_limit(files, capsys):

@@ -217,6 +217,12 @@ def test_fault5_stats_and_export_work_read_only(tmp_path, served):
         assert len(out.read_text().splitlines()) == 1
     assert (folder / "s.sqlite").read_bytes() == before
     assert sorted(os.listdir(folder)) == ["s.sqlite"]
+    # the database as --out: it was replaced by the (empty) dataset, every answer lost
+    db_copy = folder / "s.sqlite"
+    for target in (db_copy, folder / "." / "s.sqlite"):
+        one_error(run("label", "export", "--db", str(db_copy), "--out", str(target)),
+                  "it is the input file")
+    assert (folder / "s.sqlite").read_bytes() == before
 
 
 # -- fault 6: one database, one dataset -------------------------------------------------------

@@ -50,6 +50,9 @@ def finish(c: Client, rid: str, current=("COLLECT",), nxt=(), score: int = 5) ->
     ("[[attention]]\nplan = 'p1'\nstep = 1\ncolour = 'red'", "attention[0].colour: unknown key"),
     ("[pages]\nconsent_file = 'missing.md'", "pages.consent_file: cannot read"),
     ("title = ", "not valid TOML"),
+    # TOML's nan and inf: accepted, then every participant's study page was a 500
+    ("[estimate]\nseconds_per_step = inf", "estimate.seconds_per_step: expected a finite number"),
+    ("[quality]\nmin_seconds_per_step = nan", "quality.min_seconds_per_step: expected a finite"),
 ])
 def test_study_file_errors_name_the_key(tmp_path, text, words):
     with pytest.raises(InputError, match=None) as exc:
@@ -245,6 +248,9 @@ def test_quality_flags_first_or_last_answer_and_admin(study_server):
         assert {p["id"]: p["labelled"] for p in prog["per_plan"]}["gold"] == 2
         r = h.post(f"/api/admin/participants/{fast.id}", headers=auth, json={"excluded": True})
         assert r.status_code == 200
+        for pid in (2**63, -2**70):  # no SQLite integer: it was a 500 (OverflowError)
+            r = h.post(f"/api/admin/participants/{pid}", headers=auth, json={"excluded": True})
+            assert r.status_code == 404 and r.json()["error"] == f"no participant {pid}"
         text = h.get("/api/admin/export", headers=auth).text
         assert text.count("\n") == 3 and fast.pseudonym not in text
         assert h.get("/api/admin/export?answer=sideways", headers=auth).status_code == 422
@@ -300,3 +306,14 @@ def test_serve_prints_the_admin_link(tmp_path):
         proc.terminate()
         proc.wait(10)
         proc.stderr.close()
+
+
+def test_a_plan_that_does_not_run_is_named_once_at_its_line(tmp_path):
+    """The record's prefix was doubled ("record 'p2': record p2: step 1: ...")."""
+    from explicable.labelling.study import Study
+
+    data = write_dataset(tmp_path / "d.jsonl", [rover_record("p1"),
+                                                rover_record("p2", ["(fly l0 l1)"])])
+    with pytest.raises(InputError) as exc:
+        Study.open(data, tmp_path / "x.sqlite")
+    assert exc.value.format().startswith(f"{data}:2: record 'p2': step 1: unknown action 'fly'")

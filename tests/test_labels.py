@@ -154,6 +154,8 @@ BAD = [
     (line(score=True), "'score' must be a number"),
     (line(id=""), "'id' must be a non-empty string"),
     ({"id": "x", "plan": [], "tasks": []}, "missing key 'domain'"),
+    ("[" * 100_000 + "]" * 100_000, "not valid JSON: nested too deeply"),
+    ('{"id": "x", "score": ' + "9" * 5000 + "}", "not valid JSON: Exceeds the limit"),
 ]
 
 

@@ -47,6 +47,8 @@ def test_json_round_trip_matches_interfaces_example():
     ({"grid": [4, 4], "rover": [1, 1], "resources": [[1, 1]], "storages": []}, "distinct"),
     ({"grid": [4, 4], "rover": [1, 1], "resources": [], "storages": [[0, 0]]}, "cannot fill"),
     ({"grid": [4, 4], "rover": "a"}, "expected [x, y]"),
+    # its task ran out of memory after minutes (a hang for one dataset line)
+    ({"grid": [100_000, 100_000], "rover": [0, 0]}, "grid 100000x100000 has more than 10000"),
 ])
 def test_bad_scenarios_are_input_errors(obj, msg):
     with pytest.raises(InputError, match=msg.replace("[", r"\[").replace("]", r"\]")) as exc:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from explicable.commands.argtypes import whole_number
 from explicable.errors import InputError
+from explicable.fileio import refuse_input_as_output
 
 _positive_int = whole_number(1, "must be at least 1")
 
@@ -89,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
     if args.unordered and args.quality is None:
         raise InputError("--unordered needs --quality Q (K*'s unordered planner is "
                          "top-quality only)")
+    refuse_input_as_output(args.out, args.domain, args.problem)
     builtin = args.domain in BUILTIN and not Path(args.domain).exists()
     domain_file = BUILTIN[args.domain] if builtin else Path(args.domain)
     domain_text = read_text(domain_file, "domain")
@@ -103,6 +105,9 @@ def run(args: argparse.Namespace) -> int:
     if bad:
         raise InputError(f"--task: invalid task name {bad[0]!r} (letters, digits, '_', '.', "
                          "'-'; not START)")
+    twice = sorted({t for t in tasks if tasks.count(t) > 1})
+    if twice:  # the dataset format allows each task once
+        raise InputError(f"--task: {twice[0]!r} is given twice")
     if args.public_goal:
         try:
             task.goal_from_atoms(args.public_goal)

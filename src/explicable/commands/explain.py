@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from explicable.errors import InputError
@@ -56,8 +57,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.time_limit is not None and args.time_limit <= 0:
-        raise InputError("--time-limit must be positive")
+    if args.time_limit is not None and not 0 < args.time_limit < math.inf:  # NaN too
+        raise InputError(f"--time-limit must be a positive number of seconds, not "
+                         f"{args.time_limit:g}")
     explanation = explain_files(args.domain, args.problem, args.plan, args.human_domain,
                                 args.human_problem, args.public_goal,
                                 kind="minimal" if args.minimal else

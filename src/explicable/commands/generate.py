@@ -8,6 +8,7 @@ import importlib
 
 from explicable.commands.argtypes import whole_number
 from explicable.console import busy, progress
+from explicable.domains.rover.scenario import MAX_CELLS
 from explicable.errors import InputError
 from explicable.labels.records import Record, write_dataset
 
@@ -16,7 +17,10 @@ def _grid(text: str) -> tuple[int, int]:
     parts = text.lower().split("x")
     if len(parts) != 2 or not all(p.isdigit() and int(p) > 0 for p in parts):
         raise argparse.ArgumentTypeError(f"expected WxH like 4x4, not {text!r}")
-    return int(parts[0]), int(parts[1])
+    w, h = int(parts[0]), int(parts[1])
+    if w * h > MAX_CELLS:
+        raise argparse.ArgumentTypeError(f"a grid of at most {MAX_CELLS} cells, not {text}")
+    return w, h
 
 
 _count = whole_number(0, "must be >= 0")

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import socket
 import sys
 
 from explicable.errors import InputError
+from explicable.fileio import refuse_input_as_output
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -147,6 +149,9 @@ def run_export(args: argparse.Namespace) -> int:
     from explicable.labelling.export import Settings, export_records
     from explicable.labels.records import write_dataset
 
+    db = str(args.db)
+    # the database and SQLite's files beside it hold the people's answers
+    refuse_input_as_output(args.out, db, db + "-wal", db + "-shm", db + "-journal")
     storage = _storage(args.db)
     records = export_records(storage, Settings.of(storage, answer=args.answer))
     write_dataset(args.out, records)
@@ -225,22 +230,23 @@ def run_model(args: argparse.Namespace) -> int:
 
     from explicable.console import progress
     from explicable.datasets.labeller import ModelBasedLabeller, parse_tasks
-    from explicable.labels.records import read_dataset, write_dataset
+    from explicable.labels.records import iter_dataset_lines, write_dataset
     from explicable.model.ground import read_text
 
     if args.max_states < 1:
         raise InputError(f"--max-states must be at least 1, not {args.max_states}")
-    if args.fd_time_limit <= 0:
-        raise InputError(f"--fd-time-limit must be positive, not {args.fd_time_limit}")
+    if not 0 < args.fd_time_limit < math.inf:  # NaN too
+        raise InputError(f"--fd-time-limit must be a positive number of seconds, not "
+                         f"{args.fd_time_limit}")
+    refuse_input_as_output(args.out, args.human_domain)
     human = read_text(args.human_domain, "human domain")
     specs = parse_tasks([*args.task, *args.tasks])
-    records = read_dataset(args.data)
+    records = list(iter_dataset_lines(args.data))
     out = []
     # one labeller per problem, public goal and tasks: its distance tables serve every
     # plan of the problem
     labellers: dict[tuple, ModelBasedLabeller] = {}
-    for n, rec in enumerate(progress(records, len(records), "labelling", args.quiet,
-                                     unit="plan"), 1):
+    for n, rec in progress(records, len(records), "labelling", args.quiet, unit="plan"):
         if not rec.problem:
             raise InputError(f"record {rec.id!r} has no 'problem'", args.data, n)
         tasks = specs or _record_tasks(rec, args.data, n)
@@ -256,6 +262,8 @@ def run_model(args: argparse.Namespace) -> int:
                     domain_name=args.human_domain, problem_name=f"{args.data}:{n}")
             labels, info = labeller.label_with_info(rec.plan)
         except InputError as exc:
+            if exc.where == args.human_domain:  # the human domain's own fault
+                raise
             raise InputError(f"record {rec.id!r}: {exc.message}", args.data, n) from None
         except RuntimeError as exc:  # Fast Downward could not answer within its limit
             raise InputError(f"record {rec.id!r}: {exc} (no exact distance; a larger "

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from explicable.errors import InputError, NoPlanError
 from explicable.explain import balanced  # noqa: F401  (registers --planner balanced)
+from explicable.fileio import refuse_input_as_output
 from explicable.model.ground import ground_files, read_text
 from explicable.model.plan_io import format_plan, write_plan
 from explicable.synthesis.planners import PLANNERS, PlanRequest, get
@@ -90,13 +92,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.time_limit is not None and args.time_limit <= 0:
-        raise InputError("--time-limit must be positive")
+    if args.time_limit is not None and not 0 < args.time_limit < math.inf:  # NaN too
+        raise InputError(f"--time-limit must be a positive number of seconds, not "
+                         f"{args.time_limit:g}")
     if args.node_limit is not None and args.node_limit <= 0:
         raise InputError("--node-limit must be positive")
     planner = get(args.planner)
     if planner.needs_model and not args.model:
         raise InputError(f"--planner {planner.name} needs --model MODEL")
+    refuse_input_as_output(args.out, args.domain, args.problem, args.model, args.human_domain,
+                           args.human_problem)
     task = ground_files(args.domain, args.problem)
     options = {"model": args.model, "weights": args.weights, "public_goal": args.public_goal,
                "h_cost": args.h_cost, "suffix": args.suffix,

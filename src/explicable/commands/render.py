@@ -9,7 +9,8 @@ from pathlib import Path
 
 from explicable.domains import BUILTIN
 from explicable.errors import InputError
-from explicable.labels.records import iter_dataset
+from explicable.fileio import refuse_input_as_output
+from explicable.labels.records import iter_dataset_lines
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -30,12 +31,13 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("the picture must be a .png or .svg file", out)
     if args.index < 0:
         raise InputError(f"--index must be >= 0, not {args.index}")
+    refuse_input_as_output(out, args.data)
     record = None
-    count = 0
-    for i, r in enumerate(iter_dataset(args.data)):
+    count = line = 0
+    for i, (number, r) in enumerate(iter_dataset_lines(args.data)):
         count += 1
         if i == args.index:
-            record = r
+            record, line = r, number
             break
     if record is None:
         raise InputError(f"no record {args.index} (the dataset has {count})", args.data)
@@ -49,8 +51,26 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"drawing {record.domain} plans is not available yet") from None
         raise
     draw = module.draw
-    if "index" in inspect.signature(draw).parameters:
-        draw(record, out, index=args.index)
-    else:
-        draw(record, out)
+    try:
+        if "index" in inspect.signature(draw).parameters:
+            draw(record, out, index=args.index)
+        else:
+            draw(record, out)
+    except InputError as exc:
+        raise _blame(exc, record.id, out, args.data, line) from None
     return 0
+
+
+def _blame(exc: InputError, rid: str, out: Path, data: str, line: int) -> InputError:
+    """A drawing's error about the record as naming the dataset file and the record's line
+    (one about the picture file stays as it is)."""
+    if exc.where == str(out):
+        return exc
+    if exc.where in (None, rid, f"record {rid}"):
+        at = f"problem line {exc.line}: " if exc.where and exc.line is not None else ""
+        msg = at + exc.message
+    else:
+        msg = exc.format()
+    if not msg.startswith(f"record {rid!r}"):
+        msg = f"record {rid!r}: {msg}"
+    return type(exc)(msg, data, line)

@@ -32,12 +32,13 @@ def run(args: argparse.Namespace) -> int:
     records, lines = load_records(args.data)
     out = sys.stdout
     rows = []
-    for r in progress(records, len(records), "scoring", args.quiet, unit="plan"):
+    for r, line in progress(list(zip(records, lines, strict=True)), len(records), "scoring",
+                            args.quiet, unit="plan"):
         try:
             model.check_tasks(r)
             pred = model.predict(r)
         except InputError as exc:
-            raise blame(exc, args.data, lines) from None
+            raise blame(exc, args.data, [r], [line]) from None
         row = {"id": r.id, "predicted": [p.to_json() for p in pred],
                "theta": theta(pred), "beta": beta(pred)}
         if r.labels is not None:

@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
                 model.check_tasks(r)
             choice = expd_select(model, members, args.by)
         except InputError as exc:
-            raise blame(exc, args.data, lines) from None
+            raise blame(exc, args.data, records, lines) from None
         row = {"group": name, "chosen": choice.record.id, "index": choice.index,
                "by": args.by, "value": choice.value, "candidates": len(members)}
         if choice.record.labels is not None:

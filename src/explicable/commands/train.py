@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
+from explicable.commands.argtypes import whole_number
 from explicable.console import busy
 from explicable.errors import InputError
+from explicable.fileio import refuse_input_as_output
 from explicable.labels.records import Record, iter_dataset_lines
 
 
@@ -20,7 +24,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--features", default="plan,progress",
                    help="feature families or extractors, comma-separated "
                         "(plan, progress, progress.relaxed, plug-ins; default plan,progress)")
-    p.add_argument("--seed", type=int, default=0, help="seed of cross-validation folds and "
+    # numpy's generators take no negative seed (a traceback)
+    p.add_argument("--seed", type=whole_number(0, "must be >= 0"), default=0,
+                   help="seed of cross-validation folds and "
                    "augmentation (default 0)")
     p.add_argument("--no-cv", action="store_true",
                    help="skip cross-validation of L1/L2 (use the defaults)")
@@ -37,13 +43,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def load_records(path: str | Path) -> tuple[list[Record], dict[str, int]]:
-    """The records of a dataset (domain paths made absolute) and the line of each id."""
+def load_records(path: str | Path) -> tuple[list[Record], list[int]]:
+    """The records of a dataset (domain paths made absolute) and the line of each."""
     from explicable.domains import BUILTIN, domain_path
 
     base = Path(path).parent
     records: list[Record] = []
-    lines: dict[str, int] = {}
+    lines: list[int] = []
     for line, r in iter_dataset_lines(path):
         if r.domain not in BUILTIN:
             try:
@@ -51,20 +57,27 @@ def load_records(path: str | Path) -> tuple[list[Record], dict[str, int]]:
             except InputError as exc:
                 raise InputError(f"record {r.id!r}: {exc.message}", path, line) from None
         records.append(r)
-        lines.setdefault(r.id, line)
+        lines.append(line)
     return records, lines
 
 
-def blame(exc: InputError, path: str | Path, lines: dict[str, int]) -> InputError:
-    """``exc`` naming the dataset file (and the record's line when the message names it)."""
+def blame(exc: InputError, path: str | Path, records: Sequence[Record],
+          lines: Sequence[int]) -> InputError:
+    """``exc`` naming the dataset file, and the line of the record (of ``records``, on
+    ``lines``) its message names; when several records have that id (concatenated
+    datasets), no line but all of theirs in the message."""
     if exc.where is not None:
         return exc
-    line = None
-    for rid, ln in lines.items():
+    by_id: dict[str, list[int]] = {}
+    for r, ln in zip(records, lines, strict=True):
+        by_id.setdefault(r.id, []).append(ln)
+    for rid, found in by_id.items():
         if exc.message.startswith(f"record {rid!r}"):
-            line = ln
-            break
-    return InputError(exc.message, path, line)
+            if len(found) == 1:
+                return InputError(exc.message, path, found[0])
+            return InputError(f"{exc.message} (records of this id: lines "
+                              f"{', '.join(map(str, found))})", path)
+    return InputError(exc.message, path)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -73,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.augment < 0:
         raise InputError("--augment must be >= 0")
+    refuse_input_as_output(args.out, args.data)
     config = FeatureConfig.parse(args.features)
     records, lines = load_records(args.data)
     if not records:
@@ -80,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, not {args.jobs}")
     for name, v in (("c1", args.c1), ("c2", args.c2)):
-        if v is not None and v < 0:
+        if v is not None and not (math.isfinite(v) and v >= 0):
             raise InputError(f"--{name} must be a number >= 0, not {v!r}")
     model = LabelModel(features=str(config), c1=args.c1, c2=args.c2, cv=not args.no_cv,
                        n_jobs=args.jobs,
@@ -90,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
         with busy(f"training on {len(records)} plans", args.quiet):
             model.fit(records, augment=augment)
     except InputError as exc:
-        raise blame(exc, args.data, lines) from None
+        raise blame(exc, args.data, records, lines) from None
     model.save(args.out)
     if not args.quiet:
         crf = model.crf_

@@ -12,6 +12,7 @@ tagger, plus the incremental prefix API that FF-EXPD needs).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Sequence
 from functools import lru_cache
 from pathlib import Path
@@ -29,7 +30,7 @@ from explicable.crf.tuning import (
     choose_regularization,
 )
 from explicable.errors import InputError
-from explicable.features import extract_sequence
+from explicable.features import FeatureConfig, extract_sequence
 from explicable.labels.measures import beta, theta
 from explicable.labels.pairs import LabelPair
 from explicable.labels.records import Record
@@ -125,7 +126,7 @@ class LabelModel:
     def _check_params(self) -> str:
         """The canonical feature configuration; :class:`InputError` for a bad parameter."""
         for name, v in (("c1", self.c1), ("c2", self.c2)):
-            if v is not None and (not isinstance(v, int | float) or v < 0):
+            if v is not None and (not isinstance(v, int | float) or not math.isfinite(v) or v < 0):
                 raise InputError(f"{name} must be a number >= 0, not {v!r}")
         return _canonical_features(self.features)
 
@@ -305,6 +306,8 @@ class LabelModel:
                     featurizer=featurizer)
         try:
             model.features_ = model._check_params()
+            if featurizer is None:  # the features module extracts: it must know the names
+                FeatureConfig.parse(model.features_)
         except InputError as exc:
             raise InputError(f"malformed model file: {exc.message}", where) from None
         model.crf_ = crf

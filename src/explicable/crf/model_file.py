@@ -75,7 +75,7 @@ def read(path: str | Path) -> ModelFile:
         raise InputError(f"cannot read model file: {exc.strerror or exc}", p) from None
     try:
         obj = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError):
+    except (UnicodeDecodeError, ValueError, RecursionError):  # not JSON, or too deep/big
         raise InputError("not an explicable model file (expected JSON written by "
                          "'explicable train')", p) from None
     return parse(obj, p)

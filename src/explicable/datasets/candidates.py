@@ -48,6 +48,12 @@ from explicable.labels.records import Record
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.model.task import normalize_action
+from explicable.search.fast_downward import MAX_WAIT_S
+
+#: K*'s C ints: the highest cost bound it computes, and (its parser refuses 2^31 - 1) the
+#: most plans it is asked for
+_KSTAR_INT_MAX = 2**31 - 1
+_KSTAR_MAX_PLANS = 10**9
 
 #: the ``source`` of the records written by :func:`candidate_records`
 SOURCE = "kstar"
@@ -212,8 +218,11 @@ def top_plans(domain_text: str, problem_text: str, *, k: int | None = None,
     search with an admissible heuristic exhausted it) or the time limit came first.
     """
     _check_settings(k, quality, unordered, time_limit, max_plans)
-    return _top_plans(domain_text, problem_text, k, quality, unordered, float(time_limit),
-                      int(max_plans), domain_name, problem_name)
+    # a longer limit is none in practice; the driver's wait cannot take more (an
+    # OverflowError) and K* counts plans in C ints
+    time_limit = min(float(time_limit), MAX_WAIT_S)
+    return _top_plans(domain_text, problem_text, k, quality, unordered, time_limit,
+                      min(int(max_plans), _KSTAR_MAX_PLANS), domain_name, problem_name)
 
 
 @lru_cache(maxsize=32)
@@ -253,6 +262,10 @@ def _top_plans(domain_text: str, problem_text: str, k: int | None, quality: floa
                                f"the task {check.cost}")
         pairs.append((int(check.cost), actions))
     pairs.sort(key=lambda p: p[0])  # stable: K*'s own order among equal costs
+    if quality is not None and pairs and quality * pairs[0][0] > _KSTAR_INT_MAX:
+        # K*'s bound overflowed: it stopped after the optimal plans, "complete"
+        raise InputError(f"--quality {quality:g} times the optimal cost {pairs[0][0]} is "
+                         f"more than K*'s costs reach ({_KSTAR_INT_MAX})", problem_name)
     cap = max_plans if k is None else min(k, max_plans)
     mode = "topk" if k is not None else ("unordered-topq" if unordered else "topq")
     bound = float(k) if k is not None else float(quality)  # type: ignore[arg-type]

@@ -8,12 +8,14 @@ predicates link places (and how to draw them), which actions move which robot.
 
 from __future__ import annotations
 
+import io
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from explicable.domains.errands import Scenario
 from explicable.errors import InputError
+from explicable.fileio import atomic_write_bytes
 from explicable.labels.records import Record
 
 
@@ -140,6 +142,8 @@ def draw(record: Record, path: str | Path, style: Style, index: int | None = Non
             f"  {_short(labels[i].current)} / {_short(labels[i].next)}"
         lines.append(act + lab)
     tx.text(0.0, 1.0, "\n".join(lines), fontsize=6.5, va="top", family="monospace")
-    fig.savefig(p, format=fmt, dpi=110,
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=110,
                 metadata={"Software": None} if fmt == "png" else {"Date": None})
     plt.close(fig)
+    atomic_write_bytes(p, buf.getvalue())

@@ -16,6 +16,7 @@ need to talk). When FF-EXPD's plan is itself optimal, it is chosen outright.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,8 +47,8 @@ class Choice:
 def choose(explicable_cost: float, optimal_cost: float, explanation_size: int,
            explanation_cost: float) -> Choice:
     """Compare ``explicable_cost`` with ``optimal_cost + C × explanation_size``."""
-    if explanation_cost < 0:
-        raise InputError("--explanation-cost must be >= 0")
+    if not math.isfinite(explanation_cost) or explanation_cost < 0:
+        raise InputError("--explanation-cost must be a number >= 0")
     told = optimal_cost + explanation_cost * explanation_size
     if explicable_cost <= optimal_cost:
         return Choice("explicable", explicable_cost, optimal_cost, explanation_size,

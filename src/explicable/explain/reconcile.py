@@ -49,6 +49,10 @@ from explicable.model.simulate import validate
 from explicable.model.task import Task, iter_bits
 from explicable.search import astar, fast_downward
 
+#: Fast Downward's exit codes of a search stopped by its memory or time limit (any other
+#: without an answer is a failure, e.g. a bad --search)
+_FD_LIMITS = (22, 23, 24)
+
 #: the default time for the per-action explanations (seconds)
 ACTION_TIME_LIMIT = 30.0
 #: the in-process A*'s expansions for a per-action distance before Fast Downward takes over
@@ -143,6 +147,9 @@ class Explainer:
         return left
 
     def _limit_message(self) -> str:
+        if self.time_limit is None:  # Fast Downward's own limits
+            return (f"Fast Downward ran out of time or memory after {self.checked} checked "
+                    "edit sets; no explanation found")
         return (f"time limit of {self.time_limit:g} s reached after {self.checked} "
                 "checked edit sets; no explanation found (raise --time-limit)")
 
@@ -178,6 +185,9 @@ class Explainer:
                 return Check(False, v.cost, None, "a cheaper plan exists: " + " ".join(foil))
         res = fast_downward.solve(domain, problem, search=self.search, time_limit=left)
         if res.cost is None:
+            if res.solvable is None and res.exit_code not in _FD_LIMITS:
+                raise InputError(f"Fast Downward failed (exit code {res.exit_code}); check "
+                                 "--search")
             if res.solvable is None:
                 raise TimeLimit(self._limit_message())
             return Check(False, v.cost, None, "Fast Downward found no plan")

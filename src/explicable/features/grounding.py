@@ -107,7 +107,12 @@ def ground_record(record: Any, base_dir: str | Path | None = None) -> tuple[Task
     """
     fast = SCENARIO_TASKS.get(record.domain)
     if fast is not None and isinstance(record.scenario, dict):
-        task = fast(json.dumps(record.scenario, sort_keys=True))
+        try:
+            task = fast(json.dumps(record.scenario, sort_keys=True))
+        except InputError as exc:
+            if exc.where is not None:
+                raise
+            raise type(exc)(f"record {record.id!r}: {exc.message}") from None
     else:
         if not record.problem:
             raise InputError(f"record {record.id!r} has no 'problem' (PDDL text); features "
@@ -121,7 +126,9 @@ def ground_record(record: Any, base_dir: str | Path | None = None) -> tuple[Task
         except InputError as exc:
             if exc.where != _PROBLEM:
                 raise
-            raise type(exc)(exc.message, f"record {record.id}", exc.line) from None
+            # no file of its own: the dataset's reader names its file and line
+            at = f" line {exc.line}" if exc.line is not None else ""
+            raise type(exc)(f"record {record.id!r}: problem{at}: {exc.message}") from None
     try:
         goal = task.goal_from_atoms(record.public_goal) if record.public_goal else task.goal
     except InputError as exc:

@@ -11,6 +11,7 @@ See docs/labelling.md for the whole format.
 from __future__ import annotations
 
 import copy
+import math
 import string
 import tomllib
 from dataclasses import dataclass
@@ -213,8 +214,10 @@ def _check_type(key: str, default: Any, value: Any, where: str) -> None:
     elif isinstance(default, int):
         ok, what = isinstance(value, int) and not isinstance(value, bool), "an integer"
     elif isinstance(default, float):
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        what = "a number"
+        # TOML has nan and inf: an infinite estimate made every study page a 500
+        ok = isinstance(value, int | float) and not isinstance(value, bool) \
+            and math.isfinite(value)
+        what = "a finite number"
     elif isinstance(default, str):
         ok, what = isinstance(value, str), "a string"
     elif isinstance(default, list):

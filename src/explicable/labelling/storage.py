@@ -389,6 +389,8 @@ class Storage:
         return got
 
     def participant(self, participant_id: int) -> Participant | None:
+        if not -2**63 <= participant_id < 2**63:  # no SQLite integer: no such participant
+            return None
         rows = self._read(f"SELECT {self._P_COLS} FROM participants WHERE id = ?",
                           (participant_id,))
         return self._participant(rows[0]) if rows else None

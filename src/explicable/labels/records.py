@@ -179,6 +179,10 @@ def parse_record(text: str, where: str | Path | None = None, line: int | None = 
         obj = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"not valid JSON: {exc.msg} (column {exc.colno})", where, line) from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise InputError(f"not valid JSON: {str(exc).split(';')[0]}", where, line) from None
+    except RecursionError:
+        raise InputError("not valid JSON: nested too deeply", where, line) from None
     return Record.from_json(obj, where, line)
 
 

@@ -122,6 +122,7 @@ def translate(domain_text: str, problem_text: str, domain_name: str = "domain",
             raise InputError("invalid PDDL: " + _clean(str(exc) or type(exc).__name__),
                              _blame(str(exc), domain_name, problem_name)) from None
         _check_supported(task, domain_name)
+        _check_types(task, prob, domain_name, problem_name)
         schemas = _schemas(task)
         try:
             normalize.normalize(task)
@@ -167,6 +168,62 @@ def _check_supported(task, name: str) -> None:
     for fn in task.functions:
         if fn.name != "total-cost" and getattr(fn, "type_name", "number") != "number":
             raise UnsupportedFeature(f"object fluent {fn.name} is not supported", name)
+
+
+def _check_types(task, prob, domain_name: str, problem_name: str) -> None:
+    """:class:`InputError` for a type that is used but not declared (the translator takes
+    any word as a type and grounds such a parameter over no object, or fails), and for an
+    action cost of an undeclared function."""
+    known = {"object"}
+    for t in task.types:
+        known.add(t.name)
+        if t.basetype_name:
+            known.add(t.basetype_name)
+
+    def check(type_name, what: str, where: str) -> None:
+        names = type_name[1:] if isinstance(type_name, list | tuple) else [type_name]
+        for name in names:
+            if name not in known:
+                raise InputError(f"undefined type {name!r} ({what})", where)
+
+    def condition(cond, what: str, where: str) -> None:
+        for par in getattr(cond, "parameters", ()):
+            check(par.type_name, f"{par.name} in {what}", where)
+        for part in getattr(cond, "parts", ()):
+            condition(part, what, where)
+
+    functions = {f.name for f in task.functions}
+    for action in task.actions:
+        symbol = getattr(getattr(action.cost, "expression", None), "symbol", None)
+        if symbol is not None and symbol not in functions:
+            # the translator drops such an action: the task was "unsolvable"
+            raise InputError(f"undefined function {symbol!r} (the cost of action "
+                             f"{action.name})", domain_name)
+    for pred in task.predicates:
+        for arg in pred.arguments:
+            check(arg.type_name, f"argument {arg.name} of predicate {pred.name}", domain_name)
+    for action in task.actions:
+        what = f"action {action.name}"
+        for par in action.parameters:
+            check(par.type_name, f"parameter {par.name} of {what}", domain_name)
+        condition(action.precondition, what, domain_name)
+        for eff in action.effects:
+            for par in eff.parameters:
+                check(par.type_name, f"{par.name} in an effect of {what}", domain_name)
+            condition(eff.condition, what, domain_name)
+    for axiom in task.axioms:
+        what = f"derived predicate {axiom.name}"
+        for par in axiom.parameters:
+            check(par.type_name, f"parameter {par.name} of {what}", domain_name)
+        condition(axiom.condition, what, domain_name)
+    objects = set()
+    for entry in prob:
+        if isinstance(entry, list) and entry and entry[0] == ":objects":
+            objects.update(w for w in entry[1:] if isinstance(w, str))
+    for obj in task.objects:
+        where = problem_name if obj.name in objects else domain_name
+        check(obj.type_name, f"object {obj.name}", where)
+    condition(task.goal, "the goal", problem_name)
 
 
 def _schemas(task) -> dict[str, tuple[list[str], list[tuple[bool, str, tuple[str, ...]]] | None]]:
@@ -301,4 +358,13 @@ def _clean(msg: str) -> str:
 
 
 def _blame(msg: str, domain_name: str, problem_name: str) -> str:
-    return problem_name if "problem" in msg.lower() else domain_name
+    text = _clean(msg)
+    # the translator's context says which file it was reading ("Parsing domain ->...");
+    # the text after it may quote the other kind of file's words ("Got: (problem p1)")
+    if text.startswith("Parsing domain"):
+        return domain_name
+    if text.startswith("Parsing problem"):
+        return problem_name
+    if text.startswith("Found the following duplicate objects"):
+        return problem_name
+    return problem_name if "problem" in text.lower() else domain_name

@@ -80,9 +80,17 @@ def optimal_search(sas_task) -> str:
     return OPTIMAL
 
 
+#: the longest wait for the search binary (seconds, 10 days): a longer time limit is no
+#: limit in practice, and the wait's poll() takes at most 2^31 ms (an OverflowError)
+MAX_WAIT_S = 864_000.0
+
+
 def solve_sas(sas: str, search: str, time_limit: float | None = None,
               memory_limit_mb: int | None = 4096) -> FDResult:
-    """Run the search binary on SAS+ text."""
+    """Run the search binary on SAS+ text (``time_limit`` beyond :data:`MAX_WAIT_S` counts
+    as that)."""
+    if time_limit is not None:
+        time_limit = min(time_limit, MAX_WAIT_S)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="explicable-fd-") as tmp:
         plan_file = Path(tmp) / "sas_plan"

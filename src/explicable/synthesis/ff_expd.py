@@ -127,6 +127,7 @@ search on its own (:func:`forget_problems` before it): that is what a first call
 
 from __future__ import annotations
 
+import math
 import time
 from collections import OrderedDict
 from collections.abc import Iterable, Mapping, Sequence
@@ -214,6 +215,8 @@ def parse_weights(spec: str | Mapping[str, float] | None) -> dict[str, float]:
             value = float(v)
         except (TypeError, ValueError):
             raise InputError(f"weight {k} must be a number, not {v!r}") from None
+        if not math.isfinite(value):
+            raise InputError(f"weight {k} must be a finite number, not {v!r}")
         if value < 0 and k not in ("theta", "beta"):
             raise InputError(f"weight {k} must be >= 0 (only theta and beta may be "
                              "negative: the obfuscating objective)")
@@ -777,8 +780,9 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     start = time.perf_counter()
     base = None
     if obfuscate:
-        if length_ratio < 1:
-            raise InputError("the length bound must be at least 1 (x FF's plan length)")
+        if not math.isfinite(length_ratio) or length_ratio < 1:
+            raise InputError(f"the length bound must be a number at least 1 (x FF's plan "
+                             f"length), not {length_ratio:g}")
         base = ff.solve(task, time_limit=time_limit, node_limit=node_limit)
         if base.plan is None:
             return replace(base, planner="ff-expd", info={**base.info, "weights": w,

@@ -19,7 +19,7 @@ from explicable.search import astar, fast_downward, ff
 from explicable.search.common import SearchResult
 
 #: Fast Downward's exit codes that are answers, not failures (unsolvable, time or memory)
-_FD_ANSWERS = (12, 22, 23)
+_FD_ANSWERS = (12, 22, 23, 24)
 
 
 @dataclass(frozen=True)
@@ -141,7 +141,11 @@ def _opt(req: PlanRequest) -> PlanOutcome:
     res = fast_downward.solve(req.domain_text, req.problem_text, search=req.options.get("search"),
                               time_limit=req.time_limit)
     if res.plan is None and res.solvable is None and res.exit_code not in _FD_ANSWERS:
-        raise InputError(f"Fast Downward failed (exit code {res.exit_code}); check --search")
+        if req.options.get("search"):
+            raise InputError(f"Fast Downward failed (exit code {res.exit_code}); check --search")
+        # no --search of the user's to blame: Fast Downward refused the task itself
+        raise InputError(f"Fast Downward failed (exit code {res.exit_code}) on the task, e.g. "
+                         "an action cost too large for it")
     return PlanOutcome(res.plan, res.cost, res.expanded, res.time_s, res.solvable)
 
 

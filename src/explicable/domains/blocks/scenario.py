@@ -34,6 +34,11 @@ TASK = "BUILD"
 #: the goal atom (derived in domain.pddl)
 GOAL_ATOM = "(tower-built)"
 
+#: the most blocks, and the highest tower, of a scenario: 50 blocks and a tower of 50 are
+#: grounded in about 15 s; 100 of each took minutes and 7 GB, 3000 blocks or a tower of
+#: 10^9 ran out of memory (a hang for one dataset line)
+MAX_BLOCKS = 50
+
 _NAME_RE = re.compile(r"[a-z][a-z0-9_]*\Z")
 _NUM_RE = re.compile(r"n[0-9]+\Z")
 
@@ -68,6 +73,8 @@ class Scenario:
             raise InputError("a blocks scenario has an empty stack")
         if len(set(blocks)) != len(blocks):
             raise InputError("a blocks scenario names a block twice")
+        if len(blocks) > MAX_BLOCKS:
+            raise InputError(f"a blocks scenario of {len(blocks)} blocks: at most {MAX_BLOCKS}")
         for b in blocks:
             if not isinstance(b, str) or not _NAME_RE.match(b) or _NUM_RE.match(b):
                 raise InputError(f"invalid block name {b!r} (lower-case letters, digits, '_'; "
@@ -77,6 +84,8 @@ class Scenario:
             raise InputError(f"heavy block(s) {', '.join(sorted(unknown))} are not in a stack")
         if isinstance(self.height, bool) or not isinstance(self.height, int) or self.height < 1:
             raise InputError(f"tower height must be a positive integer, not {self.height!r}")
+        if self.height > MAX_BLOCKS:
+            raise InputError(f"tower height {self.height} is more than {MAX_BLOCKS}")
         if isinstance(self.heavy_cost, bool) or not isinstance(self.heavy_cost, int) \
                 or self.heavy_cost < 1:
             raise InputError(f"heavy_cost must be a positive integer, not {self.heavy_cost!r}")

@@ -18,6 +18,9 @@ Cell = tuple[int, int]
 
 #: the rover's task vocabulary (spec 3.1)
 TASKS = ("COLLECT", "STORE", "OBSERVE")
+#: the most cells of a grid (100x100): its task is grounded in about 20 s; a grid far
+#: beyond ran out of memory after minutes, a hang for a dataset line or a --grid
+MAX_CELLS = 10_000
 COLLECT, STORE, OBSERVE = TASKS
 
 
@@ -48,6 +51,8 @@ class Scenario:
         w, h = self.grid
         if w < 1 or h < 1:
             raise InputError(f"grid must be at least 1x1, not {w}x{h}")
+        if w * h > MAX_CELLS:
+            raise InputError(f"grid {w}x{h} has more than {MAX_CELLS} cells")
         for name in ("resources", "storages", "observations", "hidden"):
             object.__setattr__(self, name, tuple(sorted(tuple(c) for c in getattr(self, name))))
         object.__setattr__(self, "rover", tuple(self.rover))
