@@ -9,12 +9,18 @@ from pathlib import Path
 
 from explicable.errors import InputError
 
+#: the process's file-creation mask, read once at import (reading it means setting it)
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
 
     A folder is refused; a device or pipe that exists (``/dev/stdout``) is written into
-    directly, as a rename would replace it with a regular file."""
+    directly, as a rename would replace it with a regular file. The file gets the
+    permissions of the file it replaces, or those a new file gets (``0o666`` less the
+    umask), not the temporary file's private ``0o600``."""
     p = Path(path)
     folder = p.parent if str(p.parent) else Path(".")
     try:
@@ -39,6 +45,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
         raise InputError(f"cannot write: {exc.strerror or exc}", p) from None
     try:
         with os.fdopen(fd, "wb") as fh:
+            os.fchmod(fh.fileno(), stat.S_IMODE(mode) if mode is not None else 0o666 & ~_UMASK)
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
