@@ -264,3 +264,47 @@ def test_the_cutoff_gives_the_same_graph(model, errand_models):
             assert {k: dag.g[k] for k in dag.alive} == {k: ref.g[k] for k in ref.alive}
         calls["graphs"] += 1
     assert calls["graphs"] >= 8 and calls["skipped"]   # the cutoff did cut: not vacuous
+
+
+ZERO_COST_DOMAIN = """(define (domain zero-cost)
+  (:requirements :strips :typing :action-costs)
+  (:types cell thing)
+  (:predicates (at ?c - cell) (adj ?a ?b - cell) (on ?t - thing ?c - cell) (held ?t - thing))
+  (:functions (total-cost) - number)
+  (:action move :parameters (?a ?b - cell)
+    :precondition (and (at ?a) (adj ?a ?b))
+    :effect (and (not (at ?a)) (at ?b) (increase (total-cost) 1)))
+  (:action pick :parameters (?t - thing ?c - cell)
+    :precondition (and (at ?c) (on ?t ?c))
+    :effect (and (not (on ?t ?c)) (held ?t) (increase (total-cost) 0)))
+  (:action drop :parameters (?t - thing ?c - cell)
+    :precondition (and (at ?c) (held ?t))
+    :effect (and (not (held ?t)) (on ?t ?c) (increase (total-cost) 0))))
+"""
+ZERO_COST_PROBLEM = """(define (problem line) (:domain zero-cost)
+  (:objects c0 c1 c2 c3 - cell t1 t2 - thing)
+  (:init (at c0) (on t1 c1) (on t2 c3)
+         (adj c0 c1) (adj c1 c0) (adj c1 c2) (adj c2 c1) (adj c2 c3) (adj c3 c2)
+         (= (total-cost) 0))
+  (:goal (and (on t1 c2) (on t2 c0)))
+  (:metric minimize (total-cost)))
+"""
+
+
+def test_zero_cost_actions_in_the_choice_among_optimal_plans(model):
+    """Picking and dropping cost nothing (a loop of them costs nothing too): the A* of the
+    plans within the slack uses the exact tables only to spot dead ends, and the hand-counted
+    optimal cost is 6 moves (c0 -> c1, pick t1, c2, drop, c3, pick t2, back to c0, drop)."""
+    from explicable.model.ground import ground_texts
+
+    task = ground_texts(ZERO_COST_DOMAIN, ZERO_COST_PROBLEM)
+    public = ["(on t1 c2)"]
+    ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(public), ff_expd.THETA_ONLY)
+    for slack in (0, 2):
+        dag = ff_expd.optimal_graph(ev, slack=slack)
+        assert dag is not None and dag.cost == 6 and dag.bound == 6 + slack
+    got = ff_expd.solve(task, model, public, ff_expd.THETA_ONLY, policies=2,
+                        improve_rounds=improve.ROUNDS, optimal_plans=optimal.CAP,
+                        optimal_slack=2)
+    assert validate(task, got.plan).valid and got.info["optimal"]["cost"] == 6
+    assert got.cost >= 6

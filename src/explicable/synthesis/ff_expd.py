@@ -876,7 +876,10 @@ def optimal_graph(evaluator: ExpdEvaluator, deadline: float | None = None,
     cheapest = min((op.cost for op in task.operators), default=1)
 
     def lower_bound(state: int, cutoff: float) -> float:
-        d = public.admissible(state, cutoff if cheapest == 1 else cutoff / cheapest)
+        # with zero-cost actions the actions left say nothing of the cost left, only
+        # whether the goal is reachable (the bound 0 or inf; no cutoff then)
+        d = public.admissible(state, cutoff if cheapest == 1 else
+                              cutoff / cheapest if cheapest > 0 else INF)
         if d is None:
             raise TooLarge("an exact table does not know a state")
         return d if d == INF or cheapest == 1 else d * cheapest
