@@ -215,3 +215,35 @@ def test_costs_of_undefined_functions_and_too_large_for_fast_downward(tmp_path):
     assert proc.returncode == 2
     line = one_error_line(proc)
     assert "Fast Downward failed" in line and "--search" not in line
+
+
+def test_sigterm_ends_the_command_and_its_fast_downward_search(tmp_path):
+    """``kill``, ``timeout`` or a cluster's scheduler send SIGTERM: the command ends with
+    one error line and exit code 143, and the Fast Downward search it waits for ends with
+    it (before, the search ran on, orphaned)."""
+    import contextlib
+    import signal
+    import time
+
+    from explicable.domains.transport import LOGISTICS_DOMAIN, logistics_problem
+
+    (tmp_path / "d.pddl").write_text(LOGISTICS_DOMAIN)
+    (tmp_path / "p.pddl").write_text(logistics_problem(8, seed=1).problem)
+    proc = subprocess.Popen([EXE, "plan", str(tmp_path / "d.pddl"), str(tmp_path / "p.pddl"),
+                             "--planner", "opt", "--search", "astar(blind())"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    children: list[str] = []
+    deadline = time.monotonic() + 60
+    while not children and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        with contextlib.suppress(OSError):
+            children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+    assert children and proc.poll() is None, "no Fast Downward search started"
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(30) == 143
+    assert proc.stderr.read() == "error: terminated\n"
+    time.sleep(0.2)
+    for child in children:  # gone, not running on as an orphan
+        status = Path(f"/proc/{child}/status")
+        assert not status.exists() or "(zombie)" in status.read_text()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import _thread
 import argparse
 import importlib
+import signal
 import sys
 import threading
 from collections.abc import Iterator
@@ -65,30 +66,53 @@ def requested_command(argv: list[str]) -> str | None:
     return None
 
 
+class Terminated(BaseException):
+    """SIGTERM (``kill``, ``timeout``, a cluster's scheduler), raised in the main thread as
+    Ctrl-C's KeyboardInterrupt is: every ``finally`` runs, so the subprocesses a command
+    waits for (Fast Downward, K*) are killed with it instead of running on orphaned, and no
+    temporary file is left."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def _redeliver(signum: int) -> None:
+    """Deliver ``signum`` again to the main thread, a moment later (from a timer thread:
+    delivered at once, it would land in the hook that saw it ignored, and be ignored too)."""
+    timer = threading.Timer(REDELIVER_S, _thread.interrupt_main, (signum,))
+    timer.daemon = True
+    timer.start()
+
+
 @contextmanager
 def interrupts_kept() -> Iterator[None]:
-    """Ctrl-C is not lost where Python ignores exceptions: a KeyboardInterrupt raised in a
-    finalizer, a weakref callback or an at-fork handler (e.g. logging's, after each
-    ``fork`` of a subprocess) is only reported as "Exception ignored", and the command would
-    run on to exit code 0. Inside this block such an interrupt is delivered again to the
-    main thread a moment later (from a timer thread: delivered at once, it would land in
-    the hook, where it is ignored too), where it ends the command as any other."""
+    """Ctrl-C and SIGTERM end the command, and are not lost where Python ignores
+    exceptions: a KeyboardInterrupt raised in a finalizer, a weakref callback or an at-fork
+    handler (e.g. logging's, after each ``fork`` of a subprocess) is only reported as
+    "Exception ignored", and the command would run on to exit code 0. Inside this block
+    SIGTERM raises :class:`Terminated` (in the main thread), and either signal, when it
+    was ignored so, is delivered again to the main thread, where it ends the command."""
     previous = sys.unraisablehook
 
     def hook(unraisable: sys.UnraisableHookArgs) -> None:
-        if unraisable.exc_type is not None and issubclass(unraisable.exc_type,
-                                                          KeyboardInterrupt):
-            timer = threading.Timer(REDELIVER_S, _thread.interrupt_main)
-            timer.daemon = True
-            timer.start()
+        kind = unraisable.exc_type
+        if kind is not None and issubclass(kind, KeyboardInterrupt):
+            _redeliver(signal.SIGINT)
+        elif kind is not None and issubclass(kind, Terminated):
+            _redeliver(signal.SIGTERM)
         else:
             previous(unraisable)
 
+    main_thread = threading.current_thread() is threading.main_thread()
+    term = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     sys.unraisablehook = hook
     try:
         yield
     finally:
         sys.unraisablehook = previous
+        if main_thread and term is not None:
+            signal.signal(signal.SIGTERM, term)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -106,6 +130,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("error: interrupted\n")
         return 130
+    except Terminated:
+        sys.stderr.write("error: terminated\n")
+        return 128 + signal.SIGTERM
     except BrokenPipeError:
         return 0
 
