@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Container
 from pathlib import Path
 
 
@@ -25,6 +26,23 @@ class InputError(Exception):
         if self.where is not None:
             place = self.where + (f":{self.line}" if self.line is not None else "") + ": "
         return place + self.message
+
+    def of_record(self, rid: str, own: Container[str | None], where: str | Path | None = None,
+                  line: int | None = None) -> InputError:
+        """This error about dataset record ``rid`` as an error of the dataset ``where`` at
+        ``line``: its message starts with the record's id, once. Where this error's own
+        place is one of ``own`` (the names the record's own texts were read under, which
+        are no files) it keeps only "problem line N" of it; another place (a domain file)
+        stays in the message."""
+        if self.where in own:
+            at = f"problem line {self.line}: " if self.where is not None \
+                and self.line is not None else ""
+            text = at + self.message
+        else:
+            text = self.format()
+        if not text.startswith(f"record {rid!r}"):
+            text = f"record {rid!r}: {text}"
+        return type(self)(text, where, line)
 
 
 class UnsupportedFeature(InputError):

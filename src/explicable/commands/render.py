@@ -57,20 +57,9 @@ def run(args: argparse.Namespace) -> int:
         else:
             draw(record, out)
     except InputError as exc:
-        raise _blame(exc, record.id, out, args.data, line) from None
+        if exc.where == str(out):  # the picture file's own error
+            raise
+        # the drawings name the record as its id or not at all
+        raise exc.of_record(record.id, (None, record.id, f"record {record.id}"), args.data,
+                            line) from None
     return 0
-
-
-def _blame(exc: InputError, rid: str, out: Path, data: str, line: int) -> InputError:
-    """A drawing's error about the record as naming the dataset file and the record's line
-    (one about the picture file stays as it is)."""
-    if exc.where == str(out):
-        return exc
-    if exc.where in (None, rid, f"record {rid}"):
-        at = f"problem line {exc.line}: " if exc.where and exc.line is not None else ""
-        msg = at + exc.message
-    else:
-        msg = exc.format()
-    if not msg.startswith(f"record {rid!r}"):
-        msg = f"record {rid!r}: {msg}"
-    return type(exc)(msg, data, line)

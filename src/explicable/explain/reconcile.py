@@ -49,10 +49,6 @@ from explicable.model.simulate import validate
 from explicable.model.task import Task, iter_bits
 from explicable.search import astar, fast_downward
 
-#: Fast Downward's exit codes of a search stopped by its memory or time limit (any other
-#: without an answer is a failure, e.g. a bad --search)
-_FD_LIMITS = (22, 23, 24)
-
 #: the default time for the per-action explanations (seconds)
 ACTION_TIME_LIMIT = 30.0
 #: the in-process A*'s expansions for a per-action distance before Fast Downward takes over
@@ -185,7 +181,7 @@ class Explainer:
                 return Check(False, v.cost, None, "a cheaper plan exists: " + " ".join(foil))
         res = fast_downward.solve(domain, problem, search=self.search, time_limit=left)
         if res.cost is None:
-            if res.solvable is None and res.exit_code not in _FD_LIMITS:
+            if res.solvable is None and res.exit_code not in fast_downward.LIMIT_CODES:
                 raise InputError(f"Fast Downward failed (exit code {res.exit_code}); check "
                                  "--search")
             if res.solvable is None:

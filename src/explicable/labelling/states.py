@@ -48,11 +48,7 @@ def plan_states(record: Record, base_dir: str | Path | None, where: str | Path |
                             domain_name=record.domain, problem_name=f"record {record.id}")
         states = trajectory(task, record.plan, where=f"record {record.id}")
     except InputError as exc:
-        # the record's own text has no file: not "record 'x': record x: ..." (a domain
-        # file's error names it)
-        text = exc.format() if exc.where != f"record {record.id}" else (
-            (f"problem line {exc.line}: " if exc.line is not None else "") + exc.message)
-        raise InputError(f"record {record.id!r}: {text}", where, line) from None
+        raise exc.of_record(record.id, (f"record {record.id}",), where, line) from None
     return [sorted(task.atoms(s)) for s in states]
 
 

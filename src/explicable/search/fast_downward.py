@@ -21,6 +21,14 @@ from pathlib import Path
 from explicable.errors import InputError
 from explicable.model.ground import translate
 
+#: Fast Downward's exit codes with an answer but no plan: the task proved unsolvable, an
+#: incomplete search that ended without a plan, and a search stopped by its memory limit,
+#: its time limit or both (any other code without a plan is a failure, e.g. a bad search)
+UNSOLVABLE_CODE = 11
+INCOMPLETE_CODE = 12
+TIME_LIMIT_CODE = 23
+LIMIT_CODES = (22, TIME_LIMIT_CODE, 24)
+
 OPTIMAL = "astar(lmcut())"
 OPTIMAL_AXIOMS = "astar(blind())"
 OPTIMAL_CONDITIONAL = "astar(hmax())"
@@ -107,7 +115,8 @@ def solve_sas(sas: str, search: str, time_limit: float | None = None,
             proc = subprocess.run(cmd, input=sas, capture_output=True, text=True, cwd=tmp,
                                   timeout=time_limit, preexec_fn=limit)
         except subprocess.TimeoutExpired:
-            return FDResult(None, None, None, time.perf_counter() - start, None, 23, None)
+            return FDResult(None, None, None, time.perf_counter() - start, None,
+                            TIME_LIMIT_CODE, None)
         elapsed = time.perf_counter() - start
         plan = None
         cost = None
@@ -124,5 +133,6 @@ def solve_sas(sas: str, search: str, time_limit: float | None = None,
     if cost is None:
         m = re.search(r"Plan cost: (\d+)", out)
         cost = int(m.group(1)) if m else None
-    solvable = True if plan is not None else (False if proc.returncode == 11 else None)
+    solvable = True if plan is not None else (
+        False if proc.returncode == UNSOLVABLE_CODE else None)
     return FDResult(plan, cost, expanded, elapsed, search_time, proc.returncode, solvable)

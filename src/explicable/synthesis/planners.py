@@ -18,8 +18,9 @@ from explicable.model.task import Task
 from explicable.search import astar, fast_downward, ff
 from explicable.search.common import SearchResult
 
-#: Fast Downward's exit codes that are answers, not failures (unsolvable, time or memory)
-_FD_ANSWERS = (12, 22, 23, 24)
+#: Fast Downward's exit codes that are answers, not failures (an incomplete search, time or
+#: memory)
+_FD_ANSWERS = (fast_downward.INCOMPLETE_CODE, *fast_downward.LIMIT_CODES)
 
 
 @dataclass(frozen=True)
