@@ -444,7 +444,7 @@ def test_label_model_learns_the_labelling_scheme(model):
     rng = random.Random(99)
     tests = [make_record(rng, 1000 + i) for i in range(30)]
     for r in tests:
-        assert model.predict(r) == r.labels
+        assert model.predict_one(r) == r.labels
         assert model.predict_measures(r) == (theta(r.labels), beta(r.labels))
     assert model.regularization_ is not None
     assert len(model.regularization_.scores) == 4
@@ -462,7 +462,7 @@ def test_save_load_gives_the_same_predictions(model, tmp_path):
         r = make_record(rng, i)
         r.plan.append("(look l99)")               # an argument never seen in training
         r.labels = None
-        assert loaded.predict(r) == model.predict(r)
+        assert loaded.predict_one(r) == model.predict_one(r)
         assert loaded.predict_measures(r) == model.predict_measures(r)
     head = json.loads(path.read_text())
     assert head["format"] == "explicable-crf-model" and head["version"] == 1
@@ -495,12 +495,12 @@ def test_fixed_hyperparameters_skip_cross_validation(records):
 def test_tasks_mismatch_is_an_input_error(model):
     r = make_record(random.Random(1), 1, tasks=["BUILD"], labelled=False)
     with pytest.raises(InputError, match=r"tasks \['BUILD'\] differ from the model's tasks"):
-        model.predict(r)
+        model.predict_one(r)
     with pytest.raises(InputError, match="differ"):
         model.predict_measures(r)
     # the order of the task list does not matter
     same = make_record(random.Random(1), 2, tasks=list(reversed(TASKS)), labelled=False)
-    assert len(model.predict(same)) == len(same.plan) + 1
+    assert len(model.predict_one(same)) == len(same.plan) + 1
 
 
 def test_training_input_errors(records):

@@ -45,6 +45,13 @@ class InputError(Exception):
         return type(self)(text, where, line)
 
 
+class NotFittedError(InputError, AttributeError):
+    """A learned model used before it was fitted (or loaded): call ``fit`` first.
+
+    Also an :class:`AttributeError`, as scikit-learn's, so ``hasattr(model, "crf_")`` is
+    False on an unfitted model."""
+
+
 class UnsupportedFeature(InputError):
     """A PDDL feature the toolkit does not handle (named in the message)."""
 

@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
                             args.quiet, unit="plan"):
         try:
             model.check_tasks(r)
-            pred = model.predict(r)
+            pred = model.predict_one(r)
         except InputError as exc:
             raise blame(exc, args.data, [r], [line]) from None
         row = {"id": r.id, "predicted": [p.to_json() for p in pred],

@@ -1,7 +1,10 @@
 """The learned labelling model (spec section 5): :class:`LabelModel` turns a plan's
 features into label pairs and θ̂, β̂, with scikit-learn's conventions -- ``__init__`` stores
-the parameters, :meth:`~LabelModel.fit` learns (fitted attributes end with ``_``),
-:meth:`~LabelModel.predict` labels a record.
+the parameters (:meth:`~LabelModel.get_params`, :meth:`~LabelModel.set_params`,
+:func:`clone`), :meth:`~LabelModel.fit` checks them and learns (the fitted attributes end
+with ``_`` and exist only after ``fit`` or :meth:`~LabelModel.load`; before, reading one
+raises :class:`~explicable.errors.NotFittedError`), :meth:`~LabelModel.predict` labels a
+batch of records, :meth:`~LabelModel.score` is the label accuracy on labelled records.
 
 The pieces: the CRF itself (:class:`~explicable.crf.sequence.SequenceCRF`, python-crfsuite),
 the choice of its regularisation (:func:`~explicable.crf.tuning.choose_regularization`),
@@ -12,6 +15,7 @@ tagger, plus the incremental prefix API that FF-EXPD needs).
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable, Iterable, Sequence
 from functools import lru_cache
@@ -29,7 +33,7 @@ from explicable.crf.tuning import (
     RegularizationChoice,
     choose_regularization,
 )
-from explicable.errors import InputError
+from explicable.errors import InputError, NotFittedError
 from explicable.features import FeatureConfig, extract_sequence
 from explicable.labels.measures import beta, theta
 from explicable.labels.pairs import LabelPair
@@ -95,17 +99,30 @@ class LabelModel:
     Fitted attributes: ``crf_`` (the :class:`~explicable.crf.sequence.SequenceCRF`),
     ``features_`` (the canonical configuration), ``tasks_`` (the task vocabulary),
     ``regularization_`` (the search's outcome, None when there was none),
-    ``n_sequences_``; ``decoder_`` and ``labels_`` derive from ``crf_``.
+    ``n_sequences_``; ``decoder_`` and ``labels_`` derive from ``crf_``. They exist only
+    after :meth:`fit` (or :meth:`load`): before, reading one raises
+    :class:`~explicable.errors.NotFittedError` (an :class:`AttributeError` too, so
+    ``hasattr(model, "crf_")`` tells whether the model is fitted).
 
-    :attr:`base_dir` is the folder that relative ``domain`` paths of records are relative
-    to (the dataset file's folder), for the default featurizer; it is not saved.
+    ``base_dir`` is the folder that relative ``domain`` paths of records are relative to
+    (the dataset file's folder), for the default featurizer; it is not saved.
     """
+
+    #: the attributes that :meth:`fit` (or :meth:`load`) sets
+    FITTED = ("crf_", "features_", "tasks_", "regularization_", "n_sequences_")
+
+    crf_: SequenceCRF
+    features_: str
+    tasks_: tuple[str, ...]
+    regularization_: RegularizationChoice | None
+    n_sequences_: int
 
     def __init__(self, features: str | Sequence[str] = "plan,progress",
                  c1: float | None = None, c2: float | None = None, cv: bool = True,
                  seed: int = 0, folds: int = 3, grid: Sequence[tuple[float, float]] = DEFAULT_GRID,
                  max_iterations: int = MAX_ITERATIONS, cv_max_iterations: int = CV_MAX_ITERATIONS,
-                 n_jobs: int = 1, featurizer: RecordFeaturizer | None = None):
+                 n_jobs: int = 1, featurizer: RecordFeaturizer | None = None,
+                 base_dir: str | Path | None = None):
         self.features = features
         self.c1, self.c2 = c1, c2
         self.cv = cv
@@ -116,12 +133,43 @@ class LabelModel:
         self.cv_max_iterations = cv_max_iterations
         self.n_jobs = n_jobs
         self.featurizer = featurizer
-        self.base_dir: str | Path | None = None
-        self.crf_: SequenceCRF | None = None
-        self.features_: str | None = None
-        self.tasks_: tuple[str, ...] | None = None
-        self.regularization_: RegularizationChoice | None = None
-        self.n_sequences_ = 0
+        self.base_dir = base_dir
+
+    def __getattr__(self, name: str) -> Any:
+        # only reached when normal lookup fails: a fitted attribute of an unfitted model
+        # (the properties decoder_ and labels_ also end here when crf_ is missing)
+        if name in LabelModel.FITTED or name in ("decoder_", "labels_"):
+            raise NotFittedError(f"this {type(self).__name__} is not fitted yet (no {name}): "
+                                 "call fit(records) or LabelModel.load(path) first")
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    # -- parameters (scikit-learn's estimator API) ----------------------------------------
+    @classmethod
+    def _param_names(cls) -> list[str]:
+        return [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
+
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The constructor's parameters as stored (``deep`` is accepted for scikit-learn's
+        :func:`sklearn.base.clone`; there are no nested estimators)."""
+        return {name: getattr(self, name) for name in self._param_names()}
+
+    def set_params(self, **params: Any) -> LabelModel:
+        """Set constructor parameters (checked by the next :meth:`fit`); returns the model.
+        :class:`~explicable.errors.InputError` for a name that is not a parameter."""
+        names = self._param_names()
+        for name in params:
+            if name not in names:
+                raise InputError(f"{name!r} is not a parameter of {type(self).__name__}; "
+                                 f"the parameters are {', '.join(names)}")
+        for name, value in params.items():
+            setattr(self, name, value)
+        return self
+
+    def __repr__(self) -> str:
+        defaults = {p.name: p.default for p in
+                    inspect.signature(type(self).__init__).parameters.values()}
+        shown = [f"{k}={v!r}" for k, v in self.get_params().items() if not _same(v, defaults[k])]
+        return f"{type(self).__name__}({', '.join(shown)})"
 
     def _check_params(self) -> str:
         """The canonical feature configuration; :class:`InputError` for a bad parameter."""
@@ -131,18 +179,21 @@ class LabelModel:
         return _canonical_features(self.features)
 
     # -- training -------------------------------------------------------------------------
-    def _items(self, record: Record, n_labels: int) -> list[Item]:
+    def _items(self, record: Record, n_labels: int, features: str | None = None) -> list[Item]:
         if self.featurizer is not None:
             items = list(self.featurizer(record))
         else:
-            items = list(extract_sequence(record, self.features_, base_dir=self.base_dir))
+            items = list(extract_sequence(record, features or self.features_,
+                                          base_dir=self.base_dir))
         if len(items) != n_labels:
             raise InputError(f"record {record.id!r}: the features give {len(items)} items "
                              f"for {n_labels} label pairs (one per action plus a_0)")
         return items
 
     def fit(self, records: Iterable[Record], augment: Augmenter | None = None) -> LabelModel:
-        """Train on labelled records (all with the same task vocabulary).
+        """Train on labelled records (all with the same task vocabulary); returns the
+        model. The fitted attributes are set together at the end (a failed fit leaves
+        those of an earlier one).
 
         ``augment`` is the hook for extra training sequences: ``augment(record, items,
         labels)`` yields ``(items, labels)`` pairs that are trained on beside the record's
@@ -150,24 +201,27 @@ class LabelModel:
         FF-EXPD needs it: the relaxed-plan suffix of a search node has only state-free
         features, so the features module supplies sequences whose tail carries only those.
         """
-        self.features_ = self._check_params()
+        features = self._check_params()
         records = list(records)
         if not records:
             raise InputError("no training records (the dataset is empty)")
-        xseqs, yseqs, groups = self._sequences(records, augment)
-        c1, c2 = self._regularization(xseqs, yseqs, groups, len(records))
-        self.crf_ = SequenceCRF(c1=float(c1), c2=float(c2), max_iterations=int(self.max_iterations))
-        self.crf_.fit(xseqs, yseqs)
+        xseqs, yseqs, groups = self._sequences(records, augment, features)
+        c1, c2, choice = self._regularization(xseqs, yseqs, groups, len(records))
+        crf = SequenceCRF(c1=float(c1), c2=float(c2), max_iterations=int(self.max_iterations))
+        crf.fit(xseqs, yseqs)
+        self.crf_ = crf
+        self.features_ = features
         self.tasks_ = tuple(sorted(frozenset(records[0].tasks)))
+        self.regularization_ = choice
         self.n_sequences_ = len(xseqs)
         return self
 
-    def _sequences(self, records: list[Record], augment: Augmenter | None
+    def _sequences(self, records: list[Record], augment: Augmenter | None, features: str
                    ) -> tuple[list[list[Item]], list[list[str]], list[int]]:
         """The training sequences (each record's and its augmented ones), their label
         keys and each one's group (its record)."""
         tasks = frozenset(records[0].tasks)
-        precomputed = self._parallel_items(records, augment)
+        precomputed = self._parallel_items(records, augment, features)
         xseqs: list[list[Item]] = []
         yseqs: list[list[str]] = []
         groups: list[int] = []
@@ -181,7 +235,7 @@ class LabelModel:
                                      f"for {len(r.labels)} label pairs (one per action plus "
                                      "a_0)")
             else:
-                items = self._items(r, len(r.labels))
+                items = self._items(r, len(r.labels), features)
             xseqs.append(items)
             yseqs.append([lp.key() for lp in r.labels])
             groups.append(g)
@@ -197,23 +251,24 @@ class LabelModel:
         return xseqs, yseqs, groups
 
     def _regularization(self, xseqs: list[list[Item]], yseqs: list[list[str]],
-                        groups: list[int], n_records: int) -> tuple[float, float]:
-        """``(c1, c2)``: the given ones, else searched (``cv``), else the defaults."""
+                        groups: list[int], n_records: int
+                        ) -> tuple[float, float, RegularizationChoice | None]:
+        """``(c1, c2, search)``: the given ones, else searched (``cv``; the search's
+        outcome), else the defaults (search None)."""
         c1, c2 = self.c1, self.c2
-        self.regularization_ = None
         if c1 is not None and c2 is not None:
-            return c1, c2
+            return c1, c2, None
         folds = int(self.folds)
         grid = [(float(a), float(b)) for a, b in self.grid
                 if (c1 is None or a == c1) and (c2 is None or b == c2)]
         if self.cv and len(grid) > 1 and n_records >= max(folds, 2):
-            self.regularization_ = choose_regularization(
+            choice = choose_regularization(
                 xseqs, yseqs, groups, grid=grid, k=folds, seed=int(self.seed),
                 n_jobs=int(self.n_jobs), max_iterations=int(self.cv_max_iterations))
-            return self.regularization_.c1, self.regularization_.c2
-        return (DEFAULT_C1 if c1 is None else c1), (DEFAULT_C2 if c2 is None else c2)
+            return choice.c1, choice.c2, choice
+        return (DEFAULT_C1 if c1 is None else c1), (DEFAULT_C2 if c2 is None else c2), None
 
-    def _parallel_items(self, records: list[Record], augment: Augmenter | None
+    def _parallel_items(self, records: list[Record], augment: Augmenter | None, features: str
                         ) -> list[tuple[list[Item], list]] | None:
         """With ``n_jobs > 1`` and the default featurizer, the items of all records (and
         their augmented sequences) from worker processes (joblib), in record order;
@@ -223,15 +278,13 @@ class LabelModel:
         n = max(1, min(int(self.n_jobs), len(records)))
         size = -(-len(records) // (4 * n))
         chunks = [records[i:i + size] for i in range(0, len(records), size)]
-        out = Parallel(n_jobs=n)(delayed(_extract_chunk)(c, self.features_, self.base_dir,
+        out = Parallel(n_jobs=n)(delayed(_extract_chunk)(c, features, self.base_dir,
                                                          augment) for c in chunks)
         return [items for chunk in out for items in chunk]
 
     # -- prediction -----------------------------------------------------------------------
     def _require(self) -> SequenceCRF:
-        if self.crf_ is None:
-            raise RuntimeError("the model is not trained (call fit or load)")
-        return self.crf_
+        return self.crf_   # NotFittedError before fit or load
 
     @property
     def decoder_(self) -> ViterbiDecoder:
@@ -246,9 +299,9 @@ class LabelModel:
     def check_tasks(self, record: Record) -> None:
         """:class:`InputError` unless ``record`` uses the model's task vocabulary."""
         self._require()
-        if frozenset(record.tasks) != frozenset(self.tasks_ or ()):
+        if frozenset(record.tasks) != frozenset(self.tasks_):
             raise InputError(f"record {record.id!r}: its tasks {sorted(record.tasks)} differ "
-                             f"from the model's tasks {list(self.tasks_ or ())}; the model "
+                             f"from the model's tasks {list(self.tasks_)}; the model "
                              "was trained for another domain or task vocabulary")
 
     def featurize(self, record: Record) -> list[Item]:
@@ -261,14 +314,42 @@ class LabelModel:
         :attr:`decoder_` gives the same labels)."""
         return [_label_pair(k) for k in self._require().predict_single(items)]
 
-    def predict(self, record: Record) -> list[LabelPair]:
-        """The predicted label pairs of a plan: ``N + 1`` pairs, the first for ``a_0``."""
+    def predict_one(self, record: Record) -> list[LabelPair]:
+        """The predicted label pairs of one plan: ``N + 1`` pairs, the first for ``a_0``."""
         return self.predict_items(self.featurize(record))
 
+    def predict(self, records: Iterable[Record]) -> list[list[LabelPair]]:
+        """The predicted labelling of each record (in order): for a plan of ``N`` actions
+        ``N + 1`` label pairs, the first for ``a_0``; equal to :meth:`predict_one` record
+        by record."""
+        if isinstance(records, Record):
+            raise InputError("predict takes a list of records (one labelling per record); "
+                             "for one record use predict_one(record) or predict([record])")
+        return [self.predict_one(r) for r in records]
+
     def predict_measures(self, record: Record) -> tuple[float, float]:
-        """``(θ̂, β̂)``: θ and β of the predicted labels."""
-        labels = self.predict(record)
+        """``(θ̂, β̂)`` of one plan: θ and β of its predicted labels."""
+        labels = self.predict_one(record)
         return theta(labels), beta(labels)
+
+    def score(self, records: Iterable[Record]) -> float:
+        """The label accuracy on labelled records: the fraction of their label pairs
+        (``a_0``'s included) that :meth:`predict` gets exactly right, pooled over the
+        records (the measure the regularisation search ranks by).
+        :class:`~explicable.errors.InputError` for an unlabelled record or none."""
+        hits = total = 0
+        for r in records:
+            if r.labels is None:
+                raise InputError(f"record {r.id!r} has no labels; score needs labelled plans")
+            pred = self.predict_one(r)
+            if len(r.labels) != len(pred):
+                raise InputError(f"record {r.id!r}: {len(r.labels)} label pairs for "
+                                 f"{len(r.plan)} actions (expected {len(r.plan) + 1})")
+            hits += sum(p == t for p, t in zip(pred, r.labels, strict=True))
+            total += len(pred)
+        if not total:
+            raise InputError("no records to score")
+        return hits / total
 
     # -- persistence ----------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
@@ -278,7 +359,7 @@ class LabelModel:
     def _content(self) -> model_file.ModelFile:
         crf = self._require()
         return model_file.ModelFile(
-            crf, tuple(self.tasks_ or ()), str(self.features_),
+            crf, tuple(self.tasks_), str(self.features_),
             "custom" if self.featurizer is not None else "explicable.features",
             self.labels_, self.regularization_, int(self.seed), self.n_sequences_)
 
@@ -315,6 +396,19 @@ class LabelModel:
         model.n_sequences_ = content.n_sequences
         model.regularization_ = content.regularization
         return model
+
+
+def clone(model: LabelModel) -> LabelModel:
+    """A new, unfitted model with the same parameters (scikit-learn's ``clone``)."""
+    return type(model)(**model.get_params(deep=False))
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Whether a parameter value equals its default (for the repr)."""
+    try:
+        return bool(a is b or a == b)
+    except Exception:  # noqa: BLE001 -- a value without a plain equality
+        return False
 
 
 def _check_record(r: Record, tasks: frozenset[str]) -> None:

@@ -60,7 +60,7 @@ def evaluate(model: Any, records: Sequence[Record]) -> dict[str, Any]:
     b_ratios: list[float] = []
     skipped = hits = total = 0
     for r in records:
-        pred = model.predict(r)
+        pred = model.predict_one(r)
         truth = r.labels
         hits += sum(p == t for p, t in zip(pred, truth, strict=True))
         total += len(truth)
