@@ -238,3 +238,49 @@ def test_cli_suboptimal_plan_and_time_limit(files, capsys):
 def test_models_refuse_other_objects():
     with pytest.raises(InputError, match="objects"):
         ModelPair(domain(), problem(), domain(), problem().replace("d4 - door", "d4 d5 - door"))
+
+
+# an atom that every action deleting it adds back (rovers' (available ?r), (channel_free
+# ?l)): the translator proves it constant and leaves it out of the task's facts
+RELAY = """(define (domain relay) (:requirements :strips)
+  (:predicates (at ?p) (link ?a ?b) (ready) (visited ?p) (reported ?p))
+  (:action walk :parameters (?a ?b)
+    :precondition (and (at ?a) (link ?a ?b) (ready))
+    :effect (and (not (at ?a)) (at ?b) (visited ?b)))
+  (:action report :parameters (?p)
+    :precondition (and (at ?p) (ready))
+    :effect (and (not (ready)) (ready) (reported ?p))))
+"""
+RELAY_PROBLEM = """(define (problem r) (:domain relay) (:objects s x t)
+  (:init (at s) (ready) (link s t) (link s x) (link x t))
+  (:goal (and (reported t) (visited x))))
+"""
+RELAY_PLAN = ["(walk s x)", "(walk x t)", "(report t)"]
+
+
+def test_constant_atoms_of_changed_predicates_are_static():
+    from explicable.model.ground import ground_texts
+
+    task = ground_texts(RELAY, RELAY_PROBLEM)
+    assert task.fact("(ready)") is None and "(ready)" in task.static_atoms
+    assert "(link s x)" in task.static_atoms and "(at s)" not in task.static_atoms
+    # a state written with the static atoms keeps the plan's distances
+    models = ModelPair(RELAY, RELAY_PROBLEM, RELAY, None, ["(reported t)"])
+    _, text = models.render((), state=[*task.atoms(task.init), *task.static_atoms])
+    assert "(ready)" in text and "(link s x)" in text
+
+
+@pytest.mark.parametrize("astar_nodes", [20_000, 0])
+def test_per_action_distances_from_fast_downward_keep_constant_atoms(monkeypatch,
+                                                                     astar_nodes):
+    # with no A* expansions every per-action distance comes from Fast Downward, on a state
+    # written back as PDDL: (ready) must stay in it, or every distance is infinite and
+    # every step "needs" an edit set that does not exist
+    from explicable.explain import reconcile
+
+    monkeypatch.setattr(reconcile, "ASTAR_NODES", astar_nodes)
+    models = ModelPair(RELAY, RELAY_PROBLEM, RELAY, None, ["(reported t)"])
+    x = Explainer(models, RELAY_PLAN).explain()
+    assert texts(x.edits) == ["the goal includes (visited x)"]
+    assert [(a["step"], texts_of(a["edits"])) for a in x.actions] == \
+        [(1, ["the goal includes (visited x)"])]

@@ -428,7 +428,11 @@ class ModelPair:
         (preconditions of both sides and negative ones dropped, effects and initial atoms
         of both sides kept), whose ground actions include those of every edited model (for
         relevance).
-        ``state``: fluent atoms that replace the fluent part of the initial state."""
+        ``state``: the atoms of a state, which replace the initial atoms of every
+        predicate an action changes (the atoms of the others are kept); a state of a
+        grounded task is its fluent facts and its
+        :attr:`~explicable.model.task.Task.static_atoms`, which include the atoms of
+        changed predicates that never become false."""
         chosen = set(edits)
         actions = []
         for name in sorted(self.agent_schemas):

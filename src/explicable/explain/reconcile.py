@@ -332,9 +332,12 @@ class Explainer:
             got = INF if res.cost is None else float(res.cost)
         else:
             self._astar = False   # too large for it once: Fast Downward from now on
+            # the state's fluent atoms and the atoms that hold in every state (those
+            # of changed predicates the translator proved constant are no facts of it)
             atoms = [task.facts[f] for f in iter_bits(state)
                      if task.fact_var[f] not in task.derived_vars
                      and not task.facts[f].startswith(("(not ", "(none-of "))]
+            atoms += sorted(task.static_atoms)
             fd = fast_downward.solve(*self.models.render(edits, state=atoms),
                                      search=self.search, time_limit=self._remaining())
             if fd.cost is None and fd.solvable is None:

@@ -64,7 +64,7 @@ def _ground_cached(domain_text: str, problem_text: str, domain_name: str,
                    problem_name: str, keep_unreachable_facts: bool = False) -> Task:
     task, sas, schemas = translate(domain_text, problem_text, domain_name, problem_name,
                                    keep_unreachable_facts=keep_unreachable_facts)
-    static = _static_atoms(task)
+    static = _static_atoms(task, sas)
     result = _from_sas(sas, task.problem_name, static, bool(task.use_min_cost_metric),
                        domain_name)
     result.schemas = schemas
@@ -266,16 +266,23 @@ def fd_fact_name(value_name: str, var: int) -> str:
     return atom if kind == "Atom" else f"(not {atom})"
 
 
-def _static_atoms(task) -> frozenset[str]:
+def _static_atoms(task, sas) -> frozenset[str]:
+    """The initial atoms that hold in every state: those of predicates no action changes,
+    and those of changed predicates that the translator proved constant and left out of
+    the SAS+ task (rovers' ``(available ?r)``: every action that deletes it adds it back,
+    so it is never false)."""
     from fast_downward.translate import pddl
 
     fluent_preds = {eff.literal.predicate for a in task.actions for eff in a.effects}
     fluent_preds |= {ax.name for ax in task.axioms}
+    represented = {fd_fact_name(name, v)
+                   for v, names in enumerate(sas.variables.value_names) for name in names}
     out = set()
     for atom in task.init:
-        if isinstance(atom, pddl.Atom) and atom.predicate not in fluent_preds \
-                and atom.predicate != "=":
-            out.add("(" + " ".join([atom.predicate, *atom.args]) + ")")
+        if isinstance(atom, pddl.Atom) and atom.predicate != "=":
+            text = "(" + " ".join([atom.predicate, *atom.args]) + ")"
+            if atom.predicate not in fluent_preds or text not in represented:
+                out.add(text)
     return frozenset(out)
 
 

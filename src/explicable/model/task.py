@@ -92,6 +92,8 @@ class Task:
     axioms: tuple[Axiom, ...]
     init: int
     goal: int
+    #: the initial atoms true in every state, which are no facts of the task: those of
+    #: predicates no action changes and those the translator proved constant
     static_atoms: frozenset[str] = frozenset()
     #: False when the problem declared no metric (all operators then cost 1)
     uses_costs: bool = False
