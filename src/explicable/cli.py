@@ -27,6 +27,7 @@ COMMANDS = (
     "reproduce",
     "render",
     "label",
+    "relabel",
     "explain",
 )
 
