@@ -18,7 +18,7 @@ agent's goal, cut to ``--steps`` actions. Per problem:
   ``bounded`` the plan), and its agreement with the
   exact human where both exist: label pairs equal, ``θ_bounded/θ_exact`` and
   ``β_bounded/β_exact``.
-* **peer**: the labeller before issue 18 (A* with h^max per state, memoized) on the same
+* **peer**: a plain labeller (A* with h^max per state, memoized) on the same
   plan, where it finishes within ``--old-limit`` seconds: the ratio old/new.
 * **check**: ``--check`` states sampled from the plan, the exact distance against Fast
   Downward's A* (LM-cut) on a PDDL problem written from the state (another path than the
@@ -66,7 +66,7 @@ def _alarm(seconds: float):
 
 
 def _old_labeller_time(task, states, limit: float) -> float | None:
-    """The labeller before issue 18: A* with h^max per state (memoized), or None past
+    """A plain labeller: A* with h^max per state (memoized), or None past
     ``limit`` seconds."""
     from explicable.heuristics.relaxed import Relaxation
     from explicable.search import astar

@@ -16,7 +16,7 @@
   augmentation, final training) on ``--train-n`` plans (default 1,900, the paper's E2
   model), read from ``--data`` or generated with the rover generator.
 
-Targets (issue 4): labelling a 30-action plan < 2 ms; training on 1,900 plans < 30 s.
+Targets: labelling a 30-action plan < 2 ms; training on 1,900 plans < 30 s.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Conditional effects end to end (issue #14): grounding, simulation, validation, FF with
+"""Conditional effects end to end: grounding, simulation, validation, FF with
 relaxed conditional effects, A*, Fast Downward, features and FF-EXPD, on a small lift
 domain whose ``stop`` action boards and drops every passenger at the floor (``forall`` +
 ``when``, as in miconic-simpleadl)."""

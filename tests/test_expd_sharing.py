@@ -1,4 +1,4 @@
-"""FF-EXPD's shared work (session 8): the searches of one problem share the split estimator
+"""FF-EXPD's shared work: the searches of one problem share the split estimator
 (its exact tables) and the rollouts' successors, estimates and step scores; a search after
 another finds the same plan as on a fresh process, and the backward messages that share
 their tail give the same labelling as those built from the stacked rows."""

@@ -110,7 +110,7 @@ def test_report_renders_targets_and_empty_trials():
     assert "at most 5× FF's in every trial: **not met**" in e3  # 0.06 > 5 * 0.01
     assert "θ at or above the oracle's on average (0.9500 vs 0.8500 over the 40 kept " \
         "problems): met" in e3
-    # the oracle ladder: E3 against the targets, E4 reported
+    # the oracle ladder: E3 against its targets, E4 reported
     assert "FF-EXPD θ at or above the best of all optimal plans on average (0.9500 vs " \
         "0.8600; 0 problem(s) capped): met" in e3
     assert "best within 1.25× the optimal cost (0.9500 vs 0.8800) with mean cost at most " \

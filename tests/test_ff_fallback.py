@@ -1,5 +1,5 @@
 """FF's complete fallback: lazy greedy best-first search with helpful actions as preferred
-operators (issue #14 item 5). It finds valid plans, proves unsolvability by exhausting the
+operators. It finds valid plans, proves unsolvability by exhausting the
 non-dead-end states, and respects its limits."""
 
 from __future__ import annotations

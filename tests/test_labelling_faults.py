@@ -1,4 +1,7 @@
-"""The faults of issue 16, each against a real server on 127.0.0.1 and a real SQLite file."""
+"""The labelling app against hostile or unlucky input (unpaired surrogates, control and bidi
+characters in names, read-only and foreign databases, impossible paths, a second server,
+answers after the next step, host headers, ports in use, withdrawal), each against a real
+server on 127.0.0.1 and a real SQLite file."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Derived facts whose default value must hold (fault 1 of issue #14): negated derived
+"""Derived facts whose default value must hold: negated derived
 predicates and ``forall``/``imply`` preconditions, which the translator turns into axioms
 whose *default* value is the precondition. The relaxation must reach them, so no planner
 calls these solvable tasks unsolvable."""

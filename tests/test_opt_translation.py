@@ -1,6 +1,6 @@
-"""``--planner opt`` gets Fast Downward's full translation (fault 3 of issue #14): the
-toolkit's own task model keeps every variable, on which LM-cut did not finish on rover
-problems with negative preconditions and 6 hidden goals."""
+"""``--planner opt`` gets Fast Downward's full translation, not the
+toolkit's own task model, which keeps every variable (LM-cut does not finish on that model
+of rover problems with negative preconditions and 6 hidden goals)."""
 
 from __future__ import annotations
 

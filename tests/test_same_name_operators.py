@@ -1,4 +1,4 @@
-"""Same-name operators (fault 2 of issue #14): the translator splits an ``or``
+"""Same-name operators: the translator splits an ``or``
 precondition into one operator a disjunct, all with the action's name. Looking a plan's
 step up by name must take the operator applicable in the step's state."""
 

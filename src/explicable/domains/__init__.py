@@ -14,7 +14,7 @@ _HERE = Path(__file__).parent
 BUILTIN: dict[str, Path] = {
     "rover": _HERE / "rover" / "domain.pddl",
     "blocks": _HERE / "blocks" / "domain.pddl",
-    # the E7 domains (issue #15)
+    # the E7 domains
     "household": _HERE / "household" / "domain.pddl",
     "warehouse": _HERE / "warehouse" / "domain.pddl",
     "building": _HERE / "building" / "domain.pddl",

@@ -113,7 +113,8 @@ def needed_plans(task: Any, plans: Sequence[Sequence[str]]) -> list[int]:
     (:func:`explicable.synthesis.improve.removable`): top-k + EXPD-SELECT's candidates. The
     model is trained on FF's plans, which never hold an action the plan does not need, and
     labels such actions (a second ``observe`` of a cell, a visit of a cell no goal names)
-    as explicable: among K*'s plans within 1.25× it chose them (docs/results.md, session 8).
+    as explicable: among K*'s plans within 1.25× it would choose them (docs/results.md,
+    "Selection").
     A cost-optimal plan has no removable action (actions cost at least 1), so the
     optimal candidates stay."""
     return [i for i, p in enumerate(plans)

@@ -138,7 +138,7 @@ def report_lines(rows: Sequence[Row]) -> list[str]:
               and r["expd_theta"] > r["rand_theta"] for r in big) if big else None
     near = all(r["expd_theta"] is not None and r["oracle_theta"]
                and r["expd_theta"] >= 0.95 * r["oracle_theta"] for r in big) if big else None
-    out += ["", "Targets (issue 5):", "",
+    out += ["", "Targets:", "",
             f"* EXPD θ above RAND with p < 0.01 for every k ≥ 2: {check(sig)}",
             f"* EXPD θ within 5 % of ORACLE for every k ≥ 2: {check(near)}"]
     return out

@@ -87,27 +87,17 @@ PAPER = {
 #: experiment -> the FF-EXPD weights it uses (explicable.synthesis.ff_expd's θ-only, β-only)
 VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
 #: experiment -> how FF-EXPD searches (the options of :func:`explicable.synthesis.ff_expd.solve`).
-#: Both look one step ahead in hill-climbing; on the full run's problems that raises E3's θ
-#: from 0.897 to 0.899 and E4's β from 0.780 to 0.790 for about 10 % more search time. E3
-#: also scores each node by a second rollout policy (the reverse tie-break): θ 0.8989 ->
-#: 0.9004 (the oracle's: 0.9003) for about 12 % more search time (full runs: 2.7-3.4× FF's
-#: -> 3.0-4.0×), affordable since the exact tables and the label scores got cheaper.
-#: Keeping the lookahead in the fallback search too gives 0.9007 for another 30 %, which
-#: leaves too thin a margin under 5× FF's time (4.7× in the worst trial of a full run).
-#: E4's β is above its oracle without either.
-#: E3 then searches once more with detours (:data:`explicable.synthesis.ff_expd.THETA_DETOURS`),
-#: improves both plans by one-step deviations completed by rollouts
-#: (:mod:`explicable.synthesis.improve`, at most :data:`~explicable.synthesis.improve.ROUNDS`
-#: rounds) and keeps the plan of highest predicted θ̂ within 1.25× the first's cost. On the
-#: sweep's 60 E3-like problems (seed 11) the improvement raised θ from 0.9171 to 0.9203 (the
-#: best within 1.25×: 0.9235) at the same search time (docs/results.md, session 8). The
-#: improvement also completes with rollouts that weigh the hidden goals by 3 (session 9),
-#: and the optimal plan of highest predicted θ̂ (:mod:`explicable.synthesis.optimal`)
-#: joins the choice: on 150 E3-like problems a seed θ 0.9135 -> 0.9165 and 0.9020 ->
-#: 0.9032 (the rung: 0.9161, 0.9020). The beam search over plan prefixes
-#: (:mod:`explicable.synthesis.beam`, session 9's) then adds 0.0001 for about 40 % more
-#: search time and is left out. The plans at most 2 costlier than optimal too: 0.9171 and
-#: 0.9040, for about 45 % more time (docs/results.md, session 10).
+#: Both look one step ahead in hill-climbing; E3 also scores each node by a second rollout
+#: policy (the reverse tie-break); neither keeps the lookahead in the fallback search. E3
+#: then searches once more with detours (:data:`explicable.synthesis.ff_expd.THETA_DETOURS`),
+#: adds the plans at most :data:`~explicable.synthesis.optimal.SLACK` costlier than optimal
+#: of highest predicted θ̂ (:mod:`explicable.synthesis.optimal`, at most
+#: :data:`~explicable.synthesis.optimal.CAP` of each cost), improves every plan by one-step
+#: deviations completed by rollouts (:mod:`explicable.synthesis.improve`, at most
+#: :data:`~explicable.synthesis.improve.ROUNDS` rounds) and keeps the plan of highest
+#: predicted θ̂ within 1.25× the first's cost. The beam search over plan prefixes
+#: (:mod:`explicable.synthesis.beam`) is left out. The measurements that chose each of these
+#: are in docs/results.md, "Why FF-EXPD's settings are what they are".
 SEARCH: dict[str, dict[str, Any]] = {
     "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False,
            "alternatives": ff_expd.THETA_DETOURS, "improve_rounds": improve.ROUNDS,
@@ -311,7 +301,7 @@ def trial_lines(rows: Sequence[Row], beta_target: bool) -> list[str]:
     def every(cond: Any) -> bool | None:
         return all(cond(r) for r in ok) if ok else None
 
-    out += ["", "Targets (issue 5):", "",
+    out += ["", "Targets:", "",
             "* FF-EXPD θ above FF with p < 0.001 in every trial: " + check(every(
                 lambda r: r["p_theta"] is not None and r["p_theta"] < 0.001
                 and r["expd_theta"] > r["ff_theta"]))]
@@ -344,11 +334,11 @@ def _pooled(rows: Sequence[dict], key: str) -> float | None:
 
 
 def ladder_lines(rows: list[dict], m: str, sym: str, targets: bool) -> list[str]:
-    """The oracle ladder and top-k + EXPD-SELECT beside FF and FF-EXPD (issue 15); the
-    issue's targets are on θ (E3), E4's β is compared the same way without them."""
+    """The oracle ladder and top-k + EXPD-SELECT beside FF and FF-EXPD; the targets are on
+    θ (E3), E4's β is compared the same way without them."""
     out = ["Oracle ladder (K*, `explicable candidates`) and top-k + EXPD-SELECT (the "
            "cheapest K* plans within 1.25× the optimal cost without a removable action, "
-           f"chosen by predicted {sym}), {sym}" + (" (targets: issue 15)" if targets else "") + ":", ""]
+           f"chosen by predicted {sym}), {sym}" + (" (with targets)" if targets else "") + ":", ""]
     out += table(["trial", f"{sym} FF", f"{sym} FF-EXPD", f"{sym} top-k + select",
                    "p (top-k vs FF-EXPD)", "best of random optimal", "best of all optimal",
                    "optimal plans (capped)", "best within 1.25×", "cost ratio FF-EXPD",

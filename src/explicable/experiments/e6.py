@@ -109,7 +109,7 @@ def report_lines(s: Mapping[str, Any], problems: Sequence[Row]) -> list[str]:
                         f"{p['expd_plan']} ({fmt(p['expd_theta'], 2)}, {p['expd_cost']})"]
                        for p in problems])
     share = s["expd_explicable_share"]
-    out += ["", "Target (issue 5): FF-EXPD at least 97 % explicable actions: "
+    out += ["", "Target: FF-EXPD at least 97 % explicable actions: "
             + check(None if share is None else share >= 0.97)]
     return out
 

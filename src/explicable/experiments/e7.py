@@ -1,4 +1,4 @@
-"""E7: the learned pipeline on three new domains (issue #15): ``household``,
+"""E7: the learned pipeline on three new domains: ``household``,
 ``warehouse``, ``building`` (:mod:`explicable.domains.errands`).
 
 Per domain:
@@ -557,7 +557,7 @@ def report(results: dict[str, Any]) -> list[str]:
     if any(r["ff_time_s"] and r["expd_time_s"] > 3 * r["ff_time_s"] for r in syn):
         out += ["", SLOWER]
     out += ["", "### Oracle ladder and top-k + EXPD-SELECT (K*)", ""] + ladder_lines(syn)
-    out += ["", "### Exact tables (item 5 of the issue)", ""] + exact_lines(results)
+    out += ["", "### Exact tables", ""] + exact_lines(results)
     return out
 
 
@@ -665,7 +665,7 @@ def _pc(x: float | None) -> str:
 
 
 
-PAPER = "not in the paper (issue #15: the learned pipeline on three new domains)."
+PAPER = "not in the paper (the learned pipeline on three new domains)."
 
 
 class E7:

@@ -1,4 +1,4 @@
-"""E8: explanations, the balanced planner and obfuscation (issue #17).
+"""E8: explanations, the balanced planner and obfuscation.
 
 * **Explanations.** The blocks test set's OPT plans (Fast Downward) are explained to the
   human of spec 3.3 (``human_domain.pddl``: every action costs 1) by their minimally
@@ -77,7 +77,7 @@ OBFUSCATE_NODES = 2_000
 EXPLAIN_TIME_LIMIT = 300.0
 
 PAPER = ("no experiment in the paper: it names explanations and the adversarial use as "
-         "extensions (issue 17).")
+         "extensions.")
 
 
 def _explain_row(models: ModelPair, plan: list[str], per_action: bool,

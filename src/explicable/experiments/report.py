@@ -148,4 +148,4 @@ SLOWER = ("FF-EXPD's time: FF's relaxed plans are compiled (numba) and its whole
           "meet (features, label scores, a Viterbi step, in Python): about 170 a rover "
           "problem in its first search, about 1,600 in E3's setting "
           "(`benchmarks/bench_expd.py --variant E3-first E3-detours E3-optimal E3`, "
-          "docs/results.md, session 11).")
+          "docs/results.md, \"Where the time goes\").")

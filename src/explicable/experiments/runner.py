@@ -79,7 +79,7 @@ class Sizes:
     #: test problems (None = all)
     blocks_train: int | None = None
     e6_problems: int | None = None
-    #: E7 (the new domains, issue #15), per domain: training plans (1-3 hidden errands),
+    #: E7 (the new domains), per domain: training plans (1-3 hidden errands),
     #: test plans per k, the ks, synthesis problems (1..max(e7_ks) hidden errands), the
     #: most optimal plans labelled for the all-optimal oracle, the node limit of the
     #: search for them

@@ -18,14 +18,14 @@ E2_KEYS = ("k", "n_goals", "expd_theta", "rand_theta", "oracle_theta", "p_theta"
 E3_KEYS = ("trial", "n", "ff_theta", "expd_theta", "p_theta", "ff_beta", "expd_beta",
            "p_beta", "ff_steps", "expd_steps", "ff_time_s", "expd_time_s", "oracle_theta",
            "oracle_beta",
-           # the oracle ladder (K*) and top-k + EXPD-SELECT (issue 15)
+           # the oracle ladder (K*) and top-k + EXPD-SELECT
            "oracle_all_theta", "oracle_all_beta", "oracle_all_plans", "oracle_all_capped",
            "oracle_q125_theta", "oracle_q125_beta", "oracle_q125_cost_ratio",
            "oracle_q125_plans", "expd_cost_ratio", "topk_theta", "topk_beta", "p_topk_theta",
            "p_topk_beta", "topk_steps", "topk_cost_ratio", "topk_time_s")
 E6_KEYS = ("n_problems", "opt_explicable_share", "expd_explicable_share", "opt_theta",
            "expd_theta", "p_theta", "opt_cost", "expd_cost")
-#: E8 (issue 17): explanations, balancing, obfuscation; and the balanced planner's rows
+#: E8: explanations, balancing, obfuscation; and the balanced planner's rows
 E8_KEYS = ("blocks_n", "blocks_size_mean", "blocks_size_max", "blocks_differences_mean",
            "blocks_time_mean_s", "blocks_time_max_s", "blocks_verified", "rover_n",
            "rover_hidden_mean", "rover_size_mean", "rover_size_max",
@@ -35,7 +35,7 @@ E8_KEYS = ("blocks_n", "blocks_size_mean", "blocks_size_max", "blocks_difference
 E8_BALANCED_KEYS = ("explanation_cost", "blocks_explain", "blocks_score", "rover_explain",
                     "rover_score")
 
-#: E7 (issue #15): per domain and k, E1's numbers (and the ablation's without exact
+#: E7: per domain and k, E1's numbers (and the ablation's without exact
 #: distances); per domain, the synthesis comparison
 E7_PREDICTION_KEYS = ("domain", *E1_KEYS, "test_theta", "relaxed_theta_ratio_mean",
                       "relaxed_theta_ratio_std", "relaxed_beta_ratio_mean",
@@ -49,7 +49,7 @@ E7_SYNTHESIS_KEYS = (
     "p_theta_oracle", "exact_share", "compressed_share", "rollout_share", "fallbacks",
     # the progress features' exact tables: per goal group too, the largest, the limit
     "group_exact_share", "exact_states_max", "exact_limit",
-    # the 1.25x oracle rung and top-k + EXPD-SELECT from K* (issue 15), over n_kstar problems
+    # the 1.25x oracle rung and top-k + EXPD-SELECT from K*, over n_kstar problems
     "n_kstar", "kstar_plans", "kstar_capped", "kstar_timeouts", "oracle_q125_theta",
     "oracle_q125_beta", "oracle_q125_plans", "oracle_q125_cost_ratio", "oracle_q125_capped",
     "expd_theta_on_kstar", "expd_cost_ratio", "p_theta_q125", "topk_theta", "topk_beta",

@@ -20,8 +20,8 @@ def collector_paused(fn: _F) -> _F:
     again after, also on an error; nested calls leave it to the outermost). Reference
     counting still frees everything that is not in a cycle at once; the collector's work
     is the full collections that objects living through a search (nodes, per-state
-    tables) set off, each a walk over every object of the process. For FF-EXPD that was
-    about a third of a problem's CPU time in a long run (the mean CPU column of
+    tables) set off, each a walk over every object of the process. For FF-EXPD they would
+    be about a fifth to a third of a problem's CPU time in a long run (the mean CPU column of
     ``benchmarks/bench_expd.py``), while the cycles a search leaves are few (its tables'
     links to each other, a few thousand objects a problem), collected as soon as the
     collector runs again. Results do not depend on it (caches keyed by ``id`` check the
@@ -30,10 +30,9 @@ def collector_paused(fn: _F) -> _F:
     Before the collector is enabled again, one collection of the youngest generation
     (what the call allocated) frees those cycles, and when ``fn`` returns a
     :class:`SearchResult` its time is added to the result's ``time_s``: the search pays
-    for its own garbage. Left to the collector, that work came later, outside any timed
-    search, as full collections it set off: on 80 E3 rover problems in one process the
-    search took 113 ms a problem and the loop around it 143 ms; with the collection, 106 ms
-    (3.4 ms of it the collection) and 111 ms (a one-off script, session 9)."""
+    for its own garbage (3.4 ms of a rover problem's E3 search; docs/results.md, "The
+    garbage collector"). Left to the collector, that work would come later, outside any
+    timed search, as full collections it set off."""
 
     @functools.wraps(fn)
     def paused(*args: Any, **kwargs: Any) -> Any:

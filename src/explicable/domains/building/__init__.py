@@ -1,5 +1,5 @@
 """An office building with stairs and a lift, whose costs the human sees differently
-(E7, issue #15): :mod:`.scenario` (generator, tasks), :mod:`.render` (drawing)."""
+(E7): :mod:`.scenario` (generator, tasks), :mod:`.render` (drawing)."""
 
 from explicable.domains.building.scenario import (
     COSTS,

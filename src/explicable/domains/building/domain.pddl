@@ -1,4 +1,4 @@
-; An office building (E7, issue #15): a wheeled courier robot walks the corridors of
+; An office building (E7): a wheeled courier robot walks the corridors of
 ; several floors, takes parcels to offices and checks rooms. Between floors it can climb
 ; the stairs (slow and draining for a wheeled robot: cost 5) or ride the lift (cost 1);
 ; everything else costs 1. The human's view (human_domain.pddl) is this domain with every

@@ -1,5 +1,5 @@
 """A household service robot fetching and delivering objects between rooms, with hidden
-errands (E7, issue #15): :mod:`.scenario` (generator, tasks), :mod:`.render` (drawing)."""
+errands (E7): :mod:`.scenario` (generator, tasks), :mod:`.render` (drawing)."""
 
 from explicable.domains.household.scenario import (
     COSTS,

@@ -1,4 +1,4 @@
-; A household service robot (E7, issue #15): the robot moves between rooms through doors,
+; A household service robot (E7): the robot moves between rooms through doors,
 ; carries objects in its basket (any number) and wipes rooms clean. Every action costs 1.
 ;
 ; Tasks (spec 3.4, by goal predicate): (obj-at ?o ?r) -> DELIVER, (clean ?r) -> CLEAN.

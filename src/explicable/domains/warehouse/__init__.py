@@ -1,4 +1,4 @@
-"""A warehouse with several carriers and packages, with hidden orders (E7, issue #15):
+"""A warehouse with several carriers and packages, with hidden orders (E7):
 :mod:`.scenario` (generator, tasks), :mod:`.render` (drawing)."""
 
 from explicable.domains.warehouse.scenario import (

@@ -1,4 +1,4 @@
-; A warehouse with several carriers (E7, issue #15): carriers drive between the bays of a
+; A warehouse with several carriers (E7): carriers drive between the bays of a
 ; floor grid, load packages onto their trailers (any number), ship outgoing packages at a dock bay and stow
 ; incoming ones on their own shelf bay. Every action costs 1.
 ;
