@@ -59,7 +59,7 @@ def expd_settings(facts: Mapping[str, Any]) -> list[str]:
     look = search.get("lookahead")
     ahead = {True: "hill-climbing also scores a node by its best helpful child's "
                    "rollout (the lookahead)",
-             False: "no lookahead (to stay within 5× FF's search time)",
+             False: "no lookahead",
              None: "the lookahead where there are rollouts"}[look]
     if look and search.get("fallback_lookahead"):
         ahead += ", in the complete fallback search too"

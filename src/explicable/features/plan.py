@@ -28,7 +28,7 @@ def _atom_features(task: Task) -> tuple[int, dict[int, str]]:
 
 #: the bits of each byte value as floats, lowest first: a state's 0/1 row of atoms from its
 #: bytes in one gather (``np.dot`` of it with the rows per bit gives the same sums as
-#: ``np.unpackbits(...) @ rows`` did, in a third of the time: the same BLAS product without
+#: ``np.unpackbits(...) @ rows``, in a third of the time: the same BLAS product without
 #: the cast and the ufunc machinery)
 _BYTE_BITS = np.unpackbits(np.arange(256, dtype=np.uint8)[:, None], axis=1,
                            bitorder="little").astype(np.float64)
