@@ -69,3 +69,15 @@ def test_group_by_problem():
     assert len(group_by_problem(hs, "public-goal")) == 1
     with pytest.raises(InputError):
         group_by_problem(rs, "nope")
+
+
+def test_a_group_of_group_by_problem_is_taken_as_its_records():
+    cands = [rec("a", problem="p"), rec("b", problem="p"), rec("c", problem="q")]
+    m = FakeModel({"a": (0.5, 0.9), "b": (0.8, 0.1), "c": (0.9, 0.3)})
+    groups = group_by_problem(cands)
+    assert [name for name, _ in groups] == ["a", "c"]
+    ch = expd_select(m, groups[0])
+    assert (ch.index, ch.record.id, ch.value) == (1, "b", 0.8)
+    assert rand_select(groups[1]).record.id == "c"
+    with pytest.raises(InputError, match=r"not tuple \(group_by_problem gives \(name, records\)"):
+        expd_select(m, groups)

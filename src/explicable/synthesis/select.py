@@ -44,30 +44,47 @@ def _argmax(values: Sequence[float]) -> int:
     return max(range(len(values)), key=lambda i: (values[i], -i))
 
 
-def _check(candidates: Sequence[Record]) -> None:
+#: candidates as the selections take them: records, or one ``(name, records)`` group of
+#: :func:`group_by_problem`
+Candidates = Sequence[Record] | tuple[str, Sequence[Record]]
+
+
+def _check(candidates: Candidates) -> Sequence[Record]:
+    """The candidate records (a group's members); :class:`InputError` for none or for an
+    item that is not a record."""
+    if isinstance(candidates, tuple) and len(candidates) == 2 \
+            and isinstance(candidates[0], str) and not isinstance(candidates[1], Record):
+        candidates = candidates[1]   # one (name, records) group of group_by_problem
     if not candidates:
         raise InputError("no candidate plans to select from")
+    for c in candidates:
+        if not isinstance(c, Record):
+            raise InputError(f"a candidate must be a dataset record, not {type(c).__name__} "
+                             "(group_by_problem gives (name, records) pairs: select among "
+                             "the records of one group)")
+    return candidates
 
 
-def expd_select(model: Any, candidates: Sequence[Record], by: str = "theta") -> Choice:
-    """EXPD-SELECT: the candidate whose predicted ``θ̂`` (``by="theta"``) or ``β̂`` is highest."""
-    _check(candidates)
+def expd_select(model: Any, candidates: Candidates, by: str = "theta") -> Choice:
+    """EXPD-SELECT: the candidate whose predicted ``θ̂`` (``by="theta"``) or ``β̂`` is highest
+    (``candidates``: records, or one ``(name, records)`` group of :func:`group_by_problem`)."""
+    candidates = _check(candidates)
     k = _measure_index(by)
     values = [float(model.predict_measures(r)[k]) for r in candidates]
     i = _argmax(values)
     return Choice(i, candidates[i], values[i])
 
 
-def rand_select(candidates: Sequence[Record], seed: int = 0) -> Choice:
+def rand_select(candidates: Candidates, seed: int = 0) -> Choice:
     """RAND-SELECT: one candidate uniformly at random (same seed, same choice)."""
-    _check(candidates)
+    candidates = _check(candidates)
     i = random.Random(seed).randrange(len(candidates))
     return Choice(i, candidates[i], None)
 
 
-def oracle_select(candidates: Sequence[Record], by: str = "theta") -> Choice:
+def oracle_select(candidates: Candidates, by: str = "theta") -> Choice:
     """ORACLE-SELECT: the candidate whose own (ground-truth) labels score highest."""
-    _check(candidates)
+    candidates = _check(candidates)
     _measure_index(by)
     fn = MEASURES[by]
     values = []
