@@ -228,7 +228,9 @@ def test_cli_suboptimal_plan_and_time_limit(files, capsys):
     long = files / "long.plan"
     long.write_text("(walk s t d1)\n")      # cost 3, the agent's optimum is 2
     assert main(["explain", d, p, str(long), "--human-domain", h]) == 1
-    assert "not optimal in the agent's model" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "not optimal in the agent's model (cost 3, optimal 2)" in err
+    assert "--planner opt" in err and err.count("\n") == 1
     with pytest.raises(NoPlanError, match="time limit"):
         models = ModelPair(domain(jump_pre="", jump_cost="5"), problem(),
                            domain(jump_pre="", jump_cost="1"))

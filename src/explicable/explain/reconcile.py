@@ -236,7 +236,10 @@ class Explainer:
             why = f" (cost {self.plan_cost}, optimal {opt})" if opt is not None else \
                 f" ({agent_model.reason})" if agent_model.reason else ""
             raise NoPlanError("no explanation exists: the plan is not optimal in the agent's "
-                              "model" + why)
+                              "model" + why + "; an explanation makes the plan optimal for "
+                              "the human, so explain an optimal plan ('explicable plan "
+                              "--planner opt'), or weigh this plan against one with "
+                              "'--planner balanced'")
         if kind == "mce":
             edits = self._mce()
         elif kind == "minimal":
