@@ -197,7 +197,6 @@ def test_cli_bad_input_one_error_line(tmp_path):
         (["rover", str(tmp_path / "bad.pddl"), "--k", "1", "--out", o], 2, "bad.pddl"),
         (["rover", p, "--k", "1", "--public-goal", "(at l9)", "--out", o], 2, "(at l9)"),
         ([p, p, "--k", "1", "--out", o], 2, "domain"),
-        ([str(tmp_path / "dom.pddl"), p, "--k", "1", "--out", o], 2, "--task NAME"),
         (["rover", p, "--k", "1", "--task", "START", "--out", o], 2, "invalid task"),
         # records of a task twice: a dataset its readers refuse
         ([str(tmp_path / "dom.pddl"), p, "--k", "1", "--task", "A", "--task", "A", "--out",

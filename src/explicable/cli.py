@@ -24,6 +24,8 @@ COMMANDS = (
     "score",
     "select",
     "candidates",
+    "records",
+    "judge",
     "reproduce",
     "render",
     "label",

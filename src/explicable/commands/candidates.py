@@ -54,8 +54,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="an atom of the goal the human knows (default: the problem's goal); "
                         "repeat for several")
     p.add_argument("--task", action="append", default=None, metavar="NAME",
-                   help="a task name of the records' vocabulary (needed for a PDDL domain "
-                        "file; the built-in domains have their own); repeat for several")
+                   help="a task name of the records' vocabulary; repeat for several (default: the "
+                        "built-in domains' own; for a PDDL domain file one task a predicate of "
+                        "the public goal, as 'explicable records' infers them)")
     p.add_argument("--time-limit", type=_number(0.0, "must be a positive number of seconds"),
                    default=DEFAULT_TIME_LIMIT, metavar="S",
                    help=f"K*'s search time limit in seconds (default {DEFAULT_TIME_LIMIT:g})")
@@ -97,10 +98,7 @@ def run(args: argparse.Namespace) -> int:
     problem_text = read_text(args.problem, "problem")
     task = ground_texts(domain_text, problem_text, domain_name=str(domain_file),
                         problem_name=str(args.problem))
-    tasks = list(args.task) if args.task else (_builtin_tasks(args.domain) if builtin else None)
-    if tasks is None:
-        raise InputError("give the records' task vocabulary with --task NAME (repeat for "
-                         "several), e.g. the tasks the model of 'explicable score' knows")
+    tasks = list(args.task) if args.task else (_builtin_tasks(args.domain) if builtin else [])
     bad = [t for t in tasks if not valid_task_name(t) or t == "START"]
     if bad:
         raise InputError(f"--task: invalid task name {bad[0]!r} (letters, digits, '_', '.', "
@@ -116,6 +114,13 @@ def run(args: argparse.Namespace) -> int:
         public = list(args.public_goal)
     else:
         public = task.fact_names(task.goal)
+    goals = None
+    if not tasks:   # one task a predicate of the public goal, as 'explicable records'
+        from explicable.datasets.vocabulary import infer_tasks, task_goals
+
+        specs = infer_tasks(public)
+        tasks = [s.name for s in specs]
+        goals = task_goals(specs, public)[0]
     result = top_plans(domain_text, problem_text, k=args.k, quality=args.quality,
                        unordered=args.unordered, time_limit=args.time_limit,
                        max_plans=args.max_plans, domain_name=str(domain_file),
@@ -129,6 +134,9 @@ def run(args: argparse.Namespace) -> int:
     prefix = args.id_prefix or Path(args.problem).stem
     records = candidate_records(result, domain=domain, problem_text=problem_text,
                                 tasks=tasks, public_goal=public, id_prefix=prefix)
+    if goals is not None:
+        for r in records:
+            r.extra["task_goals"] = goals
     write_dataset(out, records)
     if args.json:
         print(json.dumps({"plans": len(records), "optimal_cost": result.optimal_cost,

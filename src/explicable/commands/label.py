@@ -193,33 +193,14 @@ def run_stats(args: argparse.Namespace) -> int:
 
 
 def _record_tasks(rec, where: str, line: int) -> list:
-    """The task specs of a record without ``--task``: its ``task_goals`` (task -> predicate
-    or atoms), else its one task (naming the whole public goal)."""
-    from explicable.datasets.labeller import TaskSpec
+    """The task specs of a record without ``--task``
+    (:func:`explicable.datasets.vocabulary.task_specs`), errors naming its line."""
+    from explicable.datasets.vocabulary import task_specs
 
-    goals = rec.extra.get("task_goals")
-    if goals is None:
-        if len(rec.tasks) != 1:
-            raise InputError(f"record {rec.id!r}: {len(rec.tasks)} tasks and no "
-                             "'task_goals'; give --task PART=TASK", where, line)
-        return [TaskSpec(rec.tasks[0])]
-    if not isinstance(goals, dict) or not goals:
-        raise InputError(f"record {rec.id!r}: 'task_goals' must be an object "
-                         "TASK -> predicate or list of atoms", where, line)
-    out = []
-    for name, sel in goals.items():
-        if isinstance(sel, str) and not sel.startswith("("):
-            text = f"{sel}={name}"
-        elif isinstance(sel, list) and sel and all(isinstance(a, str) for a in sel):
-            text = " ".join(sel) + f"={name}"
-        else:
-            raise InputError(f"record {rec.id!r}: 'task_goals' of {name!r} must be a "
-                             "predicate name or a list of atoms", where, line)
-        try:
-            out.append(TaskSpec.parse(text))
-        except InputError as exc:
-            raise InputError(f"record {rec.id!r}: {exc.message}", where, line) from None
-    return out
+    try:
+        return task_specs(rec)
+    except InputError as exc:
+        raise InputError(exc.message, where, line) from None
 
 
 def run_model(args: argparse.Namespace) -> int:
@@ -260,6 +241,11 @@ def run_model(args: argparse.Namespace) -> int:
                     ties=args.ties, human=args.human, max_states=args.max_states,
                     fd_time_limit=args.fd_time_limit,
                     domain_name=args.human_domain, problem_name=f"{args.data}:{n}")
+                if labeller.uncovered:
+                    sys.stderr.write(f"warning: {args.data}:{n}: no task names the public "
+                                     f"atom(s) {' '.join(labeller.uncovered)}: they count "
+                                     "for whether an action is explicable, but no action "
+                                     "is labelled with a task for them (add a --task)\n")
             labels, info = labeller.label_with_info(rec.plan)
         except InputError as exc:
             if exc.where == args.human_domain:  # the human domain's own fault

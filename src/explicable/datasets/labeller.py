@@ -24,6 +24,7 @@ labeller on ``human_domain.pddl``.
 
 from __future__ import annotations
 
+import fnmatch
 import re
 from collections import Counter
 from collections.abc import Iterable, Sequence
@@ -45,16 +46,41 @@ TIES = ("all", "none")
 
 @dataclass(frozen=True)
 class TaskSpec:
-    """A task and the part of the public goal it names: a goal predicate (``delivered``)
-    or explicit atoms (``("(at b1 roomb)", ...)``); ``selector`` None names all of ``G``."""
+    """A task and the part of the public goal it names: a goal predicate (``delivered``),
+    explicit atoms (``("(at b1 roomb)", ...)``) or atom patterns (``("(at package* *)",)``:
+    ``*`` stands for any text of an argument and ``?`` for one character, so one pattern
+    names the matching atoms of every problem; a problem without any names no part);
+    ``selector`` None names all of ``G``."""
 
     name: str
     selector: str | tuple[str, ...] | None = None
 
+    @property
+    def pattern(self) -> bool:
+        """True when the selector's atoms are patterns (``*`` or ``?`` in an argument)."""
+        return isinstance(self.selector, tuple) and any(
+            "*" in a or "?" in a for a in self.selector)
+
+    def matches(self, atom: str) -> bool:
+        """Whether the goal atom ``atom`` (normalized) is in this task's part."""
+        if self.selector is None:
+            return True
+        if isinstance(self.selector, str):
+            return atom[1:].split(" ", 1)[0].rstrip(")") == self.selector
+        if not self.pattern:
+            return atom in self.selector
+        words = atom[1:-1].split()
+        for pat in self.selector:
+            parts = pat[1:-1].split()
+            if len(parts) == len(words) and all(
+                    fnmatch.fnmatchcase(w, q) for w, q in zip(words, parts, strict=True)):
+                return True
+        return False
+
     @classmethod
     def parse(cls, text: str) -> TaskSpec:
-        """``TASK`` (all of the public goal), ``PREDICATE=TASK`` or ``(atom) (atom)=TASK``;
-        :class:`InputError` for a malformed one."""
+        """``TASK`` (all of the public goal), ``PREDICATE=TASK``, ``(atom) (atom)=TASK`` or
+        ``(pattern) ...=TASK``; :class:`InputError` for a malformed one."""
         text = text.strip()
         if "=" not in text:
             spec = cls(text)
@@ -101,14 +127,17 @@ def _resolve(task: Task, specs: Sequence[TaskSpec]) -> tuple[TaskPart, ...]:
     for spec in specs:
         if spec.selector is None:
             bits = task.goal
-        elif isinstance(spec.selector, str):
+        elif isinstance(spec.selector, str) or spec.pattern:
             bits = 0
             for name, f in goal_facts.items():
-                if name[1:].split(" ", 1)[0].rstrip(")") == spec.selector:
+                if spec.matches(name):
                     bits |= 1 << f
-            if not bits:
+            if not bits and not spec.pattern:
                 raise InputError(f"task {spec.name}: no atom of the public goal has the "
                                  f"predicate {spec.selector!r}")
+            if not bits:   # a pattern names no part of this problem's goal
+                out.append(TaskPart(spec.name, 0))
+                continue
         else:
             bits = 0
             for atom in spec.selector:
@@ -149,6 +178,19 @@ class _Bounded:
 
     def __call__(self, state: int) -> float:
         return self.with_method(state)[0]
+
+
+class _Done:
+    """The distance to an empty part of the goal: 0 everywhere."""
+
+    def __init__(self) -> None:
+        self.methods: Counter[str] = Counter()
+
+    def with_method(self, state: int) -> tuple[float, str]:
+        return 0.0, "empty"
+
+    def __call__(self, state: int) -> float:
+        return 0.0
 
 
 class ModelBasedLabeller:
@@ -211,8 +253,17 @@ class ModelBasedLabeller:
                                     fd_time_limit=fd_time_limit)
 
         self._full = distances(task.goal)
-        self._part_dist = [self._full if p.goal == task.goal else distances(p.goal)
-                           for p in self.parts]
+        self._part_dist = [self._full if p.goal == task.goal else
+                           _Done() if not p.goal else distances(p.goal) for p in self.parts]
+
+    @property
+    def uncovered(self) -> list[str]:
+        """The public-goal atoms no task's part names (they count for the whole distance,
+        so for whether an action is explicable, but no task is labelled for them)."""
+        named = 0
+        for p in self.parts:
+            named |= p.goal
+        return self.task.fact_names(self.task.goal & ~named)
 
     def distance(self, state: int) -> float:
         """The optimal distance (actions, or costs when ``unit=False``) from ``state`` to the
