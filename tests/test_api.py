@@ -8,6 +8,7 @@ import random
 from pathlib import Path
 
 import pytest
+from sphinx.pycode import ModuleAnalyzer
 
 import explicable as ex
 from explicable import api
@@ -59,11 +60,16 @@ def model(records) -> ex.LabelModel:
 
 def test_every_public_name_has_a_docstring_and_is_the_apis():
     assert ex.__all__ == api.__all__
+    data_docs = ModuleAnalyzer.for_module("explicable.api").find_attr_docs()
     for name in ex.__all__:
         obj = getattr(ex, name)
         assert obj is getattr(api, name)
-        if callable(obj) and not isinstance(obj, type) or inspect.isclass(obj):
+        if callable(obj):
             assert (obj.__doc__ or "").strip(), f"{name} has no docstring"
+            if inspect.isclass(obj):
+                assert obj.__doc__ != object.__doc__, f"{name} has no docstring"
+        else:   # a constant: its ``#:`` comment, which the reference shows
+            assert "".join(data_docs.get(("", name), [])).strip(), f"{name} has no doc"
         if inspect.isfunction(obj):
             hints = inspect.get_annotations(obj)
             params = [p for p in inspect.signature(obj).parameters if p != "self"]
