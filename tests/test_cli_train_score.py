@@ -30,7 +30,26 @@ def data(tmp_path_factory):
     r = run("train", str(d / "train.jsonl"), "--out", str(d / "model.json"), "--no-cv")
     assert r.returncode == 0, r.stderr
     assert "trained on 40 plans (80 sequences)" in r.stdout
+    assert "cross-validation: none" in r.stdout
     return d
+
+
+def test_train_says_its_label_counts_and_cross_validation_accuracy(data, tmp_path):
+    import re
+    from collections import Counter
+
+    r = run("train", str(data / "train.jsonl"), "--out", str(tmp_path / "m.json"))
+    assert r.returncode == 0, r.stderr
+    saved = json.loads((tmp_path / "m.json").read_text())["cross_validation"]
+    best = next(s["accuracy"] for s in saved["scores"]
+                if (s["c1"], s["c2"]) == (saved["c1"], saved["c2"]))
+    assert f"cross-validation: label accuracy {best:.3f} on held-out plans " \
+        f"({saved['folds']} folds, the best of {len(saved['scores'])} settings)" in r.stdout
+    counts = Counter(lp.key() for rec in read_dataset(data / "train.jsonl")
+                     for lp in rec.labels[1:])
+    (key, n), = counts.most_common(1)
+    assert re.search(rf"labels of {sum(counts.values())} actions: {re.escape(key)} {n} ",
+                     r.stdout)
 
 
 def test_train_is_deterministic(data):
@@ -63,9 +82,14 @@ def test_score_json_lines(data):
         total += len(pred)
     # 40 training plans with the progress features already label held-out plans well
     assert hits / total > 0.9
+    # the summary goes to stderr, so that stdout stays JSON Lines
+    mae = sum(abs(row["theta"] - row["theta_true"]) for row in rows) / len(rows)
+    assert f"theta MAE {mae:.4f}" in r.stderr and f"label accuracy {hits / total:.3f}" \
+        in r.stderr and r.stderr.startswith("summary: 8 plan(s)")
     text = run("score", str(data / "model.json"), str(data / "test.jsonl"))
     assert text.returncode == 0 and text.stdout.splitlines()[0].split()[:3] == ["id", "theta",
                                                                                 "beta"]
+    assert text.stdout.splitlines()[-1] == r.stderr.strip()
 
 
 def test_select_picks_the_highest_predicted_theta(data):
@@ -179,3 +203,14 @@ def test_bad_model_files_flags_and_outputs(data, tmp_path):
     msg = _one_error(run("train", str(path), "--no-cv", "--out", str(path)))
     assert "cannot write: it is the input file" in msg
     assert path.read_bytes() == (data / "test.jsonl").read_bytes()
+
+
+def test_select_says_when_candidates_tie(data, tmp_path):
+    rec = read_dataset(data / "test.jsonl")[0]
+    twins = [dataclasses.replace(rec, id=i) for i in ("first", "second")]
+    write_dataset(tmp_path / "twins.jsonl", twins)
+    r = run("select", str(data / "model.json"), str(tmp_path / "twins.jsonl"), "--json")
+    (row,) = [json.loads(x) for x in r.stdout.splitlines()]
+    assert row["tied"] == 2 and row["chosen"] == "first" and row["candidates"] == 2
+    r = run("select", str(data / "model.json"), str(tmp_path / "twins.jsonl"))
+    assert f"(2 candidates, 2 tied at {row['value']:.4f}: the first taken)" in r.stdout

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from explicable.console import progress
@@ -32,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
     records, lines = load_records(args.data)
     out = sys.stdout
     rows = []
+    hits = pairs = 0
     for r, line in progress(list(zip(records, lines, strict=True)), len(records), "scoring",
                             args.quiet, unit="plan"):
         try:
@@ -44,16 +46,47 @@ def run(args: argparse.Namespace) -> int:
         if r.labels is not None:
             row["theta_true"] = theta(r.labels)
             row["beta_true"] = beta(r.labels)
+            hits += sum(p == t for p, t in zip(pred, r.labels, strict=True))
+            pairs += len(pred)
         if args.json:
             out.write(json.dumps(row) + "\n")
+            rows.append({k: v for k, v in row.items() if k != "predicted"})
         else:
             rows.append(row)
-    if not args.json:
-        width = max([len("id")] + [len(r["id"]) for r in rows])
-        out.write(f"{'id':<{width}}  theta   beta    theta*  beta*\n")
-        for row in rows:
-            tt = f"{row['theta_true']:.4f}" if "theta_true" in row else "  -   "
-            bt = f"{row['beta_true']:.4f}" if "beta_true" in row else "  -   "
-            out.write(f"{row['id']:<{width}}  {row['theta']:.4f}  {row['beta']:.4f}  "
-                      f"{tt}  {bt}\n")
+    summary = summary_line(rows, hits, pairs)
+    if args.json:   # stdout stays JSON Lines
+        if not args.quiet and summary:
+            sys.stderr.write(summary + "\n")
+        return 0
+    width = max([len("id")] + [len(r["id"]) for r in rows])
+    out.write(f"{'id':<{width}}  theta   beta    theta*  beta*\n")
+    for row in rows:
+        tt = f"{row['theta_true']:.4f}" if "theta_true" in row else "  -   "
+        bt = f"{row['beta_true']:.4f}" if "beta_true" in row else "  -   "
+        out.write(f"{row['id']:<{width}}  {row['theta']:.4f}  {row['beta']:.4f}  "
+                  f"{tt}  {bt}\n")
+    if summary:
+        out.write(summary + "\n")
     return 0
+
+
+def summary_line(rows: list[dict], hits: int, pairs: int) -> str:
+    """``summary: N plans, mean θ̂ …, β̂ …`` and, over the labelled ones, the mean true θ
+    and β, the mean absolute errors of θ̂ and β̂ and the label accuracy (the share of
+    label pairs predicted exactly, a_0's included); empty without rows."""
+    if not rows:
+        return ""
+
+    def mean(xs: list[float]) -> float:
+        return math.fsum(xs) / len(xs)
+
+    text = (f"summary: {len(rows)} plan(s), mean theta^ {mean([r['theta'] for r in rows]):.4f}"
+            f", beta^ {mean([r['beta'] for r in rows]):.4f}")
+    true = [r for r in rows if "theta_true" in r]
+    if true:
+        text += (f"; {len(true)} labelled: mean theta {mean([r['theta_true'] for r in true]):.4f}"
+                 f", beta {mean([r['beta_true'] for r in true]):.4f}, theta MAE "
+                 f"{mean([abs(r['theta'] - r['theta_true']) for r in true]):.4f}, beta MAE "
+                 f"{mean([abs(r['beta'] - r['beta_true']) for r in true]):.4f}, label "
+                 f"accuracy {hits / pairs:.3f}")
+    return text

@@ -24,7 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "same public goal and scenario (different hidden goals), or all")
     p.add_argument("--json", action="store_true",
                    help='one JSON object per group: {"group", "chosen", "index", "by", '
-                        '"value", "candidates"} (+ "value_true" when labelled)')
+                        '"value", "candidates", "tied"} (+ "value_true" when labelled; '
+                        '"tied": how many candidates share the value, the first is chosen)')
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -49,12 +50,15 @@ def run(args: argparse.Namespace) -> int:
         except InputError as exc:
             raise blame(exc, args.data, records, lines) from None
         row = {"group": name, "chosen": choice.record.id, "index": choice.index,
-               "by": args.by, "value": choice.value, "candidates": len(members)}
+               "by": args.by, "value": choice.value, "candidates": len(members),
+               "tied": choice.tied}
         if choice.record.labels is not None:
             row["value_true"] = MEASURES[args.by](choice.record.labels)
         if args.json:
             out.write(json.dumps(row) + "\n")
         else:
+            tie = (f", {choice.tied} tied at {choice.value:.4f}: the first taken"
+                   if choice.tied > 1 else "")
             out.write(f"{name}\t{choice.record.id}\t{args.by}={choice.value:.4f}\t"
-                      f"({len(members)} candidates)\n")
+                      f"({len(members)} candidates{tie})\n")
     return 0

@@ -111,4 +111,34 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write(f"trained on {len(records)} plans ({model.n_sequences_} sequences), "
                          f"{len(model.labels_)} label pairs, features {config}, "
                          f"c1={crf.c1:g} c2={crf.c2:g} -> {args.out}\n")
+        sys.stdout.write(summary_lines(records, model.regularization_))
     return 0
+
+
+def summary_lines(records: Sequence[Record], choice) -> str:
+    """What the training data held and how well the model did in cross-validation: the
+    label counts (the most frequent pairs, the share of actions no task explains) and the
+    chosen setting's pooled held-out label accuracy, or why there was none."""
+    from collections import Counter
+
+    counts: Counter[str] = Counter()
+    actions = empty = 0
+    for r in records:
+        for lp in (r.labels or [])[1:]:
+            counts[lp.key()] += 1
+            actions += 1
+            empty += not lp.current
+    total = sum(counts.values())
+    top = ", ".join(f"{k} {n} ({n / total:.0%})" for k, n in counts.most_common(5)) \
+        if total else "none"
+    more = f", {len(counts) - 5} more" if len(counts) > 5 else ""
+    lines = [f"labels of {actions} actions: {top}{more}; no task (inexplicable): "
+             f"{empty / actions if actions else 0:.1%}"]
+    if choice is None:
+        lines.append("cross-validation: none (--no-cv, --c1 and --c2 given, or fewer plans "
+                     "than folds); the label accuracy on unseen plans is unknown")
+    else:
+        best = next(acc for a, b, acc in choice.scores if (a, b) == (choice.c1, choice.c2))
+        lines.append(f"cross-validation: label accuracy {best:.3f} on held-out plans "
+                     f"({choice.folds} folds, the best of {len(choice.scores)} settings)")
+    return "".join(line + "\n" for line in lines)

@@ -32,6 +32,8 @@ class Choice:
     index: int
     record: Record
     value: float | None
+    #: how many candidates share the chosen value (the first of them is chosen)
+    tied: int = 1
 
 
 def _measure_index(by: str) -> int:
@@ -72,7 +74,7 @@ def expd_select(model: Any, candidates: Candidates, by: str = "theta") -> Choice
     k = _measure_index(by)
     values = [float(model.predict_measures(r)[k]) for r in candidates]
     i = _argmax(values)
-    return Choice(i, candidates[i], values[i])
+    return Choice(i, candidates[i], values[i], values.count(values[i]))
 
 
 def rand_select(candidates: Candidates, seed: int = 0) -> Choice:
@@ -93,7 +95,7 @@ def oracle_select(candidates: Candidates, by: str = "theta") -> Choice:
             raise InputError(f"record {r.id!r} has no labels; ORACLE-SELECT needs them")
         values.append(float(fn(r.labels)))
     i = _argmax(values)
-    return Choice(i, candidates[i], values[i])
+    return Choice(i, candidates[i], values[i], values.count(values[i]))
 
 
 def _public_key(r: Record) -> tuple:
