@@ -15,6 +15,9 @@ STAGES = ["errors", "fileio", "console", "model", "heuristics", "search", "label
           "commands", "cli"]
 #: the labelling web app stands apart: it uses these stages only, and only commands use it
 LABELLING_USES = {"errors", "fileio", "console", "model", "labels", "domains", "labelling"}
+#: so do the unified-planning engines: they use the stages up to datasets (K*'s plans), and
+#: nothing in the toolkit imports them (unified-planning is an optional extra)
+UP_USES = set(STAGES[:STAGES.index("datasets") + 1]) | {"up"}
 
 
 def stage(module: str) -> str:
@@ -54,6 +57,10 @@ def test_imports_run_one_way() -> None:
                 ok = there in LABELLING_USES
             elif there == "labelling":
                 ok = here in ("commands", "cli")
+            elif here == "up":
+                ok = there in UP_USES
+            elif there == "up":
+                ok = False
             else:
                 assert here in STAGES, f"{where}: module outside the known stages"
                 assert there in STAGES, f"{where}: imports {target}, outside the known stages"
