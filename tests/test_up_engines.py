@@ -167,6 +167,24 @@ def test_the_validator_agrees_with_ups(name: str) -> None:
             assert got.reason == expected.reason
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [n for n in CLASSICAL if EXAMPLES[n].problem.kind <= KSTAR_KIND])
+def test_kstar_on_ups_examples(name: str) -> None:
+    problem = EXAMPLES[name].problem
+    with AnytimePlanner(name="explicable-kstar", params={"k": 2}) as kstar:
+        results = list(kstar.get_solutions(problem, timeout=60))
+    if name == "hierarchical_blocks_world_exists":
+        # an existential goal: Fast Downward's translator makes it an axiom, which K*'s
+        # LM-cut does not take
+        assert [r.status for r in results] == [Status.UNSUPPORTED_PROBLEM]
+        assert "unsupported feature" in results[0].log_messages[0].message
+        return
+    costs = [int(r.metrics["cost"]) for r in results]
+    assert costs[0] == fd_optimum(problem) and costs == sorted(costs)
+    assert [up_cost(problem, r.plan) for r in results] == costs
+    assert results[-1].status in (Status.SOLVED_OPTIMALLY, Status.SOLVED_SATISFICING)
+
+
 def test_the_validator_names_the_inapplicable_step() -> None:
     problem = read(ROVER_DOMAIN, rover_problem(2))
     plan = solve("explicable-ff", problem).plan
