@@ -15,9 +15,10 @@ STAGES = ["errors", "fileio", "console", "model", "heuristics", "search", "label
           "commands", "cli"]
 #: the labelling web app stands apart: it uses these stages only, and only commands use it
 LABELLING_USES = {"errors", "fileio", "console", "model", "labels", "domains", "labelling"}
-#: so do the unified-planning engines: they use the stages up to datasets (K*'s plans), and
-#: nothing in the toolkit imports them (unified-planning is an optional extra)
-UP_USES = set(STAGES[:STAGES.index("datasets") + 1]) | {"up"}
+#: so do the unified-planning engines: they use the public API and the stages up to
+#: datasets (K*'s plans), and nothing in the toolkit imports them (unified-planning is an
+#: optional extra)
+UP_USES = set(STAGES[:STAGES.index("datasets") + 1]) | {"api", "up"}
 
 
 def stage(module: str) -> str:

@@ -29,13 +29,13 @@ from unified_planning.shortcuts import (
 )
 from unified_planning.test.examples import get_example_problems
 
+import explicable as ex
 import explicable.up
 from explicable.crf.estimator import LabelModel
 from explicable.datasets.rover import generate
 from explicable.domains.rover.scenario import generate_scenario, problem_pddl, public_goal
 from explicable.features import tail_augmenter
-from explicable.synthesis import planners
-from explicable.synthesis.planners import PlanRequest
+from explicable.heuristics.relaxed import Relaxation
 from explicable.up.bridge import KSTAR_KIND, PLANNER_KIND, Written
 from pddl_cases import COSTS_DOMAIN, ROVER_DOMAIN, costs_problem, rover_problem
 
@@ -221,11 +221,10 @@ def test_ff_on_rover_pddl_read_by_up(seed: int) -> None:
     res = solve("explicable-ff", problem)
     assert res.status == Status.SOLVED_SATISFICING
     assert up_valid(problem, res.plan)
-    # the same plan as the toolkit's own FF on the PDDL files
-    written = Written.of(problem)
-    own = planners.get("ff").solve(PlanRequest(written.task, ROVER_DOMAIN, text))
-    assert written.action_names(res.plan) == own.plan
-    assert int(res.metrics["cost"]) == own.cost == len(own.plan)
+    # the same plan as the toolkit's own FF (its Python API) on the PDDL texts
+    own = ex.plan(ex.load_problem(ROVER_DOMAIN, text), "ff")
+    assert Written.of(problem).action_names(res.plan) == list(own.actions)
+    assert int(res.metrics["cost"]) == own.cost == len(own.actions)
 
 
 def test_action_costs_from_pddl() -> None:
@@ -280,9 +279,9 @@ def test_unsolvable_only_when_proved() -> None:
         with AnytimePlanner(name="explicable-kstar", params={"k": 3}) as kstar:
             results = list(kstar.get_solutions(problem))
         assert [r.status for r in results] == [Status.UNSOLVABLE_PROVEN]
-    # the one-way street needs FF's complete search: it expands the reachable states
-    res = solve("explicable-ff", read(ROVER_DOMAIN, ONE_WAY))
-    assert int(res.metrics["expanded"]) > 0
+    # the one-way street needs FF's complete search: the goal is in reach relaxed
+    task = Written.of(read(ROVER_DOMAIN, ONE_WAY)).task
+    assert Relaxation(task).relaxed_plan(task.init) is not None
 
 
 def test_a_tiny_time_limit_is_a_timeout_never_unsolvable() -> None:
@@ -347,7 +346,7 @@ def test_engine_parameters_are_checked() -> None:
         AnytimePlanner(name="explicable-kstar", params={"k": 0})
     with pytest.raises(Exception, match="not both"):
         AnytimePlanner(name="explicable-kstar", params={"k": 2, "quality": 1.5})
-    with pytest.raises(Exception, match="model file not found"):
+    with pytest.raises(Exception, match="not found"):
         OneshotPlanner(name="explicable-ff-expd", params={"model": "/no/such.model"})
 
 
@@ -357,23 +356,29 @@ def rover_scenarios(n: int, seed: int) -> list[dict]:
 
 
 def test_ff_expd_on_rover_problems_read_by_up(model_file: Path) -> None:
-    e3 = {"weights": "theta=4,beta=0", "policies": 2, "detours": True, "improve": True,
-          "optimal": True}
+    model = ex.load_model(model_file)
     for sc in rover_scenarios(3, 7):
         text = problem_pddl(sc, goal="agent")
         problem = read(ROVER_DOMAIN, text)
         goal = public_goal(sc)
-        for settings in ({}, e3):
+        own_problem = ex.load_problem(ROVER_DOMAIN, text)
+        for settings in (None, "e3", {"weights": "theta=4,beta=0", "policies": 2}):
             res = solve("explicable-ff-expd", problem, timeout=60, model=str(model_file),
                         public_goal=goal, settings=settings)
             assert res.status == Status.SOLVED_SATISFICING, res.log_messages
             assert up_valid(problem, res.plan)
-            # the toolkit's own FF-EXPD on the PDDL texts: the same plan
-            written = Written.of(problem)
-            own = planners.get("ff-expd").solve(PlanRequest(
-                written.task, ROVER_DOMAIN, text, options={
-                    **settings, "model": str(model_file), "public_goal": goal}))
-            assert written.action_names(res.plan) == own.plan
+            # the toolkit's own FF-EXPD (its Python API) on the PDDL texts: the same plan,
+            # the same predicted measures
+            own = ex.plan(own_problem, "ff-expd", model=model, public_goal=goal,
+                          settings=ex.ExpdSettings(**settings) if isinstance(settings, dict)
+                          else settings)
+            assert Written.of(problem).action_names(res.plan) == list(own.actions)
+            assert float(res.metrics["theta_hat"]) == pytest.approx(own.theta_hat, abs=1e-6)
+            assert float(res.metrics["beta_hat"]) == pytest.approx(own.beta_hat, abs=1e-6)
+    # a fitted model in memory works as its file does
+    by_object = solve("explicable-ff-expd", problem, model=model, public_goal=goal)
+    by_file = solve("explicable-ff-expd", problem, model=str(model_file), public_goal=goal)
+    assert [str(a) for a in by_object.plan.actions] == [str(a) for a in by_file.plan.actions]
 
 
 def test_ff_expd_public_goal_as_up_expressions(model_file: Path) -> None:

@@ -18,8 +18,8 @@ import unified_planning.plans as up_plans
 from unified_planning.io import PDDLReader, PDDLWriter
 from unified_planning.model import FNode, ProblemKind
 
+from explicable import api
 from explicable.errors import InputError
-from explicable.model.ground import ground_texts
 from explicable.model.task import Task
 
 
@@ -93,12 +93,17 @@ class Written:
         return cls(problem, writer, writer.get_domain(), writer.get_problem())
 
     @cached_property
+    def toolkit(self) -> api.Problem:
+        """The written texts as the toolkit's :class:`~explicable.api.Problem`."""
+        name = self.problem.name or "problem"
+        return api.Problem(self.domain_text, self.problem_text, domain_name=f"{name} (domain)",
+                           problem_name=name)
+
+    @property
     def task(self) -> Task:
         """The toolkit's grounding of the written texts (:class:`InputError` or
         :class:`~explicable.errors.UnsupportedFeature` naming what it refuses)."""
-        name = self.problem.name or "problem"
-        return ground_texts(self.domain_text, self.problem_text, domain_name=f"{name} (domain)",
-                            problem_name=name)
+        return self.toolkit.task
 
     def plan(self, actions: Sequence[str]) -> up_plans.SequentialPlan:
         """Ground actions in the plan format (``(move a b)``) as a ``SequentialPlan`` of

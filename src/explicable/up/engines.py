@@ -4,15 +4,18 @@
   with helpful actions, then a complete greedy best-first search).
 * :class:`FFExpdPlanner` (``explicable-ff-expd``), a ``OneshotPlanner``: FF-EXPD, FF with
   a learned labelling model's explicability in its heuristic; parameters ``model`` (a model
-  file, or a fitted :class:`~explicable.crf.estimator.LabelModel`), ``public_goal`` (the
-  goal atoms the human knows) and ``settings`` (FF-EXPD's settings).
+  file, or a fitted :class:`~explicable.api.LabelModel`), ``public_goal`` (the goal atoms
+  the human knows) and ``settings`` (:class:`~explicable.api.ExpdSettings` or a preset's
+  name, such as ``"e3"``).
 * :class:`KStarPlanner` (``explicable-kstar``), an ``AnytimePlanner``: the K* planner's
   ``k`` cheapest plans (or every plan within ``quality`` × the optimal cost), cheapest first.
 * :class:`PlanValidator` (``explicable-validator``), a ``PlanValidator``: the toolkit's
   validation of a sequential plan.
 
 Each writes the UP problem as PDDL with UP's own writer, grounds it with the toolkit's
-translator and answers with the user's own actions and objects. The statuses:
+translator, plans through the toolkit's Python API (:mod:`explicable.api`; K* through
+:func:`explicable.datasets.candidates.top_plans`, whose result says which limit stopped it)
+and answers with the user's own actions and objects. The statuses:
 ``SOLVED_SATISFICING`` for a plan (``SOLVED_OPTIMALLY`` where optimality is proved: K*'s
 plans of the optimal cost, an empty plan); ``UNSOLVABLE_PROVEN`` only when a complete search
 proved that no plan exists (FF's complete fallback search or K*'s A* exhausted the task, or
@@ -56,13 +59,12 @@ from unified_planning.model import FNode, ProblemKind
 from unified_planning.model.metrics import MinimizeActionCosts, MinimizeSequentialPlanLength
 from unified_planning.plans import PlanKind, SequentialPlan
 
+from explicable import api
 from explicable.datasets import candidates
 from explicable.errors import InputError, NoPlanError
 from explicable.heuristics.relaxed import Relaxation
 from explicable.model.simulate import validate
 from explicable.search.fast_downward import MAX_WAIT_S
-from explicable.synthesis import planners
-from explicable.synthesis.planners import PlanOutcome, PlanRequest
 from explicable.up.bridge import KSTAR_KIND, PLANNER_KIND, Written, refusal
 
 Status = PlanGenerationResultStatus
@@ -127,17 +129,23 @@ def _warn_ignored(engine: Engine, heuristic: Any, output_stream: Any) -> None:
         warnings.warn(f"{engine.name} does not use a custom heuristic", stacklevel=3)
 
 
-def _no_plan_status(outcome: PlanOutcome, prepared: _Prepared) -> Status:
-    if outcome.solvable is False:
-        return Status.UNSOLVABLE_PROVEN
-    if prepared.timeout is not None and (prepared.left() or 0) <= 0.01 * prepared.timeout:
-        return Status.TIMEOUT
-    return Status.UNSOLVABLE_INCOMPLETELY  # a node limit, not a proof
+def _proved_unsolvable(exc: NoPlanError) -> bool:
+    """Whether the toolkit's "no plan" is a proof (its message says the task is unsolvable,
+    which it says only when a complete search or the translator proved it) rather than a
+    limit."""
+    return "unsolvable" in str(exc)
+
+
+#: what a result's message says of the statuses without a plan
+_NO_PLAN = {Status.UNSOLVABLE_PROVEN: "the problem is unsolvable (proved: a complete search "
+                                      "exhausted it, or its goal is out of reach even "
+                                      "without delete effects)",
+            Status.UNSOLVABLE_INCOMPLETELY: "no plan within the node limit"}
 
 
 def _oneshot(engine: Engine, problem: up_model.AbstractProblem, timeout: float | None,
              output_stream: IO[str] | None,
-             search: Callable[[Written, float | None], PlanOutcome]) -> PlanGenerationResult:
+             search: Callable[[Written, float | None], api.Plan]) -> PlanGenerationResult:
     if timeout is not None and not timeout > 0:
         raise UPUsageError(f"{engine.name}: the timeout must be a positive number of "
                            f"seconds, not {timeout!r}")
@@ -151,27 +159,31 @@ def _oneshot(engine: Engine, problem: up_model.AbstractProblem, timeout: float |
         return prepared.result(Status.TIMEOUT, message=f"{engine.name}: the time limit of "
                                f"{timeout:g} s was spent grounding the problem")
     try:
-        outcome = search(written, left)
-        metrics = {"expanded": outcome.expanded, "search_time": f"{outcome.time_s:.6f}"}
-        if outcome.plan is None:
-            status = _no_plan_status(outcome, prepared)
-            why = {Status.UNSOLVABLE_PROVEN: "the problem is unsolvable (proved: a complete "
-                                             "search exhausted it, or its goal is out of "
-                                             "reach even without delete effects)",
-                   Status.TIMEOUT: f"no plan within the time limit of {timeout} s"}.get(
-                status, "no plan within the node limit")
-            result = prepared.result(status, message=f"{engine.name}: {why}", metrics=metrics)
+        found = search(written, left)
+    except NoPlanError as exc:
+        if _proved_unsolvable(exc):
+            status = Status.UNSOLVABLE_PROVEN
+        elif timeout is not None and (prepared.left() or 0) <= 0.01 * timeout:
+            status = Status.TIMEOUT
         else:
-            plan = written.plan(outcome.plan)
-            status = Status.SOLVED_OPTIMALLY if not outcome.plan else Status.SOLVED_SATISFICING
-            result = prepared.result(status, plan, metrics={**metrics, "cost": outcome.cost})
+            status = Status.UNSOLVABLE_INCOMPLETELY  # a node limit, not a proof
+        why = _NO_PLAN.get(status, f"no plan within the time limit of {timeout} s")
+        result = prepared.result(status, message=f"{engine.name}: {why}")
     except InputError as exc:  # a setting the task does not fit (e.g. a public goal atom)
         return prepared.result(Status.UNSUPPORTED_PROBLEM, message=f"{engine.name}: {exc}")
     except Exception as exc:  # noqa: BLE001 (an engine answers with a status)
         return _internal_error(prepared, exc)
+    else:
+        metrics: dict[str, Any] = {"expanded": found.expanded,
+                                   "search_time": f"{found.time_s:.6f}", "cost": found.cost}
+        if found.theta_hat is not None:
+            metrics.update(theta_hat=f"{found.theta_hat:.6f}", beta_hat=f"{found.beta_hat:.6f}")
+        status = Status.SOLVED_OPTIMALLY if not found.actions else Status.SOLVED_SATISFICING
+        result = prepared.result(status, written.plan(found.actions), metrics=metrics)
     if output_stream is not None:
+        cost = result.metrics.get("cost") if result.metrics else None
         output_stream.write(f"{engine.name}: {result.status.name}"
-                            + (f", cost {outcome.cost}\n" if outcome.plan is not None else "\n"))
+                            + (f", cost {cost}\n" if result.plan is not None else "\n"))
     return result
 
 
@@ -223,10 +235,8 @@ class FFPlanner(_Classical, OneshotPlannerMixin):
                ) -> PlanGenerationResult:
         _warn_ignored(self, heuristic, output_stream)
 
-        def search(written: Written, left: float | None) -> PlanOutcome:
-            return planners.get("ff").solve(PlanRequest(
-                written.task, written.domain_text, written.problem_text, time_limit=left,
-                node_limit=self.node_limit))
+        def search(written: Written, left: float | None) -> api.Plan:
+            return api.plan(written.toolkit, "ff", time_limit=left, node_limit=self.node_limit)
 
         return _oneshot(self, problem, timeout, output_stream, search)
 
@@ -235,28 +245,48 @@ class FFExpdPlanner(_Classical, OneshotPlannerMixin):
     """FF-EXPD as a UP ``OneshotPlanner``::
 
         OneshotPlanner(name="explicable-ff-expd",
-                       params={"model": "rover.model", "public_goal": [...], "settings": {...}})
+                       params={"model": "rover.model", "public_goal": [...], "settings": "e3"})
 
-    ``model``: a labelling model file (``explicable train``). ``public_goal``: the goal
-    atoms the human knows, as UP fluent expressions of the problem (``stored(l0)``) or PDDL
-    atoms (``"(stored l0)"``); None: the problem's whole goal. ``settings``: FF-EXPD's
-    settings (``explicable plan --planner ff-expd``'s flags by name, e.g. ``{"weights":
-    "theta=4,beta=0", "policies": 2, "detours": True, "improve": True, "optimal": True}``).
+    ``model``: a labelling model (a file from ``explicable train``, or a fitted
+    :class:`~explicable.api.LabelModel`). ``public_goal``: the goal atoms the human knows,
+    as UP fluent expressions of the problem (``stored(l0)``) or PDDL atoms
+    (``"(stored l0)"``); None: the settings' public goal, else the problem's whole goal.
+    ``settings``: FF-EXPD's settings: an :class:`~explicable.api.ExpdSettings`, a preset's
+    name (:data:`~explicable.api.PRESETS`: ``"e3"`` is E3's setting) or a mapping of
+    :class:`~explicable.api.ExpdSettings`' fields (``{"weights": "theta=4,beta=0",
+    "policies": 2}``); None: the command line's defaults. ``node_limit``: the most
+    expansions. A plan's result carries the model's ``theta_hat`` and ``beta_hat`` in its
+    ``metrics``.
     """
 
-    def __init__(self, model: str | Path, public_goal: Sequence[str | FNode] | None = None,
-                 settings: Mapping[str, Any] | None = None,
+    def __init__(self, model: str | Path | api.LabelModel,
+                 public_goal: Sequence[str | FNode] | None = None,
+                 settings: api.ExpdSettings | str | Mapping[str, Any] | None = None,
                  node_limit: int | None = None):
         Engine.__init__(self)
         OneshotPlannerMixin.__init__(self)
-        if not isinstance(model, (str, Path)):
-            raise UPUsageError("explicable-ff-expd: model is the path of a labelling model "
-                               f"file, not {type(model).__name__}")
-        if not Path(model).is_file():
-            raise UPUsageError(f"explicable-ff-expd: model file not found: {model}")
-        self.model = str(model)
+        try:
+            if isinstance(model, api.LabelModel):
+                self.model = model
+            elif isinstance(model, str | Path):
+                self.model = api.load_model(model)
+            else:
+                raise InputError("model is a labelling model file or a LabelModel, not "
+                                 f"{type(model).__name__}")
+            if settings is None or isinstance(settings, api.ExpdSettings):
+                self.settings = settings or api.ExpdSettings()
+            elif isinstance(settings, str):
+                self.settings = api.preset(settings)
+            elif isinstance(settings, Mapping):
+                self.settings = api.ExpdSettings(**settings)
+            else:
+                raise InputError("settings are ExpdSettings, a preset's name or a mapping, "
+                                 f"not {type(settings).__name__}")
+        except (InputError, TypeError) as exc:
+            raise UPUsageError(f"explicable-ff-expd: {exc}") from None
+        if public_goal is not None and isinstance(public_goal, str | FNode):
+            public_goal = [public_goal]
         self.public_goal = None if public_goal is None else list(public_goal)
-        self.settings = dict(settings or {})
         self.node_limit = node_limit
 
     @property
@@ -282,17 +312,16 @@ class FFExpdPlanner(_Classical, OneshotPlannerMixin):
                ) -> PlanGenerationResult:
         _warn_ignored(self, heuristic, output_stream)
 
-        def search(written: Written, left: float | None) -> PlanOutcome:
+        def search(written: Written, left: float | None) -> api.Plan:
             if Relaxation(written.task).relaxed_plan(written.task.init) is None:
-                # the goal is unreachable even relaxed (or the translator proved the task
+                # the goal is out of reach even relaxed (or the translator proved the task
                 # unsolvable and left no facts to name the public goal with)
-                return PlanOutcome(None, None, 0, 0.0, False)
-            options: dict[str, Any] = {**self.settings, "model": self.model}
-            if self.public_goal is not None:
-                options["public_goal"] = written.atoms(self.public_goal)
-            return planners.get("ff-expd").solve(PlanRequest(
-                written.task, written.domain_text, written.problem_text, time_limit=left,
-                node_limit=self.node_limit, options=options))
+                raise NoPlanError(f"{written.toolkit.problem_name}: no plan found: the task "
+                                  "is unsolvable")
+            public = None if self.public_goal is None else written.atoms(self.public_goal)
+            return api.plan(written.toolkit, "ff-expd", model=self.model,
+                            settings=self.settings, public_goal=public, time_limit=left,
+                            node_limit=self.node_limit)
 
         return _oneshot(self, problem, timeout, output_stream, search)
 
