@@ -10,9 +10,9 @@ import explicable
 ROOT = Path(explicable.__file__).parent
 
 #: the stages in import order: a module may import its own stage and the stages before it
-STAGES = ["errors", "fileio", "console", "model", "heuristics", "search", "labels", "domains",
-          "features", "crf", "synthesis", "datasets", "explain", "experiments", "api",
-          "commands", "cli"]
+STAGES = ["errors", "wording", "fileio", "console", "model", "heuristics", "search", "labels",
+          "domains", "features", "crf", "synthesis", "datasets", "explain", "experiments", "api",
+          "commands", "cli", "__main__"]
 #: the labelling web app stands apart: it uses these stages only, and only commands use it
 LABELLING_USES = {"errors", "fileio", "console", "model", "labels", "domains", "labelling"}
 #: so do the unified-planning engines: they use the public API and the stages up to

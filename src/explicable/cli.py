@@ -33,6 +33,13 @@ COMMANDS = (
     "explain",
 )
 
+#: what ``explicable --help`` says first and last (plain text: the terminal shows it as is)
+DESCRIPTION = ("Explicable and predictable robot task plans: plan for PDDL problems, label "
+               "plans as people do, learn how people label them, score and select plans, "
+               "synthesize explicable plans (FF-EXPD) and explain them.")
+EPILOG = ("'explicable COMMAND --help' lists a command's options. From Python: import "
+          "explicable (docs/tutorial.md).")
+
 #: seconds after which an interrupt Python ignored is delivered again (:func:`interrupts_kept`)
 REDELIVER_S = 0.01
 
@@ -48,7 +55,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The command line's parser, with every sub-command, or with ``only`` that one (its
     module alone is imported: ``explicable plan`` does not pay for the others' imports)."""
-    parser = _Parser(prog="explicable", description=__doc__.split(":")[0])
+    parser = _Parser(prog="explicable", description=DESCRIPTION, epilog=EPILOG)
     parser.add_argument("--version", action="version", version=f"explicable {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)

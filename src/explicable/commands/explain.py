@@ -13,6 +13,7 @@ from explicable.explain.models import ModelPair
 from explicable.explain.reconcile import Explainer
 from explicable.model.ground import read_text
 from explicable.model.plan_io import read_plan
+from explicable.wording import plural
 
 KINDS = {"mce": "minimally complete", "minimal": "minimal (no edit can be dropped)",
          "mme": "minimally monotone"}
@@ -26,9 +27,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "--public-goal) and the fewest of them after which PLAN is optimal "
                        "in the human's updated model (verified with Fast Downward), and per "
                        "action the human cannot explain, the edits that make it explicable.")
-    p.add_argument("domain", metavar="DOMAIN")
-    p.add_argument("problem", metavar="PROBLEM")
-    p.add_argument("plan", metavar="PLAN")
+    p.add_argument("domain", metavar="DOMAIN", help="PDDL domain file (the agent's)")
+    p.add_argument("problem", metavar="PROBLEM", help="PDDL problem file")
+    p.add_argument("plan", metavar="PLAN",
+                   help="plan file to explain (optimal in the agent's model)")
     p.add_argument("--human-domain", required=True, metavar="HUMAN.pddl",
                    help="the human's view of the domain (same types and predicates)")
     p.add_argument("--human-problem", metavar="HP.pddl",
@@ -99,7 +101,7 @@ def format_explanation(x) -> str:
     for e in x.differences:
         lines.append(f"  {e.text()}")
     v = x.verified
-    lines.append(f"explanation, {KINDS[x.kind]}: {len(x.edits)} edit(s); verified with Fast "
+    lines.append(f"explanation, {KINDS[x.kind]}: {plural(len(x.edits), 'edit')}; verified with Fast "
                  f"Downward: the plan is optimal (cost {v.optimal_cost}) in the updated model")
     for e in x.edits:
         lines.append(f"  {e.text()}")

@@ -53,7 +53,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     b = dom.add_parser("blocks", help="the heavy-blocks training or test set (spec 3.3)",
                        description="The blocks-world problem set with labelled plans.")
-    b.add_argument("--split", choices=("train", "test"), required=True)
+    b.add_argument("--split", choices=("train", "test"), required=True,
+                   help="the training problems or the test problems")
     b.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     b.add_argument("--out", required=True, metavar="DATA", help="output dataset (.jsonl)")
     b.add_argument("--quiet", action="store_true", help="no progress bar")

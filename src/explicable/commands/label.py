@@ -10,6 +10,7 @@ import sys
 
 from explicable.errors import InputError
 from explicable.fileio import refuse_input_as_output
+from explicable.wording import plural
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,7 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     e = cmds.add_parser("export", help="the people's labels as a dataset",
                         description="One record per plan and annotator who labelled every "
                                     "step; source human:<id>, with the score.")
-    e.add_argument("--db", required=True, metavar="FILE.sqlite")
+    e.add_argument("--db", required=True, metavar="FILE.sqlite",
+                   help="the answers database of label serve")
     e.add_argument("--out", required=True, metavar="DATA", help="dataset to write")
     e.add_argument("--answer", choices=("first", "last"),
                    help="which answer of a revised step counts (default: the study file's)")
@@ -46,7 +48,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     t = cmds.add_parser("stats", help="progress and agreement",
                         description="Progress per annotator, Fleiss' kappa on current labels, "
                                     "Cronbach's alpha between θ and the scores.")
-    t.add_argument("--db", required=True, metavar="FILE.sqlite")
+    t.add_argument("--db", required=True, metavar="FILE.sqlite",
+                   help="the answers database of label serve")
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.set_defaults(func=run_stats)
 
@@ -124,7 +127,7 @@ def run_serve(args: argparse.Namespace) -> int:
         host = f"[{args.host}]" if ":" in args.host else args.host
         url = f"http://{host}:{args.port}"
         n = len(study.storage.plans())
-        lines = [f"explicable label: {n} plans; answers in {args.db}",
+        lines = [f"explicable label: {plural(n, 'plan')}; answers in {args.db}",
                  f"participants: {url}/",
                  f"admin (keep this link private): {url}/admin#{app.state.admin_token}"]
         if config["participants"]["mode"] == "invite":
@@ -155,7 +158,7 @@ def run_export(args: argparse.Namespace) -> int:
     storage = _storage(args.db)
     records = export_records(storage, Settings.of(storage, answer=args.answer))
     write_dataset(args.out, records)
-    sys.stderr.write(f"{len(records)} labelled plans written to {args.out}\n")
+    sys.stderr.write(f"{plural(len(records), 'labelled plan')} written to {args.out}\n")
     return 0
 
 
@@ -177,18 +180,18 @@ def run_stats(args: argparse.Namespace) -> int:
         flags = ", ".join(a["flags"])
         name = printable(a["name"])
         out.write(f"  {a['pseudonym']} {name}: {a['plans_labelled']}/{a['plans']} "
-                  f"labelled, {a['plans_scored']} scored, {a['steps_answered']} steps, "
+                  f"labelled, {a['plans_scored']} scored, {plural(a['steps_answered'], 'step')}, "
                   f"last {a['last_activity'] or '-'}"
                   + (f" [{state}]" if state else "") + (f" flags: {flags}" if flags else "")
                   + "\n")
     k = stats["fleiss_kappa"]
     out.write("Fleiss' kappa (current labels): "
               + (f"{k['kappa']:.3f}" if k["kappa"] is not None else "n/a")
-              + f" over {k['items']} steps with 2+ answers\n")
+              + f" over {plural(k['items'], 'step')} with 2+ answers\n")
     c = stats["cronbach_alpha"]
     out.write("Cronbach's alpha (θ vs score): "
               + (f"{c['alpha']:.3f}" if c["alpha"] is not None else "n/a")
-              + f" over {c['pairs']} scored plans\n")
+              + f" over {plural(c['pairs'], 'scored plan')}\n")
     return 0
 
 

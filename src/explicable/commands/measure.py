@@ -9,6 +9,7 @@ import sys
 from explicable.errors import InputError
 from explicable.labels.measures import beta, theta
 from explicable.labels.records import iter_dataset_lines
+from explicable.wording import plural
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
         if rows:
             mt = sum(r[1] for r in rows) / len(rows)
             mb = sum(r[2] for r in rows) / len(rows)
-            out.write(f"{'mean':<{width}}  {mt:.4f}  {mb:.4f}   ({len(rows)} plans)\n")
+            out.write(f"{'mean':<{width}}  {mt:.4f}  {mb:.4f}   ({plural(len(rows), 'plan')})\n")
     return 0
 
 

@@ -18,8 +18,8 @@ from explicable.synthesis.planners import PLANNERS, PlanRequest, get
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="plan for a PDDL problem",
                        description="Plan for DOMAIN/PROBLEM and print the plan (plan format).")
-    p.add_argument("domain", metavar="DOMAIN")
-    p.add_argument("problem", metavar="PROBLEM")
+    p.add_argument("domain", metavar="DOMAIN", help="PDDL domain file")
+    p.add_argument("problem", metavar="PROBLEM", help="PDDL problem file")
     p.add_argument("--planner", choices=list(PLANNERS), default="ff",
                    help="; ".join(f"{p.name}: {p.help}" for p in PLANNERS.values()))
     p.add_argument("--model", help="labelling model file (for ff-expd)")
@@ -40,10 +40,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policies", type=int, choices=(1, 2), default=1,
                    help="ff-expd: rollout policies per node, 1 (default) or 2 (also the "
                         "reverse tie-break; a node's completion is the better one: more "
-                        "explicable plans with several hidden goals, slower)")
+                        "explicable plans with several hidden goals, slower). E3's setting "
+                        "is --weights theta=4,beta=0 --policies 2 --detours --improve "
+                        "--optimal")
     p.add_argument("--fallback-lookahead", action="store_true",
                    help="ff-expd: keep the lookahead in the complete fallback search too "
-                        "(E3's setting, with --policies 2)")
+                        "(slower; not part of E3's setting)")
     p.add_argument("--detours", action="store_true",
                    help="ff-expd: one more search in which every applicable action is a "
                         "candidate step; the plan of highest predicted theta (beta for "
@@ -57,7 +59,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--beam", action="store_true",
                    help="ff-expd: a beam search over plan prefixes scored by the predicted "
                         "theta of prefix + rollout adds its plan to the final choice, "
-                        "improved like the others with --improve (E3's setting; needs the "
+                        "improved like the others with --improve (not part of E3's "
+                        "setting: about 40%% more search time for little gain; needs the "
                         "rollout completion; within --time-limit)")
     p.add_argument("--optimal", action="store_true",
                    help="ff-expd: the plan of highest predicted theta among those at most "
@@ -84,8 +87,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--explanation-cost", type=float, default=None, metavar="C",
                    help="balanced: the cost of telling the human one fact (an edit of their "
                         "model), in the unit of action costs")
-    p.add_argument("--time-limit", type=float, default=None, metavar="S")
-    p.add_argument("--node-limit", type=int, default=None, metavar="N")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="stop the search after S seconds (default: no limit); no plan "
+                        "found by then ends with exit code 1")
+    p.add_argument("--node-limit", type=int, default=None, metavar="N",
+                   help="stop the search after N expanded nodes (default: no limit; the "
+                        "in-process planners ff, ff-expd and astar)")
     p.add_argument("--out", metavar="PLAN", help="write the plan here instead of stdout")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)

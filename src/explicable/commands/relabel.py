@@ -7,6 +7,7 @@ import argparse
 import sys
 
 from explicable.commands.argtypes import whole_number
+from explicable.wording import plural
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,6 +49,6 @@ def run(args: argparse.Namespace) -> int:
     write_dataset(args.out, out)
     if not args.quiet:
         plans = len({observers.plan_id(r) for r in out})
-        sys.stdout.write(f"{plans} plans, {len(out)} records by {spec.describe()} "
+        sys.stdout.write(f"{plural(plans, 'plan')}, {plural(len(out), 'record')} by {spec.describe()} "
                          f"({args.annotators} annotator(s) a plan) -> {args.out}\n")
     return 0

@@ -1,4 +1,5 @@
-"""`explicable reproduce`: run the paper's experiments E1-E6 (spec section 7).
+"""`explicable reproduce`: run the experiments (spec section 7 and this project's own; the
+registry, :mod:`explicable.experiments.registry`, names them).
 
 Writes ``DIR/results.json`` (the schema of ``interfaces.md``), ``DIR/report.md`` (our
 numbers beside the paper's, the tests, the plots), one PNG per figure and CSV files.
@@ -21,22 +22,54 @@ import argparse
 import sys
 
 from explicable.errors import InputError
+from explicable.wording import plain
+
+#: stands in the help texts for the experiments' names, filled in from the registry when
+#: the help is shown (importing the experiments costs seconds: ``explicable --help`` and the
+#: other commands do not pay for it)
+EXPERIMENTS = "%(experiments)s"
+
+
+def experiment_names() -> str:
+    """The registry's experiment names, e.g. ``E1-E8`` when they run E1 to E8 in order,
+    else listed with commas."""
+    from explicable.experiments import registry
+
+    names = registry.names()
+    numbers = [int(n[1:]) if n[:1] == "E" and n[1:].isdigit() else None for n in names]
+    if len(names) > 2 and None not in numbers \
+            and numbers == list(range(numbers[0], numbers[0] + len(numbers))):
+        return f"{names[0]}-{names[-1]}"
+    return ", ".join(names)
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """The help of ``reproduce``: :data:`EXPERIMENTS` replaced by the registry's names."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        return super()._fill_text(text.replace(EXPERIMENTS, experiment_names()), width,
+                                  indent)
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = super()._get_help_string(action)
+        return None if text is None else text.replace(EXPERIMENTS, experiment_names())
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "reproduce", help="run the paper's experiments E1-E6; results, report, plots, CSV",
-        description=__doc__.split("\n\n", 1)[1],
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        "reproduce", help="run the experiments; results, report, plots, CSV",
+        description=f"Run the experiments {EXPERIMENTS}.\n\n" + plain(__doc__.split("\n\n", 1)[1]),
+        formatter_class=_Formatter)
     p.add_argument("--quick", action="store_true",
-                   help="smaller sizes (under 3 minutes on 2 cores) instead of the paper's")
+                   help="smaller sizes instead of the paper's")
     p.add_argument("--out", default="reproduce-out", metavar="DIR",
                    help="output folder (default: %(default)s)")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="parallel worker processes (default: 1)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default: 0)")
     p.add_argument("--only", metavar="E1,E3,...",
-                   help="run only these experiments (E1..E7; E5 needs E4 and runs it)")
+                   help=f"run only these experiments (of {EXPERIMENTS}; E5 needs E4 and "
+                        "runs it)")
     p.add_argument("--dask", metavar="ADDRESS|local",
                    help="run tasks on a Dask cluster: a scheduler address such as "
                         "tcp://host:8786, or 'local' for a local cluster of --jobs processes "

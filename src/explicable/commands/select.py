@@ -8,6 +8,7 @@ import sys
 
 from explicable.console import progress
 from explicable.errors import InputError
+from explicable.wording import plural
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -60,5 +61,5 @@ def run(args: argparse.Namespace) -> int:
             tie = (f", {choice.tied} tied at {choice.value:.4f}: the first taken"
                    if choice.tied > 1 else "")
             out.write(f"{name}\t{choice.record.id}\t{args.by}={choice.value:.4f}\t"
-                      f"({len(members)} candidates{tie})\n")
+                      f"({plural(len(members), 'candidate')}{tie})\n")
     return 0

@@ -13,6 +13,7 @@ from explicable.console import busy
 from explicable.errors import InputError
 from explicable.fileio import refuse_input_as_output
 from explicable.labels.records import Record, iter_dataset_lines
+from explicable.wording import plural
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -101,14 +102,15 @@ def run(args: argparse.Namespace) -> int:
                        seed=args.seed)
     augment = tail_augmenter(config, copies=args.augment, seed=args.seed) if args.augment else None
     try:
-        with busy(f"training on {len(records)} plans", args.quiet):
+        with busy(f"training on {plural(len(records), 'plan')}", args.quiet):
             model.fit(records, augment=augment)
     except InputError as exc:
         raise blame(exc, args.data, records, lines) from None
     model.save(args.out)
     if not args.quiet:
         crf = model.crf_
-        sys.stdout.write(f"trained on {len(records)} plans ({model.n_sequences_} sequences), "
+        sys.stdout.write(f"trained on {plural(len(records), 'plan')} "
+                         f"({plural(model.n_sequences_, 'sequence')}), "
                          f"{len(model.labels_)} label pairs, features {config}, "
                          f"c1={crf.c1:g} c2={crf.c2:g} -> {args.out}\n")
         sys.stdout.write(summary_lines(records, model.regularization_))

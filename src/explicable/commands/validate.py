@@ -8,14 +8,16 @@ import json
 from explicable.model.ground import ground_files
 from explicable.model.plan_io import read_plan
 from explicable.model.simulate import validate
+from explicable.wording import plural
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("validate", help="check a plan against a PDDL problem",
                        description="Apply PLAN to PROBLEM; exit 0 when valid, 1 when not.")
-    p.add_argument("domain", metavar="DOMAIN")
-    p.add_argument("problem", metavar="PROBLEM")
-    p.add_argument("plan", metavar="PLAN")
+    p.add_argument("domain", metavar="DOMAIN", help="PDDL domain file")
+    p.add_argument("problem", metavar="PROBLEM", help="PDDL problem file")
+    p.add_argument("plan", metavar="PLAN",
+                   help="plan file: one action a line, as explicable plan writes it")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -28,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps({"valid": result.valid, "cost": result.cost,
                           "failed_step": result.failed_step, "reason": result.reason}))
     elif result.valid:
-        print(f"plan valid: {len(steps)} steps, cost {result.cost}")
+        print(f"plan valid: {plural(len(steps), 'step')}, cost {result.cost}")
     else:
         where = args.plan
         if result.failed_step is not None:

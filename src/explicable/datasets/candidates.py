@@ -49,6 +49,7 @@ from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.model.task import normalize_action
 from explicable.search.fast_downward import MAX_WAIT_S
+from explicable.wording import plural
 
 #: K*'s C ints: the highest cost bound it computes, and (its parser refuses 2^31 - 1) the
 #: most plans it is asked for
@@ -116,12 +117,13 @@ class TopPlans:
         span = f"cost {lo}" if lo == hi else f"costs {lo}-{hi}"
         why = []
         if self.cap_hit:
-            why.append(f"stopped at the cap of {self.max_plans} plans (more may exist)")
+            why.append(f"stopped at the cap of {plural(self.max_plans, 'plan')} (more may "
+                       "exist)")
         if self.time_limit_hit:
             why.append(f"stopped at the time limit of {self.time_limit:g} s "
                        "(the cheapest plans found so far)")
         tail = "; ".join(why) if why else "complete (every plan within the bound)"
-        return f"{len(self.plans)} plans ({span}) in {self.time_s:.2f} s; {tail}"
+        return f"{plural(len(self.plans), 'plan')} ({span}) in {self.time_s:.2f} s; {tail}"
 
 
 def driver_limit(time_limit: float) -> int:
