@@ -210,3 +210,21 @@ def test_records_round_trip_through_a_dataset_file(records, tmp_path):
     ex.write_records(tmp_path / "d.jsonl", records[:5])
     back = ex.read_records(tmp_path / "d.jsonl")
     assert [r.to_json() for r in back] == [r.to_json() for r in records[:5]]
+
+
+def test_built_in_datasets_and_other_observers():
+    rover = ex.generate("rover", 6, seed=1)
+    assert [r.to_json() for r in rover] == [r.to_json() for r in ex.generate("rover", 6, seed=1)]
+    assert all(len(r.labels) == len(r.plan) + 1 for r in rover)
+    # the spec's observer is the generator's simulated human: the same labels again
+    again = ex.relabel(rover, "spec")
+    assert [r.labels for r in again] == [r.labels for r in rover]
+    assert [r.extra["plan_id"] for r in again] == [r.id for r in rover]
+    three = ex.relabel(rover[:2], "boltzmann", annotators=3, seed=2)
+    assert len(three) == 6 and three == ex.relabel(rover[:2], "boltzmann", annotators=3, seed=2)
+    household = ex.generate("household", 3, seed=0)
+    assert len(household) == 3 and all(r.domain == "household" for r in household)
+    with pytest.raises(ex.InputError, match="unknown dataset domain 'mars'"):
+        ex.generate("mars")
+    with pytest.raises(ex.InputError):
+        ex.relabel(rover, "telepathic")

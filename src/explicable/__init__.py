@@ -19,7 +19,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Problem", "load_problem", "Plan", "planners_available", "plan", "candidates",
     "validate", "ExpdSettings", "PRESETS", "preset", "Human", "model_human", "label",
-    "LabelModel", "clone", "load_model", "select", "explain_plan", "Explanation",
+    "generate", "relabel", "LabelModel", "clone", "load_model", "select", "explain_plan", "Explanation",
     "Record", "LabelPair", "read_records", "write_records", "theta", "beta", "Validation",
     "Choice", "InputError", "NoPlanError", "NotFittedError", "UnsupportedFeature",
 ]

@@ -43,7 +43,11 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from explicable.crf.estimator import LabelModel, clone
+from explicable.datasets import blocks as blocks_data
 from explicable.datasets import candidates as kstar
+from explicable.datasets import errands as errands_data
+from explicable.datasets import observers
+from explicable.datasets import rover as rover_data
 from explicable.datasets.labeller import ModelBasedLabeller, TaskSpec
 from explicable.errors import InputError, NoPlanError, NotFittedError, UnsupportedFeature
 from explicable.explain import balanced  # noqa: F401  (registers the balanced planner)
@@ -64,7 +68,7 @@ from explicable.synthesis.select import Choice, expd_select
 __all__ = [
     "Problem", "load_problem", "Plan", "planners_available", "plan", "candidates",
     "validate", "ExpdSettings", "PRESETS", "preset", "Human", "model_human", "label",
-    "LabelModel", "clone", "load_model", "select", "explain_plan", "Explanation",
+    "generate", "relabel", "LabelModel", "clone", "load_model", "select", "explain_plan", "Explanation",
     "Record", "LabelPair", "read_records", "write_records", "theta", "beta", "Validation",
     "Choice", "InputError", "NoPlanError", "NotFittedError", "UnsupportedFeature",
 ]
@@ -529,6 +533,43 @@ def label(problem: Problem, plans: Iterable[Plan | Sequence[str]],
         out.append(_record(problem, actions, names, goal, f"{id_prefix}-{i}",
                            who.label(actions)))
     return out
+
+
+#: the built-in domains whose labelled datasets :func:`generate` makes
+DATASETS = ("rover", "blocks", *errands_data.errands.NAMES)
+
+
+def generate(domain: str, count: int = 100, *, seed: int = 0, max_hidden: int = 3,
+             min_hidden: int = 1, grid: tuple[int, int] = (4, 4), split: str = "train"
+             ) -> list[Record]:
+    """Labelled plans of a built-in domain (:data:`DATASETS`), each labelled by the
+    domain's simulated human, as ``explicable generate`` writes them: ``rover`` (spec
+    3.1-3.2: ``count`` scenarios on a ``grid`` with ``min_hidden``-``max_hidden`` hidden
+    goals, FF's plans), ``blocks`` (spec 3.3: the fixed training or test set, ``split``;
+    ``count`` is not used) or an E7 domain (``household``, ``warehouse``, ``building``).
+    Same seed, same records."""
+    if domain == "rover":
+        return rover_data.generate(count, max_hidden, min_hidden, seed, tuple(grid))
+    if domain == "blocks":
+        if split not in ("train", "test"):
+            raise InputError(f"split must be train or test, not {split!r}")
+        return blocks_data.generate(split, seed)
+    if domain in DATASETS:
+        if count < 0:
+            raise InputError(f"count must be >= 0, not {count}")
+        return [errands_data.generate_record(domain, i, max_hidden, min_hidden, seed)
+                for i in range(count)]
+    raise InputError(f"unknown dataset domain {domain!r} (known: {', '.join(DATASETS)})")
+
+
+def relabel(records: Iterable[Record], observer: str = "spec", annotators: int = 1,
+            seed: int = 0) -> list[Record]:
+    """The plans of built-in domains' records labelled again by ``annotators`` simulated
+    observers of the kind ``observer`` each (``"spec"``, the spec's human; ``"greedy"``,
+    ``"line"``, ``"priority"``, ``"forgiving"``, ``"boltzmann"``, ``"coarse"``,
+    ``"population"``; see :mod:`explicable.datasets.observers`): one record per plan and
+    annotator, seeded."""
+    return observers.relabel(records, observer, annotators, seed)
 
 
 def load_model(path: str | os.PathLike[str]) -> LabelModel:
