@@ -55,16 +55,31 @@ def test_tiny_e3_run(tmp_path, capsys):
         # plans within 1.25x; top-k + EXPD-SELECT chooses among those plans
         assert r["oracle_all_capped"] == "False" and r["kstar_time_limit_hit"] == "False"
         assert int(r["kstar_optimal_cost"]) == int(r["optimal_steps"])
-        for m in ("theta", "beta"):
-            assert float(r[f"oracle_{m}"]) <= float(r[f"oracle_all_{m}"]) + 1e-12
-            assert float(r[f"oracle_all_{m}"]) <= float(r[f"oracle_q125_{m}"]) + 1e-12
-            assert float(r[f"topk_e3_{m}"]) <= float(r[f"oracle_q125_{m}"]) + 1e-12
+        for m, lb in (("theta", ""), ("beta", "_lb")):
+            # OPT is one of the random optimal plans, the oracle the best of them
+            assert float(r[f"opt_{m}"]) <= float(r[f"oracle_{m}"]) + 1e-12
+            assert float(r[f"oracle_{m}"]) <= float(r[f"oracle_all_{m}{lb}"]) + 1e-12
+            assert float(r[f"oracle_all_{m}{lb}"]) <= float(r[f"oracle_q125_{m}{lb}"]) + 1e-12
+            assert float(r[f"topk_e3_{m}"]) <= float(r[f"oracle_q125_{m}{lb}"]) + 1e-12
             assert 1.0 <= float(r[f"oracle_q125_{m}_cost_ratio"]) <= 1.25
+        # θ's exact rungs are at least K*'s lower bounds, and equal K*'s all-optimal rung
+        # where K* listed every optimal plan; the exact count of optimal plans is K*'s
+        assert float(r["oracle_q125_theta"]) >= float(r["kstar_q125_theta"]) - 1e-12
+        assert float(r["oracle_all_theta"]) == pytest.approx(float(r["kstar_all_theta"]))
+        assert int(r["oracle_all_plans"]) == int(r["kstar_optimal_plans"])
+        assert int(r["oracle_q125_plans"]) >= int(r["kstar_q125_plans"])
+        assert float(r["e3_theta"]) <= float(r["oracle_q125_theta"]) + 1e-12 or \
+            float(r["e3_cost_ratio"]) > 1.25
         assert 1.0 <= float(r["topk_e3_cost_ratio"]) <= 1.25
         assert int(r["topk_candidates"]) == 20 and float(r["topk_time_s"]) > 0
     assert row["oracle_all_theta"] >= row["oracle_theta"] - 1e-9
     assert row["oracle_q125_theta"] >= row["oracle_all_theta"] - 1e-9
     assert row["oracle_all_capped"] == 0 and row["oracle_all_plans"] >= 1
+    assert row["opt_theta"] <= row["oracle_theta"] + 1e-9
+    assert 0.0 <= row["p_opt_theta"] <= 1.0 and 0.0 <= row["p_q125_theta"] <= 1.0
+    pooled = (out / "e3_pooled.csv").read_text().splitlines()
+    assert [line.split(",")[0] for line in pooled[1:]] == [
+        "FF", "OPT", "best of all optimal", "best within 1.25×", "top-k + EXPD-SELECT"]
     assert 0.0 <= row["p_topk_theta"] <= 1.0 and row["topk_time_s"] > 0
     for name in ("report.md", "e3.png", "e3.csv", "e3_e4_problems.csv"):
         assert (out / name).stat().st_size > 0, name
@@ -143,7 +158,7 @@ def test_tiny_e7_run(tmp_path):
         assert 0 < r["kstar_plans"] <= 50 and 0 <= r["kstar_capped"] <= 2
         assert 1.0 <= r["oracle_q125_cost_ratio"] <= 1.25 and 1.0 <= r["topk_cost_ratio"] <= 1.25
         assert r["expd_cost_ratio"] >= 1.0 - 1e-9
-        assert r["oracle_q125_theta"] >= r["topk_theta"] - 1e-9
+        assert r["oracle_q125_theta_lb"] >= r["topk_theta"] - 1e-9
         assert 0.0 <= r["p_topk_theta"] <= 1.0 or r["p_topk_theta"] is None
         assert r["exact_share"] == r["group_exact_share"] == 1.0
         assert 0 < r["exact_states_max"] <= r["exact_limit"]

@@ -17,15 +17,20 @@ EXAMPLE = {
     "E3": [{"trial": 1, "n": 40, "ff_theta": 0.8, "expd_theta": 0.95, "p_theta": 0.001,
             "ff_beta": 0.7, "expd_beta": 0.8, "p_beta": 0.01, "ff_steps": 22.0,
             "expd_steps": 24.0, "ff_time_s": 0.01, "expd_time_s": 0.05, "oracle_theta": 0.85,
-            "oracle_beta": 0.8, "oracle_all_theta": 0.86, "oracle_all_beta": 0.81,
+            "oracle_beta": 0.8, "opt_theta": 0.83, "opt_beta": 0.75, "p_opt_theta": 0.001,
+            "p_opt_beta": 0.02, "oracle_all_theta": 0.86, "oracle_all_beta_lb": 0.81,
             "oracle_all_plans": 24.5, "oracle_all_capped": 0, "oracle_q125_theta": 0.88,
-            "oracle_q125_beta": 0.83, "oracle_q125_cost_ratio": 1.04,
-            "oracle_q125_plans": 200.0, "expd_cost_ratio": 1.02, "topk_theta": 0.87,
+            "oracle_q125_beta_lb": 0.83, "oracle_q125_cost_ratio": 1.04,
+            "oracle_q125_plans": 2.1e6, "oracle_q125_capped": 40, "p_all_theta": 0.03,
+            "p_q125_theta": 0.2, "kstar_all_theta": 0.86, "kstar_q125_theta": 0.875,
+            "kstar_q125_plans": 200.0, "exact_states": 15000.0, "exact_time_s": 0.2,
+            "expd_cost_ratio": 1.02, "topk_theta": 0.87,
             "topk_beta": 0.75, "p_topk_theta": 0.01, "p_topk_beta": 0.001, "topk_steps": 23.0,
             "topk_cost_ratio": 1.01, "topk_time_s": 0.9}],
     "E6": {"n_problems": 8, "opt_explicable_share": 0.78, "expd_explicable_share": 0.97,
            "opt_theta": 0.78, "expd_theta": 0.98, "p_theta": 0.001, "opt_cost": 5.0,
-           "expd_cost": 6.0},
+           "expd_cost": 6.0, "ff_explicable_share": 1.0, "ff_theta": 1.0, "p_ff_theta": 1.0,
+           "ff_cost": 6.0},
 }
 EXAMPLE["E4"] = copy.deepcopy(EXAMPLE["E3"])
 
@@ -112,10 +117,12 @@ def test_report_renders_targets_and_empty_trials():
         "problems): met" in e3
     # the oracle ladder: E3 against its targets, E4 reported
     assert "FF-EXPD θ at or above the best of all optimal plans on average (0.9500 vs " \
-        "0.8600; 0 problem(s) capped): met" in e3
+        "0.8600): met" in e3
+    assert "| 1 | 40 | 0.800 | 0.830 | 0.950 |" in e3  # θ: FF, OPT, FF-EXPD
+    assert "best within 1.25× (lower bound)" in e4 and "θ's rungs are exact" in e3
     assert "best within 1.25× the optimal cost (0.9500 vs 0.8800) with mean cost at most " \
         "1.25× optimal (1.020): met" in e3
     assert "top-k + EXPD-SELECT vs FF-EXPD: θ 0.8700 vs 0.9500" in e3
-    assert "capped): reported" in e4
+    assert "plans (lower bound) on average (0.7900 vs 0.8100): reported" in e4
     e5 = text.split("## E5")[1].split("## E6")[0]
     assert "9.1 % longer" in e5 and "at most 10 % longer: met" in e5  # 24 / 22 - 1

@@ -76,26 +76,38 @@ class Labeller:
         nxt = closest_task(self.board, s0.cell, s0)
         return pair(START, () if nxt is None else nxt)
 
-    def step(self, before: RoverState, action: str, after: RoverState,
-             p_before: int, p_after: int) -> LabelPair:
-        """The pair of one action, given the states around it and their ``P``."""
+    def current(self, before: RoverState, action: str, after: RoverState,
+                p_before: int, p_after: int) -> str | None:
+        """The current task of one action (None: the human cannot explain it), given the
+        states around it and their ``P``: the current label of :meth:`step`."""
+        return self._current(before, action, after, p_before, p_after)[0]
+
+    def _current(self, before: RoverState, action: str, after: RoverState, p_before: int,
+                 p_after: int) -> tuple[str | None, list[Target] | None]:
+        """The current task and, for a navigation, the targets it aims at."""
         if p_after >= p_before:
-            return pair()  # rule 1
+            return None, None  # rule 1
         schema = action.strip().lstrip("(").split()[0].lower()
         if schema == "navigate":
             c, c2 = before.cell, after.cell
             d = self.board.dist
             approached = [x for x in open_targets(before) if d[c2][x[0]] < d[c][x[0]]]
             if not approached:
-                return pair()
+                return None, None
             m = min(d[c][t] for t, _ in approached)
             aimed = [x for x in approached if d[c][x[0]] == m]
-            current = _single_task(aimed)
-            if current is None:
-                return pair()
+            return _single_task(aimed), aimed
+        return {"load": COLLECT, "unload": STORE, "observe": OBSERVE}[schema], None
+
+    def step(self, before: RoverState, action: str, after: RoverState,
+             p_before: int, p_after: int) -> LabelPair:
+        """The pair of one action, given the states around it and their ``P``."""
+        current, aimed = self._current(before, action, after, p_before, p_after)
+        if current is None:
+            return pair()
+        if aimed is not None:
             nexts = {closest_task(self.board, t, task_done(before, t, task)) for t, task in aimed}
         else:
-            current = {"load": COLLECT, "unload": STORE, "observe": OBSERVE}[schema]
             nexts = {closest_task(self.board, after.cell, after)}
         nxt = nexts.pop() if len(nexts) == 1 else None
         return pair(current, () if nxt is None else nxt)

@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from explicable.datasets.candidates import TopPlans, candidate_records, top_plans
+from explicable.datasets.rover_bound import best_within
 from explicable.domains import BUILTIN
 from explicable.domains.rover.scenario import (
     TASKS,
@@ -130,6 +131,8 @@ def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],
     oracle = [rover_truth(scn, p) for p in optimal]
     row["oracle_theta"] = max(t for t, _ in oracle)
     row["oracle_beta"] = max(b for _, b in oracle)
+    # OPT, the paper's baseline: one uniformly random optimal plan for G' (the first draw)
+    row["opt_theta"], row["opt_beta"] = oracle[0]
     row["optimal_steps"] = len(optimal[0])
     row[SCENARIO] = scn.to_json()  # for the ladder's second pass (run pops it)
     goal = public_goal(scn)
@@ -189,11 +192,25 @@ def ladder_task(item: tuple[dict[str, Any], TopPlans | None, Sizes, ModelRef, st
                            "kstar_time_limit_hit": res.time_limit_hit,
                            "kstar_cap_hit": res.cap_hit, "kstar_optimal_cost": best}
     every = range(n_opt)
-    out["oracle_all_plans"] = n_opt
+    out["kstar_optimal_plans"] = n_opt
     out["oracle_all_capped"] = n_opt == len(res.plans) and not res.complete
-    out["oracle_all_theta"] = measured(best_of(every, 0))[0]
-    out["oracle_all_beta"] = measured(best_of(every, 1))[1]
-    out.update(near_rung(res, n_opt, sizes.kstar_candidates, best_of, measured))
+    out["kstar_all_theta"] = measured(best_of(every, 0))[0]
+    out["oracle_all_beta_lb"] = measured(best_of(every, 1))[1]
+    near = near_rung(res, n_opt, sizes.kstar_candidates, best_of, measured)
+    out["oracle_q125_capped"] = near["oracle_q125_capped"]
+    out["kstar_q125_plans"] = near["oracle_q125_plans"]
+    out["kstar_q125_theta"] = near["oracle_q125_theta"]
+    out["kstar_q125_theta_cost_ratio"] = near["oracle_q125_theta_cost_ratio"]
+    out["oracle_q125_beta_lb"] = near["oracle_q125_beta"]
+    out["oracle_q125_beta_cost_ratio"] = near["oracle_q125_beta_cost_ratio"]
+    # θ's rungs exactly: a complete search over every plan within the bound
+    t0 = time.perf_counter()
+    exact = best_within(scn, sizes.kstar_quality)
+    out["exact_time_s"] = time.perf_counter() - t0
+    out["oracle_all_theta"], out["oracle_all_plans"] = exact.optimal_theta, exact.optimal_plans
+    out["oracle_q125_theta"], out["oracle_q125_plans"] = exact.theta, exact.plans
+    out["oracle_q125_theta_cost_ratio"] = exact.cost / exact.optimal_cost
+    out["exact_states"] = exact.states
     # top-k + EXPD-SELECT over the cheapest candidates without a removable action, by
     # predicted θ (E3) and β (E4)
     k = min(sizes.kstar_candidates, len(res.plans))
@@ -235,17 +252,28 @@ def _trial_row(trial: int, rows: list[dict[str, Any]], pre: str) -> dict[str, An
     out["expd_time_s"] = rounded(mean([r[f"{pre}_time_s"] for r in kept]), 5)
     out["oracle_theta"] = rounded(mean([r["oracle_theta"] for r in kept]))
     out["oracle_beta"] = rounded(mean([r["oracle_beta"] for r in kept]))
+    for m in ("theta", "beta"):
+        op = [r[f"opt_{m}"] for r in kept]
+        out[f"opt_{m}"] = rounded(mean(op))
+        out[f"p_opt_{m}"] = significant(paired_t([r[f"{pre}_{m}"] for r in kept], op).p)
     out["expd_cost_ratio"] = rounded(mean([r[f"{pre}_cost_ratio"] for r in kept]))
     # the oracle ladder (K*) and top-k + EXPD-SELECT against FF-EXPD, over the kept
     # problems K* planned for (all of them unless its time limit came before a plan)
     own = "beta" if pre == "e4" else "theta"
     kept = [r for r in kept if r.get("kstar_plans")]
-    for key in ("oracle_all_theta", "oracle_all_beta", "oracle_all_plans",
-                "oracle_q125_theta", "oracle_q125_beta", "oracle_q125_plans"):
+    for key in ("oracle_all_theta", "oracle_all_beta_lb", "oracle_all_plans",
+                "oracle_q125_theta", "oracle_q125_beta_lb", "oracle_q125_plans",
+                "kstar_all_theta", "kstar_q125_theta", "kstar_q125_plans", "exact_states"):
         out[key] = rounded(mean([r[key] for r in kept]))
+    out["exact_time_s"] = rounded(mean([r["exact_time_s"] for r in kept]), 5)
     out["oracle_all_capped"] = sum(1 for r in kept if r["oracle_all_capped"])
+    out["oracle_q125_capped"] = sum(1 for r in kept if r["oracle_q125_capped"])
     out["oracle_q125_cost_ratio"] = rounded(mean(
         [r[f"oracle_q125_{own}_cost_ratio"] for r in kept]))
+    # FF-EXPD against the exact rungs of θ, paired over the problems
+    ex = [r[f"{pre}_theta"] for r in kept]
+    out["p_all_theta"] = significant(paired_t(ex, [r["oracle_all_theta"] for r in kept]).p)
+    out["p_q125_theta"] = significant(paired_t(ex, [r["oracle_q125_theta"] for r in kept]).p)
     for m in ("theta", "beta"):
         tk = [r[f"topk_{pre}_{m}"] for r in kept]
         out[f"topk_{m}"] = rounded(mean(tk))
@@ -288,20 +316,78 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, variants: tuple[str, ...],
             "search": {v: SEARCH[v] for v in variants}}
 
 
-def trial_lines(rows: Sequence[Row], beta_target: bool) -> list[str]:
+def rung_key(rung: str, m: str) -> str:
+    """The results key of an oracle rung (``all``, ``q125``) for measure ``m``: θ's rungs
+    are exact, β's K*'s lower bounds (``..._lb``)."""
+    return f"oracle_{rung}_{m}" + ("_lb" if m == "beta" else "")
+
+
+#: the pooled comparisons of FF-EXPD's own measure: name -> per-problem key of the other
+POOLED = {"FF": "ff_{m}", "OPT": "opt_{m}", "best of all optimal": "oracle_all_{m}",
+          "best within 1.25×": "oracle_q125_{m}", "top-k + EXPD-SELECT": "topk_{pre}_{m}"}
+
+
+def pooled_tests(problems: Sequence[Mapping[str, Any]], pre: str) -> list[dict[str, Any]]:
+    """FF-EXPD's own measure (θ for E3, β for E4) against each of :data:`POOLED`, paired
+    over every kept problem of the run that has both (the exact rungs of θ only)."""
+    m = "beta" if pre == "e4" else "theta"
+    out = []
+    for name, key in POOLED.items():
+        key = key.format(m=m, pre=pre)
+        if m == "beta" and key.startswith("oracle_"):
+            key += "_lb"
+        rows = [r for r in problems if r.get("kept") and r.get(key) is not None
+                and r.get(f"{pre}_{m}") is not None]
+        ex, other = [r[f"{pre}_{m}"] for r in rows], [r[key] for r in rows]
+        t = paired_t(ex, other)
+        out.append({"against": name, "measure": m, "n": len(rows),
+                    "expd": rounded(mean(ex)), "other": rounded(mean(other)),
+                    "p": significant(t.p), "lower_bound": key.endswith("_lb")})
+    return out
+
+
+def pooled_lines(tests: Sequence[Mapping[str, Any]], targets: bool) -> list[str]:
+    """The pooled paired tests as a table, and E3's target against OPT."""
+    if not tests:
+        return []
+    sym = "β" if tests[0]["measure"] == "beta" else "θ"
+    out = [f"Pooled over every kept problem of the run: FF-EXPD's {sym} against each "
+           "baseline, paired two-sided t-tests:", ""]
+    out += table(["against", "problems", f"{sym} FF-EXPD", f"{sym} other", "difference", "p"],
+                 [[t["against"] + (" (lower bound)" if t["lower_bound"] else ""), str(t["n"]),
+                   fmt(t["expd"], 4), fmt(t["other"], 4),
+                   fmt(None if t["expd"] is None or t["other"] is None
+                       else t["expd"] - t["other"], 4), fmt_p(t["p"])] for t in tests])
+    if targets:
+        opt = next(t for t in tests if t["against"] == "OPT")
+        ok = (None if opt["p"] is None or opt["expd"] is None else
+              opt["expd"] > opt["other"] and opt["p"] < 0.001)
+        out += ["", "* FF-EXPD θ above OPT (one random optimal plan) with p < 0.001, pooled: "
+                + check(ok)]
+    return out
+
+
+def trial_lines(rows: Sequence[Row], beta_target: bool,
+                pooled: Sequence[Mapping[str, Any]] = ()) -> list[str]:
     """E3's (``beta_target`` False) or E4's report: the trials' table and the targets."""
-    out = table(["trial", "kept", "θ FF", "θ FF-EXPD", "p (θ)", "β FF", "β FF-EXPD",
-                  "p (β)", "θ oracle", "β oracle", "time FF (s)", "time FF-EXPD (s)"],
-                 [[str(r["trial"]), str(r["n"]), fmt(r["ff_theta"]), fmt(r["expd_theta"]),
-                   fmt_p(r["p_theta"]), fmt(r["ff_beta"]), fmt(r["expd_beta"]), fmt_p(r["p_beta"]),
-                   fmt(r["oracle_theta"]), fmt(r["oracle_beta"]), fmt(r["ff_time_s"], 4),
-                   fmt(r["expd_time_s"], 4)] for r in rows])
+    out = table(["trial", "kept", "θ FF", "θ OPT", "θ FF-EXPD", "p (θ vs FF)",
+                 "p (θ vs OPT)", "β FF", "β OPT", "β FF-EXPD", "p (β vs FF)", "p (β vs OPT)",
+                 "θ oracle", "β oracle", "time FF (s)", "time FF-EXPD (s)"],
+                [[str(r["trial"]), str(r["n"]), fmt(r["ff_theta"]), fmt(r["opt_theta"]),
+                  fmt(r["expd_theta"]), fmt_p(r["p_theta"]), fmt_p(r["p_opt_theta"]),
+                  fmt(r["ff_beta"]), fmt(r["opt_beta"]), fmt(r["expd_beta"]),
+                  fmt_p(r["p_beta"]), fmt_p(r["p_opt_beta"]), fmt(r["oracle_theta"]),
+                  fmt(r["oracle_beta"]), fmt(r["ff_time_s"], 4), fmt(r["expd_time_s"], 4)]
+                 for r in rows])
+    out += ["", "OPT: one uniformly random optimal plan for G′ (the paper's OPT; the first "
+            "of the oracle's random optimal plans); the oracle: the best of them. p values: "
+            "FF-EXPD against FF and against OPT, paired over the trial's kept problems.", ""]
     ok = [r for r in rows if r["n"]]
 
     def every(cond: Any) -> bool | None:
         return all(cond(r) for r in ok) if ok else None
 
-    out += ["", "Targets:", "",
+    out += ["Targets:", "",
             "* FF-EXPD θ above FF with p < 0.001 in every trial: " + check(every(
                 lambda r: r["p_theta"] is not None and r["p_theta"] < 0.001
                 and r["expd_theta"] > r["ff_theta"]))]
@@ -321,6 +407,8 @@ def trial_lines(rows: Sequence[Row], beta_target: bool) -> list[str]:
     out.append("* FF-EXPD search time at most 5× FF's in every trial: " + check(fast))
     if fast is False:
         out += ["", SLOWER]
+    if pooled:
+        out += [""] + pooled_lines(pooled, targets=not beta_target)
     if ok and all("oracle_all_theta" in r for r in ok):
         out += [""] + ladder_lines(ok, m, sym, targets=not beta_target)
     return out
@@ -333,38 +421,65 @@ def _pooled(rows: Sequence[dict], key: str) -> float | None:
     return sum(v * w for v, w in pairs) / n if n else None
 
 
+def _count(x: float | None) -> str:
+    """A large count for the report: ``5.9e+08``."""
+    return "–" if x is None else f"{x:.2g}" if x >= 1e5 else f"{x:,.0f}"
+
+
 def ladder_lines(rows: list[dict], m: str, sym: str, targets: bool) -> list[str]:
-    """The oracle ladder and top-k + EXPD-SELECT beside FF and FF-EXPD; the targets are on
-    θ (E3), E4's β is compared the same way without them."""
-    out = ["Oracle ladder (K*, `explicable candidates`) and top-k + EXPD-SELECT (the "
-           "cheapest K* plans within 1.25× the optimal cost without a removable action, "
-           f"chosen by predicted {sym}), {sym}" + (" (with targets)" if targets else "") + ":", ""]
-    out += table(["trial", f"{sym} FF", f"{sym} FF-EXPD", f"{sym} top-k + select",
-                   "p (top-k vs FF-EXPD)", "best of random optimal", "best of all optimal",
-                   "optimal plans (capped)", "best within 1.25×", "cost ratio FF-EXPD",
-                   "top-k", "1.25× oracle", "time FF-EXPD (s)", "time top-k (s)"],
-                  [[str(r["trial"]), fmt(r[f"ff_{m}"]), fmt(r[f"expd_{m}"]),
-                    fmt(r[f"topk_{m}"]), fmt_p(r[f"p_topk_{m}"]), fmt(r[f"oracle_{m}"]),
-                    fmt(r[f"oracle_all_{m}"]),
-                    f"{fmt(r['oracle_all_plans'], 1)} ({r['oracle_all_capped']})",
-                    fmt(r[f"oracle_q125_{m}"]), fmt(r["expd_cost_ratio"]),
-                    fmt(r["topk_cost_ratio"]), fmt(r["oracle_q125_cost_ratio"]),
-                    fmt(r["expd_time_s"], 4), fmt(r["topk_time_s"], 4)] for r in rows])
+    """The oracle ladder and top-k + EXPD-SELECT beside FF and FF-EXPD; the
+    targets are on θ (E3), E4's β is compared the same way without them."""
+    exact = m == "theta"
+    lb = "" if exact else " (lower bound)"
+    out = ["Oracle ladder and top-k + EXPD-SELECT (the cheapest K* plans within 1.25× the "
+           "optimal cost without a removable action, chosen by predicted "
+           f"{sym}), {sym}" + (" (with targets)" if targets else "") + ":", ""]
+    head = ["trial", f"{sym} FF", f"{sym} FF-EXPD", f"{sym} top-k + select",
+            "p (top-k vs FF-EXPD)", "best of random optimal", "best of all optimal" + lb,
+            "best within 1.25×" + lb]
+    if exact:
+        head += ["K*'s best within 1.25× (lower bound)", "p (FF-EXPD vs 1.25×)"]
+    head += ["cost ratio FF-EXPD", "top-k", "1.25× oracle", "time FF-EXPD (s)",
+             "time top-k (s)"]
+    body = []
+    for r in rows:
+        line = [str(r["trial"]), fmt(r[f"ff_{m}"]), fmt(r[f"expd_{m}"]), fmt(r[f"topk_{m}"]),
+                fmt_p(r[f"p_topk_{m}"]), fmt(r[f"oracle_{m}"]), fmt(r[rung_key("all", m)]),
+                fmt(r[rung_key("q125", m)])]
+        if exact:
+            line += [fmt(r["kstar_q125_theta"]), fmt_p(r["p_q125_theta"])]
+        line += [fmt(r["expd_cost_ratio"]), fmt(r["topk_cost_ratio"]),
+                 fmt(r["oracle_q125_cost_ratio"]), fmt(r["expd_time_s"], 4),
+                 fmt(r["topk_time_s"], 4)]
+        body.append(line)
+    out += table(head, body)
     ex, tk = _pooled(rows, f"expd_{m}"), _pooled(rows, f"topk_{m}")
-    allopt, near = _pooled(rows, f"oracle_all_{m}"), _pooled(rows, f"oracle_q125_{m}")
+    allopt, near = _pooled(rows, rung_key("all", m)), _pooled(rows, rung_key("q125", m))
     cost = _pooled(rows, "expd_cost_ratio")
     capped = sum(r["oracle_all_capped"] for r in rows)
-    out += ["", "The column of optimal plans is their mean number a problem (in "
-            "brackets: problems where K*'s cap or time limit cut them short); the 1.25× "
-            "rung is the best of the cheapest K* candidates and every optimal plan, a lower "
-            "bound of the best within the bound when more plans lie within it. Cost ratios "
-            "are plan cost / optimal cost (the 1.25× oracle's: of its best plan); top-k's "
-            "time is K*'s plus the model's labelling of its candidates.", "",
-            f"* FF-EXPD {sym} at or above the best of all optimal plans on average "
-            f"({fmt(ex, 4)} vs {fmt(allopt, 4)}; {capped} problem(s) capped): "
+    capped_near = sum(r["oracle_q125_capped"] for r in rows)
+    out += [""]
+    if exact:
+        out += [f"θ's rungs are exact: a complete search over every plan within the bound "
+                f"(`explicable.datasets.rover_bound`; {fmt(_pooled(rows, 'oracle_all_plans'), 1)} "
+                f"optimal plans and {_count(_pooled(rows, 'oracle_q125_plans'))} plans within "
+                f"1.25× a problem on average, {fmt(_pooled(rows, 'exact_states'), 1)} (state, "
+                f"actions left) pairs searched in {fmt(_pooled(rows, 'exact_time_s'), 3)} s). "
+                "K*'s best of its cheapest candidates and every optimal plan, the rung as it "
+                f"was, is the lower bound beside it ({capped_near} problem(s) where K* had "
+                "more plans than it looked at)."]
+    else:
+        out += [f"β has no exact search (a label counts on the next *different* task): its "
+                f"rungs are K*'s, lower bounds ({capped} problem(s) whose optimal plans K*'s "
+                f"cap cut short; {capped_near} where K* had more plans within 1.25× than the "
+                "cheapest candidates looked at)."]
+    out += ["Cost ratios are plan cost / optimal cost (the 1.25× oracle's: of its best "
+            "plan); top-k's time is K*'s plus the model's labelling of its candidates.", "",
+            f"* FF-EXPD {sym} at or above the best of all optimal plans{lb} on average "
+            f"({fmt(ex, 4)} vs {fmt(allopt, 4)}): "
             + (check(None if ex is None or allopt is None else ex >= allopt - 1e-9)
                if targets else "reported"),
-            f"* FF-EXPD {sym} at or above the best within 1.25× the optimal cost "
+            f"* FF-EXPD {sym} at or above the best within 1.25× the optimal cost{lb} "
             f"({fmt(ex, 4)} vs {fmt(near, 4)}) with mean cost at most 1.25× optimal "
             f"({fmt(cost, 3)}): " + (check(None if ex is None or near is None or cost is None
                                           else ex >= near - 1e-9 and cost <= 1.25 + 1e-9)
@@ -419,7 +534,9 @@ class E3E4:
             out.results[v] = o["rows"][v]
             out.tables[v.lower()] = o["rows"][v]
             out.info[v] = {"weights": o["weights"][v], "search": o["search"][v],
-                           "fallbacks": o["fallbacks"][v]}
+                           "fallbacks": o["fallbacks"][v],
+                           "pooled": pooled_tests(o["problems"], v.lower())}
+            out.tables[f"{v.lower()}_pooled"] = out.info[v]["pooled"]
         if "E5" in ctx.names:
             out.tables["e5"] = [{k: r[k] for k in ("trial", "n", "ff_steps", "expd_steps")}
                                 for r in o["rows"]["E4"]]
@@ -447,10 +564,12 @@ class E3E4:
                  "another planner (`experiments.common.fresh_problem`).", ""]
         if "E3" in results:
             out.append(Section("E3", "E3 — FF vs FF-EXPD, θ only", PAPER["E3"],
-                               fresh + trial_lines(results["E3"], False)))
+                               fresh + trial_lines(results["E3"], False,
+                                                   info.get("E3", {}).get("pooled", ()))))
         if "E4" in results:
             out.append(Section("E4", "E4 — FF vs FF-EXPD, β only", PAPER["E4"],
-                               fresh + trial_lines(results["E4"], True)))
+                               fresh + trial_lines(results["E4"], True,
+                                                   info.get("E4", {}).get("pooled", ()))))
             if "E5" in names:
                 out.append(Section("E5", "E5 — plan length of E4", PAPER["E5"],
                                    e5_lines(results["E4"])))

@@ -1,6 +1,8 @@
 """E6: the blocks world with heavy and light blocks, OPT vs FF-EXPD (spec 3.3, 7).
 
-FF-EXPD runs with :data:`explicable.synthesis.ff_expd.DEFAULT_WEIGHTS`.
+FF-EXPD runs with :data:`explicable.synthesis.ff_expd.DEFAULT_WEIGHTS`. Beside OPT stands
+plain FF, a baseline that needs no model: FF counts every action as 1, so it plans in the
+human's model, where no block is heavy.
 
 A model is trained on the blocks training set (23 problems, about 15,000 renamed
 samples); on each of the 8 test problems, OPT (Fast Downward, A* with an admissible
@@ -24,6 +26,7 @@ from explicable.experiments.common import (
     ModelRef,
     expd_plan,
     expd_weights,
+    ff_plan,
     fresh_problem,
     plan_names,
     rounded,
@@ -37,6 +40,8 @@ from explicable.experiments.stats import mean, paired_t
 from explicable.labels.measures import theta
 from explicable.search import fast_downward
 
+#: the planners of each problem: the paper's two and plain FF
+PLANNERS = ("opt", "expd", "ff")
 #: the paper's result (spec section 7)
 PAPER = ("explicable actions 77.8 % (OPT) vs 97.3 % (FF-EXPD); mean θ 0.78 vs 0.98; "
          "p < 0.001 (13 people; here the simulated human of spec 3.3).")
@@ -58,16 +63,20 @@ def problem_task(item: tuple[Any, ModelRef, Sizes, dict[str, float]],
     fallback = expd is None
     if expd is None:
         expd = list(opt.plan)
+    fresh_problem()
+    ff = ff_plan(task)
+    if ff.plan is None:
+        raise RuntimeError(f"FF found no plan for {prob.group}")
     row: dict[str, Any] = {"problem": prob.group, "height": prob.scenario.height,
                            "blocks": len(prob.scenario.blocks), "expd_fallback": fallback}
-    for name, plan in (("opt", list(opt.plan)), ("expd", expd)):
+    for name, plan in (("opt", list(opt.plan)), ("expd", expd), ("ff", plan_names(ff))):
         labels = human.label(plan)
         row[f"{name}_steps"] = len(plan)
         row[f"{name}_explicable"] = sum(1 for lp in labels[1:] if lp.current)
         row[f"{name}_theta"] = theta(labels)
         row[f"{name}_cost"] = task.plan_cost(task.plan_operators(plan))
         row[f"{name}_plan"] = " ".join(plan)
-    row["opt_time_s"], row["expd_time_s"] = opt.time_s, res.time_s
+    row["opt_time_s"], row["expd_time_s"], row["ff_time_s"] = opt.time_s, res.time_s, ff.time_s
     return row
 
 
@@ -78,35 +87,47 @@ def run(ex: Executor, sizes: Sizes, ref: ModelRef, probs: Sequence[Any],
     w = dict(weights or expd_weights("default"))
     items = [(p, ref, sizes, w) for p in probs]
     rows = ex.map(problem_task, items, "E6", "E6 blocks")
-    steps = {n: sum(r[f"{n}_steps"] for r in rows) for n in ("opt", "expd")}
+    steps = {n: sum(r[f"{n}_steps"] for r in rows) for n in PLANNERS}
     share = {n: (sum(r[f"{n}_explicable"] for r in rows) / steps[n]) if steps[n] else None
-             for n in ("opt", "expd")}
+             for n in PLANNERS}
     ot, et = [r["opt_theta"] for r in rows], [r["expd_theta"] for r in rows]
+    ft = [r["ff_theta"] for r in rows]
     summary = {"n_problems": len(rows),
                "opt_explicable_share": rounded(share["opt"]),
                "expd_explicable_share": rounded(share["expd"]),
                "opt_theta": rounded(mean(ot)), "expd_theta": rounded(mean(et)),
                "p_theta": significant(paired_t(et, ot).p),
                "opt_cost": rounded(mean([r["opt_cost"] for r in rows]), 4),
-               "expd_cost": rounded(mean([r["expd_cost"] for r in rows]), 4)}
+               "expd_cost": rounded(mean([r["expd_cost"] for r in rows]), 4),
+               "ff_explicable_share": rounded(share["ff"]), "ff_theta": rounded(mean(ft)),
+               "p_ff_theta": significant(paired_t(et, ft).p),
+               "ff_cost": rounded(mean([r["ff_cost"] for r in rows]), 4)}
     return {"summary": summary, "problems": rows, "weights": w,
             "fallbacks": sum(1 for r in rows if r["expd_fallback"])}
 
 
 def report_lines(s: Mapping[str, Any], problems: Sequence[Row]) -> list[str]:
     """E6's report: OPT against FF-EXPD beside the paper, the test, each problem's plans."""
-    out = table(["", "OPT", "FF-EXPD", "paper OPT", "paper FF-EXPD"],
+    out = table(["", "OPT", "FF-EXPD", "FF (unit costs)", "paper OPT", "paper FF-EXPD"],
                  [["explicable actions", pct(s["opt_explicable_share"]),
-                   pct(s["expd_explicable_share"]), "77.8 %", "97.3 %"],
-                  ["mean θ", fmt(s["opt_theta"]), fmt(s["expd_theta"]), "0.78", "0.98"],
-                  ["mean cost", fmt(s["opt_cost"], 2), fmt(s["expd_cost"], 2), "–", "–"]])
-    out += ["", f"Paired t-test of θ over the {s['n_problems']} problems: p = {fmt_p(s['p_theta'])}"
-                " (paper: p < 0.001).", ""]
+                   pct(s["expd_explicable_share"]), pct(s["ff_explicable_share"]), "77.8 %",
+                   "97.3 %"],
+                  ["mean θ", fmt(s["opt_theta"]), fmt(s["expd_theta"]), fmt(s["ff_theta"]),
+                   "0.78", "0.98"],
+                  ["mean cost", fmt(s["opt_cost"], 2), fmt(s["expd_cost"], 2),
+                   fmt(s["ff_cost"], 2), "–", "–"]])
+    out += ["", f"Paired t-test of θ over the {s['n_problems']} problems, FF-EXPD against "
+                f"OPT: p = {fmt_p(s['p_theta'])} (paper: p < 0.001); against FF: p = "
+                f"{fmt_p(s['p_ff_theta'])}. FF counts every action as 1, so it plans in the "
+                "human's model (no block heavy) and needs no model of the human: a plan "
+                "explicable to this human costs no learning here.", ""]
     if problems:
-        out += table(["problem", "h", "blocks", "OPT plan (θ, cost)", "FF-EXPD plan (θ, cost)"],
+        out += table(["problem", "h", "blocks", "OPT plan (θ, cost)", "FF-EXPD plan (θ, cost)",
+                      "FF plan (θ, cost)"],
                       [[p["problem"], str(p["height"]), str(p["blocks"]),
                         f"{p['opt_plan']} ({fmt(p['opt_theta'], 2)}, {p['opt_cost']})",
-                        f"{p['expd_plan']} ({fmt(p['expd_theta'], 2)}, {p['expd_cost']})"]
+                        f"{p['expd_plan']} ({fmt(p['expd_theta'], 2)}, {p['expd_cost']})",
+                        f"{p['ff_plan']} ({fmt(p['ff_theta'], 2)}, {p['ff_cost']})"]
                        for p in problems])
     share = s["expd_explicable_share"]
     out += ["", "Target: FF-EXPD at least 97 % explicable actions: "

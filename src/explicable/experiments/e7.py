@@ -225,12 +225,15 @@ def problem_task(item: tuple[str, int, Sizes, ModelRef], seed: int) -> dict[str,
     except TooLarge:
         opt = None
     if opt is None or not opt.count:
-        row.update({"optimal_cost": None, "n_optimal": None, "oracle_theta": None,
+        row.update({"optimal_cost": None, "n_optimal": None, "opt_theta": None,
+                    "opt_beta": None, "oracle_theta": None,
                     "oracle_beta": None, "oracle_all_theta": None, "oracle_all_beta": None,
                     "oracle_all_capped": None})
         return row
     row["optimal_cost"], row["n_optimal"] = opt.cost, opt.count
     sample = [truth(opt.sample(rng)) for _ in range(sz.oracle_plans)]
+    # OPT, the paper's baseline: one random cost-optimal plan (the first draw)
+    row["opt_theta"], row["opt_beta"] = sample[0]
     row["oracle_theta"] = max(t for t, _ in sample)
     row["oracle_beta"] = max(b for _, b in sample)
     every = opt.plans(sz.e7_all_cap)
@@ -333,6 +336,10 @@ def _domain_row(domain: str, rows: list[dict[str, Any]]) -> dict[str, Any]:
                 "optimal_cost"):
         out[key] = rounded(mean([r[key] for r in with_oracle]), 6)
     out["expd_theta_on_oracle"] = rounded(mean([r["expd_theta"] for r in with_oracle]))
+    for m in ("theta", "beta"):  # FF-EXPD against OPT, over the problems with an oracle
+        op = [r[f"opt_{m}"] for r in with_oracle]
+        out[f"opt_{m}"] = rounded(mean(op))
+        out[f"p_opt_{m}"] = significant(paired_t([r[f"expd_{m}"] for r in with_oracle], op).p)
     out["p_theta_oracle"] = significant(paired_t([r["expd_theta"] for r in with_oracle],
                                                  [r["oracle_all_theta"] for r in with_oracle]).p)
     out["oracle_capped"] = sum(1 for r in with_oracle if r["oracle_all_capped"])
@@ -348,6 +355,9 @@ def _domain_row(domain: str, rows: list[dict[str, Any]]) -> dict[str, Any]:
                 "topkb_cost_ratio"):
         out[key.replace("_theta_cost", "_cost")] = rounded(mean([r[key] for r in ks]))
     out["oracle_q125_capped"] = sum(1 for r in ks if r["oracle_q125_capped"])
+    # the rung from K*'s candidates: a lower bound of the best within 1.25x (``_lb``)
+    for m in ("theta", "beta"):
+        out[f"oracle_q125_{m}_lb"] = out.pop(f"oracle_q125_{m}")
     out["topk_time_s"] = rounded(mean([r["topk_time_s"] for r in ks]), 5)
     out["expd_theta_on_kstar"] = rounded(mean([r["expd_theta"] for r in ks]))
     out["expd_cost_ratio"] = rounded(mean([r["expd_cost"] / r["kstar_optimal_cost"]
@@ -431,10 +441,11 @@ def plot(results: dict[str, Any], path: Any) -> None:
             ("relaxed", "FF-EXPD relaxed completion", "#9467bd"),
             ("topk", "top-k + EXPD-SELECT (K* problems)", "#ff7f0e"),
             ("oracle_all", "all-optimal oracle (its problems)", "#2ca02c"),
-            ("oracle_q125", "best within 1.25x (K* problems)", "#98df8a"))
+            ("oracle_q125", "best within 1.25x, a lower bound (K* problems)", "#98df8a"))
     for j, (key, label, color) in enumerate(bars):
         ax2.bar([i + (j - 2.5) * width for i in range(len(syn))],
-                [_nan(r.get(f"{key}_theta")) for r in syn], width, color=color, label=label)
+                [_nan(r.get(f"{key}_theta", r.get(f"{key}_theta_lb"))) for r in syn], width,
+                color=color, label=label)
     ax2.scatter([i + 1.5 * width for i in range(len(syn))],
                 [_nan(r["expd_theta_on_oracle"]) for r in syn], marker="_", s=200,
                 color="black", zorder=3, label="FF-EXPD on the oracle's problems")
@@ -510,16 +521,20 @@ def report(results: dict[str, Any]) -> list[str]:
             "best of random cost-optimal plans in the agent's model, and of all of them "
             "(capped problems: the random ones; problems whose optimal plans need more than "
             "`e7_oracle_nodes` expansions or a larger exact table get none). p values: paired t-tests against FF "
-            "(p θ, p β, p relaxed) and against the all-optimal oracle (p oracle).", ""]
+            "(p θ, p β, p relaxed), against OPT (one random cost-optimal plan, the paper's "
+            "baseline; over the problems with an oracle: p OPT, p β OPT) and against the "
+            "all-optimal oracle (p oracle).", ""]
     syn = results["synthesis"]
     out += table(
-        ["domain", "n", "θ FF", "θ FF-EXPD", "θ relaxed", "θ oracle (random / all)", "p θ",
-         "p relaxed", "p oracle", "β FF", "β FF-EXPD", "p β"],
+        ["domain", "n", "θ FF", "θ FF-EXPD", "θ relaxed", "θ OPT", "θ oracle (random / all)",
+         "p θ", "p relaxed", "p OPT", "p oracle", "β FF", "β FF-EXPD", "β OPT", "p β",
+         "p β OPT"],
         [[r["domain"], str(r["n"]), fmt(r["ff_theta"]), fmt(r["expd_theta"]),
-          fmt(r["relaxed_theta"]),
+          fmt(r["relaxed_theta"]), fmt(r["opt_theta"]),
           f"{fmt(r['oracle_theta'])} / {fmt(r['oracle_all_theta'])}", fmt_p(r["p_theta"]),
-          fmt_p(r["p_relaxed_theta"]), fmt_p(r["p_theta_oracle"]), fmt(r["ff_beta"]),
-          fmt(r["expd_beta"]), fmt_p(r["p_beta"])] for r in syn])
+          fmt_p(r["p_relaxed_theta"]), fmt_p(r["p_opt_theta"]), fmt_p(r["p_theta_oracle"]),
+          fmt(r["ff_beta"]), fmt(r["expd_beta"]), fmt(r["opt_beta"]), fmt_p(r["p_beta"]),
+          fmt_p(r["p_opt_beta"])] for r in syn])
     out += [""]
     out += table(
         ["domain", "steps FF / FF-EXPD / relaxed", "cost FF / FF-EXPD / relaxed / optimal",
@@ -574,13 +589,13 @@ def ladder_lines(syn: list[dict[str, Any]]) -> list[str]:
            "for; p values are paired t-tests.", ""]
     out += table(
         ["domain", "K* problems", "θ FF", "θ FF-EXPD", "θ top-k + select", "p (top-k vs "
-         "FF-EXPD)", "θ best of random optimal / all optimal", "θ best within 1.25×",
+         "FF-EXPD)", "θ best of random optimal / all optimal", "θ best within 1.25× (lower bound)",
          "p (FF-EXPD vs 1.25×)", "cost ratio FF-EXPD / top-k / 1.25× oracle",
          "time FF-EXPD / top-k (s)", "K* plans (capped, timed out)"],
         [[r["domain"], str(r["n_kstar"]), fmt(r["ff_theta"]), fmt(r["expd_theta_on_kstar"]),
           fmt(r["topk_theta"]), fmt_p(r["p_topk_theta"]),
           f"{fmt(r['oracle_theta'])} / {fmt(r['oracle_all_theta'])}",
-          fmt(r["oracle_q125_theta"]), fmt_p(r["p_theta_q125"]),
+          fmt(r["oracle_q125_theta_lb"]), fmt_p(r["p_theta_q125"]),
           f"{fmt(r['expd_cost_ratio'])} / {fmt(r['topk_cost_ratio'])} / "
           f"{fmt(r['oracle_q125_cost_ratio'])}",
           f"{fmt(r['expd_time_s'], 4)} / {fmt(r['topk_time_s'], 4)}",
@@ -588,9 +603,9 @@ def ladder_lines(syn: list[dict[str, Any]]) -> list[str]:
          for r in syn])
     out += [""]
     out += table(["domain", "β FF", "β FF-EXPD", "β top-k + select (by β̂)", "p (vs FF-EXPD)",
-                  "β best within 1.25×", "cost ratio top-k (by β̂)"],
+                  "β best within 1.25× (lower bound)", "cost ratio top-k (by β̂)"],
                  [[r["domain"], fmt(r["ff_beta"]), fmt(r["expd_beta"]), fmt(r["topkb_beta"]),
-                   fmt_p(r["p_topkb_beta"]), fmt(r["oracle_q125_beta"]),
+                   fmt_p(r["p_topkb_beta"]), fmt(r["oracle_q125_beta_lb"]),
                    fmt(r["topkb_cost_ratio"])] for r in syn])
     out += ["", "The 'θ FF' and 'β' columns are over every problem, the others over the K* "
             "problems. 'Capped': K* stopped at its cap on plans (more may lie within 1.25×); "
@@ -599,9 +614,9 @@ def ladder_lines(syn: list[dict[str, Any]]) -> list[str]:
         if not r["n_kstar"]:
             out.append(f"* {r['domain']}: K* found no plans within its limits")
             continue
-        at = r["expd_theta_on_kstar"] >= r["oracle_q125_theta"] - 1e-9
-        out.append(f"* {r['domain']}: FF-EXPD θ at or above the 1.25× oracle: {check(at)} "
-                   f"({fmt(r['expd_theta_on_kstar'], 4)} vs {fmt(r['oracle_q125_theta'], 4)}, "
+        at = r["expd_theta_on_kstar"] >= r["oracle_q125_theta_lb"] - 1e-9
+        out.append(f"* {r['domain']}: FF-EXPD θ at or above the 1.25× oracle's lower bound: {check(at)} "
+                   f"({fmt(r['expd_theta_on_kstar'], 4)} vs {fmt(r['oracle_q125_theta_lb'], 4)} (a lower bound), "
                    f"FF-EXPD's cost {fmt(r['expd_cost_ratio'], 3)}× optimal); top-k + "
                    f"EXPD-SELECT θ {fmt(r['topk_theta'], 4)} vs FF-EXPD's "
                    f"{fmt(r['expd_theta_on_kstar'], 4)} (p {fmt_p(r['p_topk_theta'])}), "

@@ -97,7 +97,8 @@ def plot_trials(rows: Sequence[Mapping[str, Any]], path: Path, title: str) -> No
     fig = Figure(figsize=(11, 4.2))
     trials = [r["trial"] for r in rows]
     w = 0.27
-    ladder = (("oracle", "D", "best of random optimal plans"),
+    ladder = (("opt", "o", "OPT (a random optimal plan)"),
+              ("oracle", "D", "best of random optimal plans"),
               ("oracle_all", "^", "best of all optimal plans"),
               ("oracle_q125", "v", "best within 1.25× optimal cost"))
     for i, m in enumerate(("theta", "beta")):
@@ -110,9 +111,13 @@ def plot_trials(rows: Sequence[Mapping[str, Any]], path: Path, title: str) -> No
             ax.bar([t + w for t in trials], [_v(r[f"topk_{m}"]) for r in rows], w,
                    label="top-k + EXPD-SELECT", color=_COLORS["topk"])
         for key, marker, label in ladder:
-            if all(f"{key}_{m}" in r for r in rows):
-                ax.plot(trials, [_v(r[f"{key}_{m}"]) for r in rows], marker,
-                        color=_COLORS["oracle"], label=label, fillstyle="none")
+            # β's rungs are K*'s lower bounds (``_lb``)
+            k = next((k for k in (f"{key}_{m}", f"{key}_{m}_lb") if all(k in r for r in rows)),
+                     None)
+            if k is not None:
+                ax.plot(trials, [_v(r[k]) for r in rows], marker, color=_COLORS["oracle"],
+                        label=label + (" (lower bound)" if k.endswith("_lb") else ""),
+                        fillstyle="none")
         for r in rows:
             s = stars(r[f"p_{m}"])
             if s:

@@ -18,13 +18,22 @@ E2_KEYS = ("k", "n_goals", "expd_theta", "rand_theta", "oracle_theta", "p_theta"
 E3_KEYS = ("trial", "n", "ff_theta", "expd_theta", "p_theta", "ff_beta", "expd_beta",
            "p_beta", "ff_steps", "expd_steps", "ff_time_s", "expd_time_s", "oracle_theta",
            "oracle_beta",
-           # the oracle ladder (K*) and top-k + EXPD-SELECT
-           "oracle_all_theta", "oracle_all_beta", "oracle_all_plans", "oracle_all_capped",
-           "oracle_q125_theta", "oracle_q125_beta", "oracle_q125_cost_ratio",
-           "oracle_q125_plans", "expd_cost_ratio", "topk_theta", "topk_beta", "p_topk_theta",
+           # OPT, one random optimal plan for G', and FF-EXPD's paired test against it
+           "opt_theta", "opt_beta", "p_opt_theta", "p_opt_beta",
+           # the oracle ladder: θ's rungs exact (a complete search over the plans within
+           # the bound: rover_bound), β's K*'s lower bounds (``_lb``), K*'s θ beside them
+           "oracle_all_theta", "oracle_all_beta_lb", "oracle_all_plans", "oracle_all_capped",
+           "oracle_q125_theta", "oracle_q125_beta_lb", "oracle_q125_cost_ratio",
+           "oracle_q125_plans", "oracle_q125_capped", "p_all_theta", "p_q125_theta",
+           "kstar_all_theta", "kstar_q125_theta", "kstar_q125_plans", "exact_states",
+           "exact_time_s",
+           # top-k + EXPD-SELECT (K*)
+           "expd_cost_ratio", "topk_theta", "topk_beta", "p_topk_theta",
            "p_topk_beta", "topk_steps", "topk_cost_ratio", "topk_time_s")
 E6_KEYS = ("n_problems", "opt_explicable_share", "expd_explicable_share", "opt_theta",
-           "expd_theta", "p_theta", "opt_cost", "expd_cost")
+           "expd_theta", "p_theta", "opt_cost", "expd_cost",
+           # plain FF (unit costs: the human's model) and FF-EXPD's paired test against it
+           "ff_explicable_share", "ff_theta", "p_ff_theta", "ff_cost")
 #: E8: explanations, balancing, obfuscation; and the balanced planner's rows
 E8_KEYS = ("blocks_n", "blocks_size_mean", "blocks_size_max", "blocks_differences_mean",
            "blocks_time_mean_s", "blocks_time_max_s", "blocks_verified", "rover_n",
@@ -44,14 +53,15 @@ E7_SYNTHESIS_KEYS = (
     "domain", "n", "ff_theta", "expd_theta", "relaxed_theta", "p_theta", "p_relaxed_theta",
     "ff_beta", "expd_beta", "relaxed_beta", "p_beta", "ff_steps", "expd_steps",
     "relaxed_steps", "ff_cost", "expd_cost", "relaxed_cost", "ff_time_s", "expd_time_s",
-    "relaxed_time_s", "n_oracle", "optimal_cost", "oracle_theta", "oracle_beta",
+    "relaxed_time_s", "n_oracle", "optimal_cost", "opt_theta", "opt_beta", "p_opt_theta",
+    "p_opt_beta", "oracle_theta", "oracle_beta",
     "oracle_all_theta", "oracle_all_beta", "oracle_capped", "expd_theta_on_oracle",
     "p_theta_oracle", "exact_share", "compressed_share", "rollout_share", "fallbacks",
     # the progress features' exact tables: per goal group too, the largest, the limit
     "group_exact_share", "exact_states_max", "exact_limit",
     # the 1.25x oracle rung and top-k + EXPD-SELECT from K*, over n_kstar problems
-    "n_kstar", "kstar_plans", "kstar_capped", "kstar_timeouts", "oracle_q125_theta",
-    "oracle_q125_beta", "oracle_q125_plans", "oracle_q125_cost_ratio", "oracle_q125_capped",
+    "n_kstar", "kstar_plans", "kstar_capped", "kstar_timeouts", "oracle_q125_theta_lb",
+    "oracle_q125_beta_lb", "oracle_q125_plans", "oracle_q125_cost_ratio", "oracle_q125_capped",
     "expd_theta_on_kstar", "expd_cost_ratio", "p_theta_q125", "topk_theta", "topk_beta",
     "p_topk_theta", "p_topk_beta", "topk_steps", "topk_cost", "topk_cost_ratio",
     "topk_time_s", "topkb_theta", "topkb_beta", "p_topkb_beta", "topkb_cost_ratio")
