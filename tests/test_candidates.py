@@ -212,3 +212,25 @@ def test_cli_bad_input_one_error_line(tmp_path):
         assert text in lines[0], (args, lines[0])
         assert "Traceback" not in r.stderr
     assert not Path(o).exists()
+
+
+def test_a_killed_driver_takes_its_search_with_it():
+    # K*'s driver runs the search as its own child: at the time limit both must end (the
+    # search ran on orphaned before, for minutes)
+    import sys
+    import time
+
+    from explicable.datasets.candidates import run_process_group
+
+    code = ("import subprocess, sys, time\n"
+            "p = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)'])\n"
+            "print(p.pid, flush=True)\n"
+            "time.sleep(60)\n")
+    t0 = time.perf_counter()
+    rc, out, _ = run_process_group([sys.executable, "-c", code], Path("."), 2.0)
+    assert rc is None and time.perf_counter() - t0 < 30
+    child = int(out.split()[0])
+    time.sleep(0.2)
+    stat = Path(f"/proc/{child}/stat")
+    # gone, or a zombie that nobody reaps (a container's first process may not)
+    assert not stat.exists() or stat.read_text().split(")")[-1].split()[0] == "Z"

@@ -30,8 +30,11 @@ system calls far more than they compute, so a few in parallel take about the tim
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -181,14 +184,7 @@ def _run_kstar(domain_text: str, problem_text: str, config: str, time_limit: flo
         cmd = [sys.executable, "-B", "-m", "kstar_planner.driver.main", *default_build_args,
                "--overall-time-limit", f"{limit}s", "domain.pddl", "problem.pddl",
                "--symmetries", _SYMMETRIES, "--search", config]
-        try:
-            proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True,
-                                  timeout=limit + 10)
-            code, out, err = proc.returncode, proc.stdout, proc.stderr
-        except subprocess.TimeoutExpired as exc:
-            code = None
-            out = exc.stdout.decode(errors="replace") if isinstance(exc.stdout, bytes) else ""
-            err = ""
+        code, out, err = run_process_group(cmd, folder, limit + 10)
         plans = None
         path = folder / "plans.json"
         if path.is_file():
@@ -197,6 +193,33 @@ def _run_kstar(domain_text: str, problem_text: str, config: str, time_limit: flo
             except (json.JSONDecodeError, KeyError, TypeError):
                 plans = None
     return code, out, err, plans
+
+
+def run_process_group(cmd: list[str], cwd: Path, timeout: float) -> tuple[int | None, str, str]:
+    """Run ``cmd`` in its own process group: ``(exit code or None when it was killed at
+    ``timeout``, stdout, stderr)``. On the timeout, an interrupt or any error the whole
+    group is killed: the driver's search process with it, which would run on orphaned."""
+    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+        return proc.returncode, out, err
+    except subprocess.TimeoutExpired:
+        _kill_group(proc)
+        out, _ = proc.communicate()
+        return None, out or "", ""
+    except BaseException:
+        _kill_group(proc)
+        proc.communicate()
+        raise
+    finally:
+        if proc.poll() is None:
+            _kill_group(proc)
+
+
+def _kill_group(proc: subprocess.Popen) -> None:
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(proc.pid, signal.SIGKILL)
 
 
 def _first_error_line(err: str, out: str) -> str:
