@@ -187,3 +187,27 @@ def test_candidates_without_task_infer_the_vocabulary(files, capsys):
     capsys.readouterr()
     recs = read_dataset(out)
     assert recs[0].tasks == ["AT"] and recs[0].extra["task_goals"] == {"AT": "at"}
+
+
+def test_render_draws_any_domains_plan_as_a_timeline(files, capsys):
+    from explicable.domains.timeline import NONE_LANE, cells
+
+    d, p, b = paths(files, "d.pddl", "p.pddl", "sas_plan")
+    data, labelled = str(files / "r.jsonl"), str(files / "l.jsonl")
+    assert main(["records", d, p, b, *PATTERNS, "--out", data]) == 0
+    assert main(["label", "model", data, "--human-domain", d, "--out", labelled,
+                 "--quiet"]) == 0
+    (rec,) = read_dataset(labelled)
+    marks = cells(rec)
+    # the detour's first step: no task explains it; the second: DELIVER, next PARK
+    assert [m for m in marks if m[0] == 1] == [(1, NONE_LANE, "none")]
+    assert [m for m in marks if m[0] == 2] == [(2, "DELIVER", "current"), (2, "PARK", "next")]
+    assert sum(kind == "none" for _, _, kind in marks) == 1
+    svg = files / "t.svg"
+    assert main(["render", labelled, "--out", str(svg)]) == 0
+    text = svg.read_text()
+    assert text.startswith("<?xml") and "(move robot1 a b)" in text
+    png = files / "t.png"
+    assert main(["render", labelled, "--out", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    capsys.readouterr()

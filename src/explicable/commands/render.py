@@ -14,14 +14,20 @@ from explicable.labels.records import iter_dataset_lines
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("render", help="draw a labelled plan (rover grid or block stacks)",
+    p = sub.add_parser("render", help="draw a labelled plan (rover grid, block stacks, or "
+                                      "any domain's plan as a timeline)",
                        description="Draw record I of a dataset, with the label pair of each "
-                                   "step, as a PNG or SVG picture.")
+                                   "step, as a PNG or SVG picture: the states of a built-in "
+                                   "domain, or a timeline of the actions with their labels "
+                                   "for any other domain (and with --timeline).")
     p.add_argument("data", metavar="DATA", help="dataset (JSON Lines)")
     p.add_argument("--index", type=int, default=0, metavar="I",
                    help="which record, counting from 0 (default 0)")
     p.add_argument("--out", required=True, metavar="FILE",
                    help="the picture: FILE.png or FILE.svg")
+    p.add_argument("--timeline", action="store_true",
+                   help="a timeline of the actions with their labels (what any other "
+                        "domain's plan is drawn as) instead of the built-in domain's states")
     p.set_defaults(func=run)
 
 
@@ -41,16 +47,20 @@ def run(args: argparse.Namespace) -> int:
             break
     if record is None:
         raise InputError(f"no record {args.index} (the dataset has {count})", args.data)
-    if record.domain not in BUILTIN:
-        raise InputError(f"record {record.id!r}: cannot draw plans of domain "
-                         f"{record.domain!r} (only {', '.join(BUILTIN)})", args.data)
-    try:
-        module = importlib.import_module(f"explicable.domains.{record.domain}.render")
-    except ModuleNotFoundError as exc:
-        if exc.name and exc.name.startswith("explicable"):
-            raise InputError(f"drawing {record.domain} plans is not available yet") from None
-        raise
-    draw = module.draw
+    if args.timeline or record.domain not in BUILTIN:
+        from explicable.domains import timeline
+
+        draw = timeline.draw
+    else:
+        try:
+            module = importlib.import_module(f"explicable.domains.{record.domain}.render")
+            draw = module.draw
+        except ModuleNotFoundError as exc:
+            if not (exc.name and exc.name.startswith("explicable")):
+                raise
+            from explicable.domains import timeline
+
+            draw = timeline.draw
     try:
         if "index" in inspect.signature(draw).parameters:
             draw(record, out, index=args.index)
