@@ -50,10 +50,10 @@ def test_plan_imports_no_heavy_library(tmp_path, planner):
 
 
 def test_the_probe_sees_a_heavy_import():
-    # the check can fail: ``score`` shows its progress with tqdm, imported at its start
-    code, modules = loaded("score", "--help")
+    # the check can fail: ``candidates`` takes its defaults from explicable.datasets
+    code, modules = loaded("candidates", "--help")
     assert code == 0
-    assert "explicable.commands.score" in modules and "tqdm" in modules
+    assert "explicable.commands.candidates" in modules and "explicable.datasets" in modules
 
 
 def test_requested_command():

@@ -30,3 +30,20 @@ def test_opt_on_rover_with_six_hidden_goals(seed):
     # another admissible heuristic agrees on the cost
     other = fast_downward.solve(ROVER_DOMAIN, problem, search="astar(ipdb())", time_limit=60)
     assert other.cost == res.cost
+
+
+def test_opt_has_a_default_time_limit_and_says_so(tmp_path, monkeypatch, capsys):
+    from explicable.cli import main
+    from explicable.synthesis import planners
+
+    (tmp_path / "d.pddl").write_text(ROVER_DOMAIN)
+    (tmp_path / "p.pddl").write_text(rover_problem(1, hidden=6))
+    args = ["plan", str(tmp_path / "d.pddl"), str(tmp_path / "p.pddl"), "--planner", "opt"]
+    assert planners.OPT_TIME_LIMIT == 300.0
+    monkeypatch.setattr(planners, "OPT_TIME_LIMIT", 1e-3)
+    assert main(args) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "stopped at the time limit of 0.001 s (opt's default; " \
+        "give --time-limit S for longer)" in err
+    assert main([*args, "--time-limit", "30", "--json"]) == 0   # the user's limit counts
+    assert '"time_limit": 30.0' in capsys.readouterr().out

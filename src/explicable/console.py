@@ -19,9 +19,7 @@ import sys
 import threading
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
-from typing import TypeVar
-
-from tqdm import tqdm
+from typing import Any, TypeVar
 
 T = TypeVar("T")
 
@@ -37,7 +35,7 @@ def enabled(quiet: bool = False) -> bool:
 class _Ticker:
     """Redraws a tqdm bar every :data:`REFRESH_S` seconds until stopped."""
 
-    def __init__(self, bar: tqdm):
+    def __init__(self, bar: Any):
         self._bar = bar
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -62,6 +60,9 @@ def progress(items: Iterable[T], total: int | None = None, desc: str = "",
     if not enabled(quiet):
         yield from items
         return
+    # on a terminal only: commands run off one do not import it
+    from tqdm import tqdm
+
     bar = tqdm(items, total=total, desc=desc, unit=unit, leave=False, dynamic_ncols=True,
                file=sys.stderr, mininterval=REFRESH_S)
     ticker = _Ticker(bar)
@@ -79,6 +80,8 @@ def busy(desc: str, quiet: bool = False) -> Iterator[None]:
     if not enabled(quiet):
         yield
         return
+    from tqdm import tqdm
+
     bar = tqdm(total=None, desc=desc, leave=False, dynamic_ncols=True, file=sys.stderr,
                bar_format="{desc}: {elapsed}", mininterval=REFRESH_S)
     ticker = _Ticker(bar)

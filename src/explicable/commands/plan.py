@@ -88,8 +88,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="balanced: the cost of telling the human one fact (an edit of their "
                         "model), in the unit of action costs")
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
-                   help="stop the search after S seconds (default: no limit); no plan "
-                        "found by then ends with exit code 1")
+                   help="stop the search after S seconds (default: no limit, opt 300 s); "
+                        "no plan found by then ends with exit code 1")
     p.add_argument("--node-limit", type=int, default=None, metavar="N",
                    help="stop the search after N expanded nodes (default: no limit; the "
                         "in-process planners ff, ff-expd and astar)")
@@ -125,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
     plan = res.plan
     if plan is None:
         why = ("the task is unsolvable" if res.solvable is False
+               else f"stopped at {res.info['stopped']}" if "stopped" in res.info
                else "a time or node limit was reached")
         raise NoPlanError(f"{args.problem}: no plan found: {why}")
     if args.out:

@@ -12,6 +12,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from explicable.console import busy
 from explicable.errors import InputError
 from explicable.heuristics.relaxed import prepare
 from explicable.model.task import Task
@@ -138,16 +139,27 @@ def _ff_expd(req: PlanRequest) -> PlanOutcome:
                              if k in result.info})
 
 
+#: ``opt``'s time limit when the request gives none (seconds): an optimal search can run
+#: for hours on a mid-size task
+OPT_TIME_LIMIT = 300.0
+
+
 def _opt(req: PlanRequest) -> PlanOutcome:
-    res = fast_downward.solve(req.domain_text, req.problem_text, search=req.options.get("search"),
-                              time_limit=req.time_limit)
+    limit = OPT_TIME_LIMIT if req.time_limit is None else req.time_limit
+    with busy("opt: Fast Downward's optimal search"):
+        res = fast_downward.solve(req.domain_text, req.problem_text,
+                                  search=req.options.get("search"), time_limit=limit)
+    info: dict[str, Any] = {"time_limit": limit}
+    if res.plan is None and res.solvable is None:
+        info["stopped"] = (f"the time limit of {limit:g} s" + (" (opt's default; give "
+                           "--time-limit S for longer)" if req.time_limit is None else ""))
     if res.plan is None and res.solvable is None and res.exit_code not in _FD_ANSWERS:
         if req.options.get("search"):
             raise InputError(f"Fast Downward failed (exit code {res.exit_code}); check --search")
         # no --search of the user's to blame: Fast Downward refused the task itself
         raise InputError(f"Fast Downward failed (exit code {res.exit_code}) on the task, e.g. "
                          "an action cost too large for it")
-    return PlanOutcome(res.plan, res.cost, res.expanded, res.time_s, res.solvable)
+    return PlanOutcome(res.plan, res.cost, res.expanded, res.time_s, res.solvable, info)
 
 
 def _lama(req: PlanRequest) -> PlanOutcome:
