@@ -147,6 +147,28 @@ def test_ff_solves_ups_classical_examples(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", CLASSICAL)
+def test_ff_expd_solves_ups_classical_examples(name: str, model_file: Path) -> None:
+    # a model learned on the rover labels any domain's plans (its features are
+    # domain-independent): FF-EXPD plans for every problem FF does
+    problem = EXAMPLES[name].problem
+    res = solve("explicable-ff-expd", problem, timeout=60, model=str(model_file))
+    assert res.status == Status.SOLVED_SATISFICING, res.log_messages
+    assert up_valid(problem, res.plan)
+    assert 0 <= float(res.metrics["theta_hat"]) <= 1
+
+
+def test_ups_parallel_engine_runs_ours_in_other_processes() -> None:
+    # UP's Parallel engine rebuilds the factory in each process from the registered
+    # module and class names
+    problem = EXAMPLES["robot_loader_adv"].problem
+    with OneshotPlanner(names=["explicable-ff", "explicable-ff"],
+                        params=[{}, {"node_limit": 10_000}]) as planner:
+        res = planner.solve(problem)
+    assert res.status == Status.SOLVED_SATISFICING
+    assert up_valid(problem, res.plan)
+
+
+@pytest.mark.parametrize("name", CLASSICAL)
 def test_the_validator_agrees_with_ups(name: str) -> None:
     case = EXAMPLES[name]
     plan = case.valid_plans[0]
@@ -341,11 +363,18 @@ def test_kstar_with_action_costs() -> None:
     assert [up_cost(problem, r.plan) for r in results] == costs
 
 
-def test_engine_parameters_are_checked() -> None:
+def test_engine_parameters_are_checked(model_file: Path) -> None:
     with pytest.raises(Exception, match="k must be a whole number"):
         AnytimePlanner(name="explicable-kstar", params={"k": 0})
     with pytest.raises(Exception, match="not both"):
         AnytimePlanner(name="explicable-kstar", params={"k": 2, "quality": 1.5})
+    with pytest.raises(Exception, match="needs a labelling model"):
+        OneshotPlanner(name="explicable-ff-expd")
+    with pytest.raises(Exception, match="not fitted"):
+        OneshotPlanner(name="explicable-ff-expd", params={"model": ex.LabelModel()})
+    with pytest.raises(Exception, match="unknown preset"):
+        OneshotPlanner(name="explicable-ff-expd", params={"model": str(model_file),
+                                                          "settings": "e9"})
     with pytest.raises(Exception, match="not found"):
         OneshotPlanner(name="explicable-ff-expd", params={"model": "/no/such.model"})
 

@@ -259,14 +259,19 @@ class FFExpdPlanner(_Classical, OneshotPlannerMixin):
     ``metrics``.
     """
 
-    def __init__(self, model: str | Path | api.LabelModel,
+    def __init__(self, model: str | Path | api.LabelModel | None = None,
                  public_goal: Sequence[str | FNode] | None = None,
                  settings: api.ExpdSettings | str | Mapping[str, Any] | None = None,
                  node_limit: int | None = None):
         Engine.__init__(self)
         OneshotPlannerMixin.__init__(self)
         try:
+            if model is None:
+                raise InputError("needs a labelling model: params={'model': FILE or "
+                                 "LabelModel}")
             if isinstance(model, api.LabelModel):
+                if not hasattr(model, "crf_"):
+                    raise InputError("the LabelModel is not fitted (fit or load it first)")
                 self.model = model
             elif isinstance(model, str | Path):
                 self.model = api.load_model(model)
