@@ -211,3 +211,37 @@ def test_render_draws_any_domains_plan_as_a_timeline(files, capsys):
     assert main(["render", labelled, "--out", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     capsys.readouterr()
+
+
+def test_an_exact_distance_out_of_reach_names_its_state_and_falls_back_when_asked(files,
+                                                                                  capsys):
+    from explicable.datasets.labeller import ModelBasedLabeller, OutOfReach, TaskSpec
+
+    tiny = dict(max_states=1, fd_time_limit=1e-4)
+    specs = [TaskSpec.parse(t) for t in ("(at pkg* *)=DELIVER", "(at robot? *)=PARK")]
+    exact = ModelBasedLabeller(DOMAIN, problem(), specs, **tiny)
+    with pytest.raises(OutOfReach, match=r"the initial state s_0 to \(at robot1 b\) \(at pkg1 c\)") as got:
+        exact.label(DETOUR)
+    assert got.value.step == 0
+    bounded = ModelBasedLabeller(DOMAIN, problem(), specs, human="bounded")
+    falls = ModelBasedLabeller(DOMAIN, problem(), specs, fallback="bounded", **tiny)
+    labels, info = falls.label_with_info(DETOUR)
+    assert labels == bounded.label(DETOUR) and info["fallback"]["step"] == 0
+    assert info["human"] == "bounded"
+    # the command line: one error line naming the state, or the fallback with a warning
+    d, p, b = paths(files, "d.pddl", "p.pddl", "sas_plan")
+    data, out = str(files / "r.jsonl"), str(files / "l.jsonl")
+    assert main(["records", d, p, b, *PATTERNS, "--out", data]) == 0
+    capsys.readouterr()
+    flags = ["--max-states", "1", "--fd-time-limit", "0.0001", "--quiet", "--out", out]
+    assert main(["label", "model", data, "--human-domain", d, *flags]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no exact distance for the initial state s_0" in err \
+        and "--fallback bounded" in err
+    assert main(["label", "model", data, "--human-domain", d, *flags, "--fallback",
+                 "bounded", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err.startswith("warning: ") and "labelled by the bounded human" in \
+        captured.err
+    assert json.loads(captured.out)["fallback"]["from"] == "exact"
+    assert [lp.key() for lp in read_dataset(out)[0].labels] == [lp.key() for lp in labels]

@@ -137,3 +137,30 @@ def test_larger_samples_equal_fast_downward():
         od = OptimalDistances(task, task.goal_from_atoms(g.public_goal))
         for s in sampled_states(task, 4, seed):
             assert od(s) == fd_distance(GRIPPER_DOMAIN, task, s, g.public_goal)
+
+
+def test_fast_downward_on_the_goals_variables_only_keeps_the_distances():
+    # the public goal is part of the problem's goal: Fast Downward gets the task without the
+    # variables that do not matter for it, and every distance stays the same
+    from explicable.model.ground import sas_for_goal
+    from explicable.search.optimal import goal_pairs
+
+    g = logistics_problem(2, seed=2)
+    task = ground_texts(LOGISTICS_DOMAIN, g.problem)
+    goal = task.goal_from_atoms(g.public_goal[:1])
+    sas = sas_text(LOGISTICS_DOMAIN, g.problem)
+    text, order = sas_for_goal(LOGISTICS_DOMAIN, g.problem, goal_pairs(task, goal))
+    assert len(order) < len(task.var_masks) == sas.count("begin_variable")
+    assert text.count("begin_variable") == len(order)
+
+    def pruned(pairs):
+        assert pairs == goal_pairs(task, goal)
+        return sas_for_goal(LOGISTICS_DOMAIN, g.problem, pairs)
+
+    small = OptimalDistances(task, goal, sas=sas, max_states=1, sas_for_goal=pruned)
+    whole = OptimalDistances(task, goal, sas=sas, max_states=1)
+    for s in trajectory(task, ff.solve(task).plan):
+        d, method = small.with_method(s)
+        assert method in (FAST_DOWNWARD, FAST_DOWNWARD_PLAN, "goal")
+        assert d == whole(s) == fd_distance(LOGISTICS_DOMAIN, task, s, g.public_goal[:1])
+    assert small.methods[FAST_DOWNWARD] >= 1

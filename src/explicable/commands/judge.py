@@ -41,9 +41,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fd-time-limit", type=float, default=300.0, metavar="S",
                    help="seconds for each Fast Downward call of the exact human (default "
                         "300)")
+    p.add_argument("--fallback", choices=("none", "bounded"), default="none",
+                   help="where an exact distance is out of reach: an error naming the state "
+                        "(none, the default), or that plan judged by the bounded human, "
+                        "with a warning (bounded)")
     p.add_argument("--json", action="store_true",
                    help='one JSON object per plan {"id", "plan_file", "length", "cost", '
-                        '"theta", "beta", "theta_pred", "beta_pred", "label_accuracy", '
+                        '"theta", "beta", "human", "theta_pred", "beta_pred", "label_accuracy", '
                         '"time_s"}, then one {"summary": {...}}')
     p.set_defaults(func=run)
 
@@ -105,7 +109,8 @@ def run(args: argparse.Namespace) -> int:
     labeller = ModelBasedLabeller(read_text(human_path, "human domain"), problem_text,
                                   task_specs(records[0]), goal_atoms=records[0].public_goal,
                                   human=args.human, max_states=args.max_states,
-                                  fd_time_limit=args.fd_time_limit, domain_name=human_path,
+                                  fd_time_limit=args.fd_time_limit,
+                                  fallback=args.fallback, domain_name=human_path,
                                   problem_name=args.problem)
     agent = ground_texts(read_text(args.domain, "domain"), problem_text,
                          domain_name=args.domain, problem_name=args.problem)
@@ -113,15 +118,18 @@ def run(args: argparse.Namespace) -> int:
     for path, r in zip(args.plans, records, strict=True):
         start = time.perf_counter()
         try:
-            labels = labeller.label(r.plan)
+            labels, info = labeller.label_with_info(r.plan, quiet=args.json)
         except InputError as exc:
             raise InputError(exc.message, path) from None
         except RuntimeError as exc:   # Fast Downward could not answer within its limit
-            raise InputError(f"{exc} (no exact distance; a larger --fd-time-limit, or "
-                             "--human bounded)", path) from None
+            raise InputError(f"{exc} (a larger --fd-time-limit, --human bounded, or "
+                             "--fallback bounded for such plans)", path) from None
+        if "fallback" in info:
+            sys.stderr.write(f"warning: {path}: judged by the bounded human: "
+                             f"{info['fallback']['reason']}\n")
         row = {"id": r.id, "plan_file": str(path), "length": len(r.plan),
                "cost": validate(agent, r.plan).cost, "theta": theta(labels),
-               "beta": beta(labels)}
+               "beta": beta(labels), "human": info["human"]}
         if model is not None:
             pred = model.predict_one(r)
             row.update(theta_pred=theta(pred), beta_pred=beta(pred),

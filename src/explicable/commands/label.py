@@ -82,6 +82,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--fd-time-limit", type=float, default=300.0, metavar="S",
                    help="seconds for each Fast Downward call (default 300); past it the "
                         "command stops with an error rather than guess a distance")
+    m.add_argument("--fallback", choices=("none", "bounded"), default="none",
+                   help="where an exact distance is out of reach (--fd-time-limit): stop "
+                        "with an error naming the state (none, the default), or label that "
+                        "plan with the bounded human instead, with a warning (bounded)")
     m.add_argument("--json", action="store_true",
                    help="print one JSON object per record: {\"id\", \"time_s\", "
                         "\"methods\", \"human\", \"model\", \"distance\", \"method\", "
@@ -242,21 +246,25 @@ def run_model(args: argparse.Namespace) -> int:
                 labeller = labellers[key] = ModelBasedLabeller(
                     human, rec.problem, tasks, goal_atoms=rec.public_goal or None,
                     ties=args.ties, human=args.human, max_states=args.max_states,
-                    fd_time_limit=args.fd_time_limit,
+                    fd_time_limit=args.fd_time_limit, fallback=args.fallback,
                     domain_name=args.human_domain, problem_name=f"{args.data}:{n}")
                 if labeller.uncovered:
                     sys.stderr.write(f"warning: {args.data}:{n}: no task names the public "
                                      f"atom(s) {' '.join(labeller.uncovered)}: they count "
                                      "for whether an action is explicable, but no action "
                                      "is labelled with a task for them (add a --task)\n")
-            labels, info = labeller.label_with_info(rec.plan)
+            labels, info = labeller.label_with_info(rec.plan, quiet=args.quiet)
         except InputError as exc:
             if exc.where == args.human_domain:  # the human domain's own fault
                 raise
             raise InputError(f"record {rec.id!r}: {exc.message}", args.data, n) from None
         except RuntimeError as exc:  # Fast Downward could not answer within its limit
-            raise InputError(f"record {rec.id!r}: {exc} (no exact distance; a larger "
-                             "--fd-time-limit, or --human bounded)", args.data, n) from None
+            raise InputError(f"record {rec.id!r}: {exc} (a larger --fd-time-limit, "
+                             "--human bounded, or --fallback bounded for such plans)",
+                             args.data, n) from None
+        if "fallback" in info:
+            sys.stderr.write(f"warning: {args.data}:{n}: record {rec.id!r} labelled by the "
+                             f"bounded human: {info['fallback']['reason']}\n")
         if args.json:
             used = Counter(info["method"])
             row = {"id": rec.id, "time_s": round(time.perf_counter() - start, 6),

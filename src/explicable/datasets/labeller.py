@@ -35,7 +35,7 @@ from explicable.heuristics.layers import RelaxedLayers
 from explicable.heuristics.relaxed import INF
 from explicable.labels.measures import theta
 from explicable.labels.pairs import START, LabelPair, pair, valid_task_name
-from explicable.model.ground import ground_texts, sas_text
+from explicable.model.ground import ground_texts, sas_for_goal, sas_text
 from explicable.model.simulate import validate
 from explicable.model.task import Task, iter_bits, normalize_atom
 from explicable.search.optimal import OptimalDistances
@@ -157,6 +157,19 @@ HUMANS = ("exact", "bounded")
 
 #: the method the bounded human's distances come from
 BOUNDED_METHOD = "h^FF"
+#: what :class:`ModelBasedLabeller` may fall back to where an exact distance is out of reach
+FALLBACKS = ("none", "bounded")
+
+
+class OutOfReach(RuntimeError):
+    """No exact distance for a plan state within the limits (Fast Downward's time limit):
+    ``step`` is the state's index (``s_step``, after the plan's ``step``-th action), ``goal``
+    the atoms of the part whose distance is missing."""
+
+    def __init__(self, step: int, goal: list[str], why: str):
+        self.step, self.goal = step, goal
+        at = "the initial state s_0" if step == 0 else f"state s_{step} (after step {step})"
+        super().__init__(f"no exact distance for {at} to {' '.join(goal)}: {why}")
 
 
 class _Bounded:
@@ -214,7 +227,7 @@ class ModelBasedLabeller:
                  tasks: str | TaskSpec | Sequence[str | TaskSpec], *,
                  goal_atoms: Iterable[str] | None = None, unit: bool = True,
                  ties: str = "all", human: str = "exact", max_states: int = 50_000,
-                 fd_time_limit: float | None = 300.0,
+                 fd_time_limit: float | None = 300.0, fallback: str = "none",
                  domain_name: str = "human domain", problem_name: str = "problem"):
         if isinstance(tasks, str | TaskSpec):
             tasks = [tasks]
@@ -240,7 +253,16 @@ class ModelBasedLabeller:
             raise InputError(f"unknown human {human!r} (choose from {', '.join(HUMANS)})")
         if human == "bounded" and not unit:
             raise InputError("the bounded human counts actions (unit costs only)")
+        if fallback not in FALLBACKS:
+            raise InputError(f"unknown fallback {fallback!r} (choose from "
+                             f"{', '.join(FALLBACKS)})")
         self.human = human
+        #: with ``"bounded"``, a plan with a state out of the exact human's reach is
+        #: labelled by the bounded human instead (and says so); ``"none"``: an error
+        self.fallback = fallback
+        self._bounded: ModelBasedLabeller | None = None
+        self._args = (human_domain_text, problem_text, specs, goal_atoms, ties, domain_name,
+                      problem_name)
 
         def sas() -> str:
             return sas_text(human_domain_text, problem_text, domain_name=domain_name,
@@ -250,7 +272,11 @@ class ModelBasedLabeller:
             if human == "bounded":
                 return _Bounded(task, goal)
             return OptimalDistances(task, goal, unit=unit, sas=sas, max_states=max_states,
-                                    fd_time_limit=fd_time_limit)
+                                    fd_time_limit=fd_time_limit, sas_for_goal=for_goal)
+
+        def for_goal(pairs: list[tuple[int, int]]) -> tuple[str, list[int]]:
+            return sas_for_goal(human_domain_text, problem_text, pairs,
+                                domain_name=domain_name, problem_name=problem_name)
 
         self._full = distances(task.goal)
         self._part_dist = [self._full if p.goal == task.goal else
@@ -297,15 +323,51 @@ class ModelBasedLabeller:
                 best.append(j)
         return (self.parts[best[0]].name,) if len(best) == 1 else ()
 
-    def label(self, plan: Sequence[str]) -> list[LabelPair]:
-        """The ``N + 1`` label pairs of ``plan`` (``labels[0]`` is ``a_0``)."""
-        return self._label(self.states(plan))
+    def distances(self, states: Sequence[int], quiet: bool = True) -> None:
+        """Compute (and memoize) every distance the labels of ``states`` need, with a
+        progress bar over the states unless ``quiet``. :class:`OutOfReach` names the first
+        state whose exact distance is out of reach."""
+        from explicable.console import progress
 
-    def label_with_info(self, plan: Sequence[str]) -> tuple[list[LabelPair], dict]:
+        for i, state in enumerate(progress(states, len(states), "distances", quiet,
+                                           unit="state")):
+            for j, dist in [(-1, self._full), *enumerate(self._part_dist)]:
+                try:
+                    dist(state)
+                except RuntimeError as exc:
+                    goal = self.task.goal if j < 0 else self.parts[j].goal
+                    raise OutOfReach(i, self.task.fact_names(goal), str(exc)) from None
+
+    def label(self, plan: Sequence[str], quiet: bool = True) -> list[LabelPair]:
+        """The ``N + 1`` label pairs of ``plan`` (``labels[0]`` is ``a_0``); a progress bar
+        over its states unless ``quiet``. Where an exact distance is out of reach,
+        :class:`OutOfReach`, or with ``fallback="bounded"`` the bounded human's labels."""
+        return self.label_with_info(plan, quiet)[0]
+
+    def _bounded_twin(self) -> ModelBasedLabeller:
+        if self._bounded is None:
+            text, problem, specs, atoms, ties, dname, pname = self._args
+            self._bounded = ModelBasedLabeller(text, problem, specs, goal_atoms=atoms,
+                                               ties=ties, human="bounded", domain_name=dname,
+                                               problem_name=pname)
+        return self._bounded
+
+    def label_with_info(self, plan: Sequence[str], quiet: bool = True
+                        ) -> tuple[list[LabelPair], dict]:
         """The label pairs and, per state ``s_0 .. s_N``, the distance ``d`` to the public
         goal, the method that gave it, and each task's ``d_j`` (``None``: unreachable);
-        ``model`` says how the public goal was split and which objects are symmetric."""
+        ``model`` says how the public goal was split and which objects are symmetric.
+        With the fallback taken, ``fallback`` names the state out of reach and the labels
+        are the bounded human's."""
         states = self.states(plan)
+        try:
+            self.distances(states, quiet)
+        except OutOfReach as exc:
+            if self.fallback != "bounded" or self.human == "bounded":
+                raise
+            labels, info = self._bounded_twin().label_with_info(plan, quiet)
+            info["fallback"] = {"from": self.human, "step": exc.step, "reason": str(exc)}
+            return labels, info
         labels = self._label(states)
 
         def num(d: float) -> float | None:

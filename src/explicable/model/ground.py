@@ -9,8 +9,10 @@ task model cannot represent is refused with :class:`~explicable.errors.Unsupport
 from __future__ import annotations
 
 import contextlib
+import copy
 import io
 import re
+from collections.abc import Sequence
 from functools import lru_cache
 from pathlib import Path
 
@@ -84,6 +86,32 @@ def sas_text(domain_text: str, problem_text: str, *, domain_name: str = "domain"
     out = io.StringIO()
     sas.output(out)
     return out.getvalue()
+
+
+@lru_cache(maxsize=4)
+def _model_sas(domain_text: str, problem_text: str, domain_name: str, problem_name: str):
+    return translate(domain_text, problem_text, domain_name, problem_name)[1]
+
+
+def sas_for_goal(domain_text: str, problem_text: str, goal: Sequence[tuple[int, int]], *,
+                 domain_name: str = "domain", problem_name: str = "problem"
+                 ) -> tuple[str, list[int]]:
+    """The task model's SAS+ text (:func:`sas_text`) with ``goal`` (``(variable, value)``
+    pairs of the task model) as its goal and only the variables that matter for it:
+    Fast Downward's own filter (the goal's ancestors in the causal graph), which keeps
+    every optimal distance to the goal and spares the search the states that differ in
+    the others. Also the kept variables, in their new order (``order[new] = old``)."""
+    from fast_downward.translate import variable_order
+
+    sas = copy.deepcopy(_model_sas(domain_text, problem_text, domain_name, problem_name))
+    sas.goal.pairs = sorted(goal)
+    with contextlib.redirect_stdout(io.StringIO()):
+        necessary = variable_order.CausalGraph(sas).calculate_important_vars(sas.goal)
+        order = [v for v in range(len(sas.variables.ranges)) if necessary[v]]
+        variable_order.VariableOrder(order).apply_to_task(sas)
+    out = io.StringIO()
+    sas.output(out)
+    return out.getvalue(), order
 
 
 #: the translator options of the task model's calls (variables that matter only to axioms

@@ -438,12 +438,21 @@ class _SymmetricTable:
         return d
 
 
+def goal_pairs(task: Task, goal: int) -> list[tuple[int, int]]:
+    """The goal's facts as SAS+ ``(variable, value)`` pairs of the task model."""
+    offsets = [m & -m for m in task.var_masks]
+    return sorted((task.fact_var[f], (1 << f).bit_length()
+                   - offsets[task.fact_var[f]].bit_length()) for f in iter_bits(goal))
+
+
 class _FastDownward:
     """Fast Downward's optimal search for one state at a time, on the SAS+ text of the
-    task with the state as initial state and ``goal`` as goal (unit costs: metric off)."""
+    task with the state as initial state and ``goal`` as goal (unit costs: metric off).
+    ``order``: the text keeps only these variables of the task model (``order[new] =
+    old``), as :func:`explicable.model.ground.sas_for_goal` writes it; None: all."""
 
     def __init__(self, task: Task, goal: int, sas: str, unit: bool,
-                 time_limit: float | None):
+                 time_limit: float | None, order: list[int] | None = None):
         self.task, self.time_limit = task, time_limit
         head, rest = sas.split("begin_state\n", 1)
         _, tail = rest.split("end_goal\n", 1)
@@ -451,7 +460,9 @@ class _FastDownward:
             head = head.replace("begin_metric\n1\nend_metric", "begin_metric\n0\nend_metric")
         self._head, self._tail = head, tail
         self._offsets = [m & -m for m in task.var_masks]
-        pairs = [(task.fact_var[f], self._value(f)) for f in iter_bits(goal)]
+        self._order = list(range(len(task.var_masks))) if order is None else list(order)
+        new = {old: i for i, old in enumerate(self._order)}
+        pairs = [(new[task.fact_var[f]], self._value(f)) for f in iter_bits(goal)]
         self._goal = f"begin_goal\n{len(pairs)}\n" + "".join(f"{v} {x}\n" for v, x in pairs) \
             + "end_goal\n"
         self._search = fast_downward.OPTIMAL_AXIOMS if task.axioms else \
@@ -468,10 +479,10 @@ class _FastDownward:
         """The optimal cost from ``state`` and an optimal plan; None at the time limit."""
         task = self.task
         values = []
-        for v, m in enumerate(task.var_masks):
-            bits = state & m
+        for i, v in enumerate(self._order):
+            bits = state & task.var_masks[v]
             if v in task.derived_vars or not bits:
-                values.append(str(self._init[v]))
+                values.append(str(self._init[i]))
             else:
                 values.append(str(self._value(bits.bit_length() - 1)))
         sas = self._head + "begin_state\n" + "\n".join(values) + "\nend_state\n" \
@@ -489,14 +500,19 @@ class OptimalDistances:
 
     ``sas`` is the task's SAS+ text (:func:`explicable.model.ground.sas_text`) or a function
     giving it (called when first needed), for the Fast Downward fallback; without it, a state no table covers raises
-    :class:`RuntimeError`. ``max_states`` caps each table's search; ``fd_time_limit`` each
+    :class:`RuntimeError`. ``sas_for_goal`` (goal pairs -> text and kept variables, as
+    :func:`explicable.model.ground.sas_for_goal`), when given, gives Fast Downward each
+    part's task without the variables that do not matter for it (same distances, fewer
+    states to search). ``max_states`` caps each table's search; ``fd_time_limit`` each
     Fast Downward call (a limit hit raises :class:`RuntimeError`: no distance is guessed).
     """
 
     def __init__(self, task: Task, goal: int, *, unit: bool = True,
                  sas: str | Callable[[], str] | None = None,
                  max_states: int = 50_000, fd_time_limit: float | None = 300.0,
-                 symmetry: bool = True, decompose: bool = True):
+                 symmetry: bool = True, decompose: bool = True,
+                 sas_for_goal: Callable[[list[tuple[int, int]]],
+                                        tuple[str, list[int]]] | None = None):
         self.task, self.goal, self.unit = task, goal, unit
         # conditional effects: the decomposition's proof and the tables' moves read the
         # operators' unconditional effects only, so such tasks take A* and Fast Downward
@@ -523,6 +539,7 @@ class OptimalDistances:
             self._relevant.append(achiever_closure(task, part)[0])
         self._memo: dict[int, tuple[float, str]] = {}
         self._sas = sas
+        self._sas_for_goal = sas_for_goal
         self._fd_time_limit = fd_time_limit
         self._max_states = max_states
         self._relaxation: Relaxation | None = None
@@ -565,6 +582,10 @@ class OptimalDistances:
                 got = memo[key] = (d, ASTAR)
         if got is None:
             fd = self._fd[k]
+            if fd is None and self._sas_for_goal is not None:
+                text, order = self._sas_for_goal(goal_pairs(self.task, part))
+                fd = self._fd[k] = _FastDownward(self.task, part, text, self.unit,
+                                                 self._fd_time_limit, order)
             if fd is None:
                 if self._sas is None:
                     raise RuntimeError("no table covers the state and no SAS+ text was "
