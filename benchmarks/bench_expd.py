@@ -103,7 +103,7 @@ def _solve(task, model, public, variant, search, profiler) -> dict:
     ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(public), weights)
     theta = ff_expd.predicted_measures(ev, list(res.plan or ()))[0]
     return {"expd_s": res.time_s, "wall_s": wall, "cpu_s": cpu,
-            "setup_s": res.info.get("setup_s", 0.0), "plan": [op.name for op in res.plan or ()],
+            "setup_s": res.report.setup_s, "plan": [op.name for op in res.plan or ()],
             "theta_hat": theta, "expanded": res.expanded}
 
 

@@ -62,8 +62,8 @@ def test_obfuscated_plans_are_valid_bounded_and_less_explicable(rover_model):
         # valid against the scenario's own PDDL, the whole goal (hidden goals too)
         check = validate(ground_texts(ROVER.read_text(), problem_pddl(sc)), res.names)
         assert check.valid, check.reason
-        assert res.info["objective"] == "obfuscate" and res.info["weights"]["theta"] == -4.0
-        assert len(res.plan) <= res.info["length_bound"] == int(1.5 * len(base.plan))
+        assert res.report.objective == "obfuscate" and res.report.weights["theta"] == -4.0
+        assert len(res.plan) <= res.report.length_bound == int(1.5 * len(base.plan))
         obf.append(rover_truth(sc, res.names)[0])
         ffs.append(rover_truth(sc, base.names)[0])
     assert sum(obf) < sum(ffs)
@@ -74,8 +74,8 @@ def test_negative_weights_obfuscate_and_tight_bound_falls_back_to_ff(rover_model
     sc = generate_scenario(random.Random(7), max_hidden=4, min_hidden=2)
     task = scenario_task(sc)
     res = ff_expd.solve(task, m, public_goal(sc), "theta=0,beta=-2", length_ratio=1.0)
-    assert res.info["objective"] == "obfuscate" and res.info["weights"]["beta"] == -2.0
-    assert len(res.plan) <= res.info["ff_length"]
+    assert res.report.objective == "obfuscate" and res.report.weights["beta"] == -2.0
+    assert len(res.plan) <= res.report.ff_length
     assert validate(task, res.plan).valid
     with pytest.raises(InputError, match="cost must be >= 0"):
         ff_expd.parse_weights("cost=-1")
@@ -101,7 +101,7 @@ def test_cli_obfuscate(rover_model, tmp_path):
     out = subprocess.run(args, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     obj = json.loads(out.stdout)
-    assert obj["objective"] == "obfuscate" and obj["guard"] in ("kept", "ff")
+    assert obj["objective"] == "obfuscate" and obj["obfuscation_guard"] in ("kept", "ff")
     assert obj["length"] <= obj["length_bound"] == int(1.2 * obj["ff_length"])
 
 

@@ -135,7 +135,10 @@ def test_cli_ff_expd(tmp_path, model):
                                        "detours": 1.0},),
                         improve_rounds=improve.ROUNDS, beam_width=beam.WIDTH,
                         optimal_plans=optimal.CAP, optimal_slack=optimal.SLACK)
-    assert got["plan"] == lib.names and got["optimal"] == lib.info["optimal"]
+    assert got["optimal"] == lib.report.optimal
+    # the command's guards keep the library's plan unless it has a loop or a removable
+    # action, costs too much, or is predicted less explicable than FF's (then FF's plan)
+    assert got["plan"] == lib.names or got["stage"] == "ff" or "+tidy" in got["stage"]
     bad = subprocess.run(args + ["--policies", "3"], capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 2 and "--policies" in bad.stderr

@@ -98,12 +98,12 @@ def test_improved_plans_are_valid_within_the_bound_and_no_worse(model):
         assert valid(task, got.plan)
         assert got.cost == task.plan_cost(got.plan)
         assert got.cost <= ff_expd.SELECT_RATIO * base.cost + 1e-9
-        start, end = got.info["improve_predicted"]
+        start, end = got.report.improve_predicted
         ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(goal))
         assert start == pytest.approx(ff_expd.predicted_measures(ev, base.plan)[0], abs=1e-6)
         assert end == pytest.approx(ff_expd.predicted_measures(ev, got.plan)[0], abs=1e-6)
         assert end >= start
-        if got.info["improved"]:
+        if got.report.improved:
             moved += 1
             assert end > start
             assert improve.removable(task, got.plan) is None
@@ -134,7 +134,7 @@ def test_alternatives_are_improved_before_the_choice(model):
     got = ff_expd.solve(task, model, public_goal(sc), ff_expd.THETA_ONLY, policies=2,
                         alternatives=ff_expd.THETA_DETOURS, improve_rounds=improve.ROUNDS)
     assert valid(task, got.plan)
-    assert len(got.info["improved"]) == 2  # the first plan and the detour search's
+    assert len(got.report.improved) == 2  # the first plan and the detour search's
 
 
 def test_a_past_deadline_stops_the_improvement_where_it_would_move(model):
@@ -204,13 +204,13 @@ def test_solve_adds_the_beams_plan_to_the_final_choice(model):
         task = scenario_task(sc)
         got = ff_expd.solve(task, model, public_goal(sc), ff_expd.THETA_ONLY, policies=2,
                             improve_rounds=improve.ROUNDS, beam_width=beam.WIDTH)
-        assert got.info["beam"] is True and got.info["alternatives"] == 1
-        assert len(got.info["improved"]) == 2 and valid(task, got.plan)
+        assert got.report.beam is True and got.report.alternatives == 1
+        assert len(got.report.improved) == 2 and valid(task, got.plan)
         # the choice: the improved plan (the search's, the beam's) of highest prediction
         ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(public_goal(sc)))
-        first, second = got.info["predicted"]
+        first, second = got.report.candidates_predicted
         assert ff_expd.predicted_measures(ev, got.plan)[0] == pytest.approx(
             max(first, second), abs=1e-6)
-        assert got.info["chosen"] == (1 if second > first else 0)
+        assert got.report.chosen == (1 if second > first else 0)
     with pytest.raises(Exception, match="beam width"):
         ff_expd.solve(task, model, public_goal(sc), ff_expd.THETA_ONLY, beam_width=-1)

@@ -219,10 +219,10 @@ def test_solve_adds_the_best_optimal_plan_to_the_final_choice(model):
         task = scenario_task(scn)
         got = ff_expd.solve(task, model, public_goal(scn), ff_expd.THETA_ONLY, policies=2,
                             improve_rounds=improve.ROUNDS, optimal_plans=optimal.CAP)
-        info = got.info["optimal"]
+        info = got.report.optimal
         _, ev, dag = rover_graph(model, scn)
         assert info is not None and info["cost"] == dag.cost and info["plans"] >= 1
-        assert got.info["alternatives"] == 1 and validate(task, got.plan).valid
+        assert got.report.alternatives == 1 and validate(task, got.plan).valid
         best = optimal.best_optimal(ev, dag, ev.rollouts)
         assert ff_expd.predicted_measures(ev, got.plan)[0] >= best.predicted - 1e-9
     with pytest.raises(Exception, match="optimal plans"):
@@ -306,5 +306,5 @@ def test_zero_cost_actions_in_the_choice_among_optimal_plans(model):
     got = ff_expd.solve(task, model, public, ff_expd.THETA_ONLY, policies=2,
                         improve_rounds=improve.ROUNDS, optimal_plans=optimal.CAP,
                         optimal_slack=2)
-    assert validate(task, got.plan).valid and got.info["optimal"]["cost"] == 6
+    assert validate(task, got.plan).valid and got.report.optimal["cost"] == 6
     assert got.cost >= 6

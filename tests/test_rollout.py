@@ -227,7 +227,7 @@ def test_relaxed_suffix_and_fallbacks(model):
         evaluator(model, sc, suffix="magic")
     task = scenario_task(sc)
     res = ff_expd.solve(task, model, public_goal(sc), suffix="relaxed")
-    assert res.info["suffix"] == "relaxed" and res.plan is not None
+    assert res.report.suffix == "relaxed" and res.plan is not None
 
 
 def test_step_scores_equal_the_scores_of_the_whole_step_item(model, monkeypatch):

@@ -78,7 +78,7 @@ def test_ff_expd_plans_with_costs_are_valid_priced_and_deterministic(model):
         check = validate(task, res.names)
         assert check.valid, check.reason
         assert res.cost == check.cost == task.plan_cost(res.plan)
-        assert res.info["suffix"] == "rollout"
+        assert res.report.suffix == "rollout"
         again = ff_expd.solve(task, model, public, ff_expd.THETA_ONLY, policies=2)
         assert again.names == res.names
 
@@ -97,14 +97,14 @@ def test_final_choice_respects_the_cost_bound_and_picks_the_best_predicted(model
         res = ff_expd.solve(task, model, public, main, alternatives=alts, select_ratio=1.5)
         assert validate(task, res.names).valid
         assert res.cost <= 1.5 * first.cost + 1e-9
-        assert res.info["alternatives"] == 2
+        assert res.report.alternatives == 2
         ev = ff_expd.ExpdEvaluator(task, model, task.goal_from_atoms(public))
         plans = [first.plan] + [ff_expd.solve(task, model, public, a).plan for a in alts]
         within = [p for p in plans if task.plan_cost(p) <= 1.5 * first.cost + 1e-9]
         best = max(ff_expd.predicted_measures(ev, p)[0] for p in within)
         assert ff_expd.predicted_measures(ev, res.plan)[0] == pytest.approx(best)
-        assert res.info["predicted"][res.info["chosen"]] == pytest.approx(best, abs=1e-6)
-        chosen.append(res.info["chosen"])
+        assert res.report.candidates_predicted[res.report.chosen] == pytest.approx(best, abs=1e-6)
+        chosen.append(res.report.chosen)
         again = ff_expd.solve(task, model, public, main, alternatives=alts, select_ratio=1.5)
         assert again.names == res.names
     assert 0 in chosen and any(chosen)
@@ -148,6 +148,6 @@ def test_detours_widen_hill_climbing_to_every_applicable_action(model):
     assert validate(task, res.names).valid
     res = ff_expd.solve(task, model, list(scn.public), ff_expd.THETA_ONLY,
                         alternatives=["theta=4,detours=1"])
-    assert validate(task, res.names).valid and res.info["alternatives"] == 1
+    assert validate(task, res.names).valid and res.report.alternatives == 1
     with pytest.raises(InputError, match="detours"):
         ff_expd.solve(task, model, list(scn.public), alternatives=["detours=maybe"])

@@ -5,14 +5,24 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+import time
 
 from explicable.errors import InputError, NoPlanError
 from explicable.explain import balanced  # noqa: F401  (registers --planner balanced)
 from explicable.fileio import refuse_input_as_output
 from explicable.model.ground import ground_files, read_text
 from explicable.model.plan_io import format_plan, write_plan
-from explicable.synthesis.planners import PLANNERS, PlanRequest, get
+from explicable.synthesis.planners import (
+    PLANNERS,
+    BalanceSettings,
+    OptReport,
+    PlanOptions,
+    PlanRequest,
+    get,
+)
+from explicable.synthesis.settings import PRESETS, ExpdSettings, preset
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -25,11 +35,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--model", help="labelling model file (for ff-expd)")
     p.add_argument("--weights", help="ff-expd combination weights: cost, private, theta, "
                    "beta (default 'cost=1,private=1.5,theta=1,beta=0'), e.g. 'theta=0,beta=1'")
-    p.add_argument("--h-cost", choices=("split", "ff"), default="split",
+    p.add_argument("--h-cost", choices=("split", "ff"), default=None,
                    help="ff-expd's cost-to-go: split (default; exact distance to the public "
                         "goal plus each private goal fact's exact extra, where the task is "
                         "small) or ff (FF's relaxed plan cost)")
-    p.add_argument("--suffix", choices=("rollout", "relaxed"), default="rollout",
+    p.add_argument("--suffix", choices=("rollout", "relaxed"), default=None,
                    help="ff-expd's completion of the plan so far when labelling a node: "
                         "rollout (default; a real plan down the exact distances of --h-cost "
                         "split, where they exist) or relaxed (FF's relaxed plan, the "
@@ -37,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-lookahead", action="store_true",
                    help="ff-expd: score a node by its own rollout only, not also by its best "
                         "helpful child's (faster, less explicable plans)")
-    p.add_argument("--policies", type=int, choices=(1, 2), default=1,
+    p.add_argument("--policies", type=int, choices=(1, 2), default=None,
                    help="ff-expd: rollout policies per node, 1 (default) or 2 (also the "
                         "reverse tie-break; a node's completion is the better one: more "
                         "explicable plans with several hidden goals, slower). E3's setting "
@@ -74,12 +84,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--search", metavar="CONFIG", default=None,
                    help="Fast Downward search configuration for --planner opt (default "
                         "astar(lmcut()), or astar(blind()) with axioms; e.g. astar(ipdb()))")
-    p.add_argument("--objective", choices=("explicable", "obfuscate"), default="explicable",
+    p.add_argument("--objective", choices=("explicable", "obfuscate"), default=None,
                    help="ff-expd: explicable plans (default) or obfuscate: minimize the "
                         "predicted theta/beta (the adversarial use; negative theta/beta "
                         "weights do the same), plans still reach the whole goal")
     p.add_argument("--length-bound", type=float, default=None, metavar="X",
                    help="obfuscate: plans at most X times FF's plan length (default 1.5)")
+    p.add_argument("--preset", choices=list(PRESETS), default=None,
+                   help="ff-expd: named settings the other flags add to: "
+                        "single (--weights theta=4), e3 (E3's: --weights theta=4 "
+                        "--policies 2 --detours --improve --optimal), e4 (E4's: "
+                        "--weights theta=0,beta=2), default")
+    p.add_argument("--cost-bound", type=float, default=None, metavar="X",
+                   help="ff-expd: never a plan costlier than X times FF's plan (default "
+                        "1.5); FF's plan instead")
+    p.add_argument("--no-guards", action="store_true",
+                   help="ff-expd: return the search's plan as it is: no loop or removable-"
+                        "action cut, no cost bound, no fallback to FF's plan when the "
+                        "model is unsure or predicts FF's plan more explicable")
     p.add_argument("--human-domain", metavar="HUMAN.pddl",
                    help="balanced: the human's view of the domain (for the explanation)")
     p.add_argument("--human-problem", metavar="HP.pddl",
@@ -109,35 +131,62 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--planner {planner.name} needs --model MODEL")
     refuse_input_as_output(args.out, args.domain, args.problem, args.model, args.human_domain,
                            args.human_problem)
+    started = time.perf_counter() - _process_age()
     task = ground_files(args.domain, args.problem)
-    options = {"model": args.model, "weights": args.weights, "public_goal": args.public_goal,
-               "h_cost": args.h_cost, "suffix": args.suffix,
-               "lookahead": not args.no_lookahead, "policies": args.policies,
-               "fallback_lookahead": args.fallback_lookahead, "search": args.search,
-               "human_domain": args.human_domain, "human_problem": args.human_problem,
-               "explanation_cost": args.explanation_cost, "objective": args.objective,
-               "length_bound": args.length_bound, "detours": args.detours,
-               "improve": args.improve, "beam": args.beam,
-               "optimal": args.optimal}
+    limit = args.time_limit
+    if limit is not None:  # the command's start-up and the grounding count
+        limit = max(limit * 0.01, limit - (time.perf_counter() - started))
     res = planner.solve(PlanRequest(task, read_text(args.domain, "domain"),
                                     read_text(args.problem, "problem"),
-                                    args.time_limit, args.node_limit, options))
+                                    limit, args.node_limit, options(args)))
+    report = res.report
+    for text in () if report is None else report.warnings:
+        print(f"warning: {text}", file=sys.stderr)
     plan = res.plan
     if plan is None:
         why = ("the task is unsolvable" if res.solvable is False
-               else f"stopped at {res.info['stopped']}" if "stopped" in res.info
+               else f"stopped at {report.stopped}"
+               if isinstance(report, OptReport) and report.stopped
                else "a time or node limit was reached")
         raise NoPlanError(f"{args.problem}: no plan found: {why}")
     if args.out:
         write_plan(args.out, plan, res.cost, unit=not task.uses_costs)
     if args.json:
         print(json.dumps({"planner": args.planner, "plan": plan, "length": len(plan),
-                          "cost": res.cost, "expanded": res.expanded,
-                          "time_s": round(res.time_s, 6), **res.info}))
+                          **res.to_json()}))
     elif not args.out:
         sys.stdout.write(format_plan(plan, res.cost, unit=not task.uses_costs))
-        if "reason" in res.info:   # the balanced planner says why, as plan comments
-            sys.stdout.write(f"; {res.info['choice']}: {res.info['reason']}\n")
-            for text in res.info.get("explanation", ()):
-                sys.stdout.write(f";   {text}\n")
+        for text in () if report is None else report.comments():
+            sys.stdout.write(f"; {text}\n")
     return 0
+
+
+def options(args: argparse.Namespace) -> PlanOptions:
+    """The planners' settings from the command line: ``--preset``'s FF-EXPD settings (or
+    the defaults), each flag given on top of them."""
+    base = preset(args.preset) if args.preset else ExpdSettings()
+    given = {
+        "weights": args.weights, "public_goal": args.public_goal, "h_cost": args.h_cost,
+        "suffix": args.suffix, "lookahead": False if args.no_lookahead else None,
+        "policies": args.policies, "fallback_lookahead": args.fallback_lookahead or None,
+        "detours": args.detours or None, "improve": args.improve or None,
+        "beam": args.beam or None, "optimal": args.optimal or None,
+        "objective": args.objective, "length_bound": args.length_bound,
+        "cost_bound": args.cost_bound, "guards": False if args.no_guards else None}
+    expd = base.with_(**{k: v for k, v in given.items() if v is not None})
+    return PlanOptions(model=args.model, expd=expd, search=args.search,
+                       balance=BalanceSettings(args.human_domain, args.human_problem,
+                                               args.explanation_cost))
+
+
+def _process_age() -> float:
+    """Seconds since this process started (Linux's ``/proc``; 0 where it cannot be told):
+    ``--time-limit`` counts the interpreter's start-up too."""
+    try:
+        with open("/proc/self/stat", encoding="ascii") as f:
+            start_ticks = int(f.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime", encoding="ascii") as f:
+            uptime = float(f.read().split()[0])
+        return max(0.0, uptime - start_ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return 0.0

@@ -304,6 +304,51 @@ class LabelModel:
                              f"from the model's tasks {list(self.tasks_)}; the model "
                              "was trained for another domain or task vocabulary")
 
+    @property
+    def cv_accuracy_(self) -> float | None:
+        """The cross-validated label accuracy of the chosen regularisation (stored in the
+        model file), None when the model was trained without cross-validation."""
+        reg = self.regularization_
+        if reg is None:
+            return None
+        for c1, c2, score in reg.scores:
+            if c1 == reg.c1 and c2 == reg.c2:
+                return float(score)
+        return max((s for _, _, s in reg.scores), default=None)
+
+    def known_actions(self) -> frozenset[str]:
+        """The action schemas the model has weights for (its ``plan.action`` features
+        ``a=SCHEMA``; empty when the model does not use them)."""
+        return frozenset(a[2:] for a in self._require().decoder_.attributes
+                         if a.startswith("a="))
+
+    def check_domain(self, schemas: Iterable[str], where: str | None = None) -> None:
+        """:class:`InputError` when the model was trained on another domain: it knows
+        action schemas (``plan.action`` features) and none of ``schemas`` (the domain's) is
+        among them. The one check of a model against a domain (``plan``, ``score``)."""
+        known = self.known_actions()
+        schemas = frozenset(schemas)
+        if known and schemas and not known & schemas:
+            raise InputError(f"the model was trained on another domain: it knows the actions "
+                             f"{', '.join(sorted(known)[:6])}, the domain has "
+                             f"{', '.join(sorted(schemas)[:6])}", where)
+
+    def unseen(self, items: Sequence[Item], skip: Callable[[str], bool] | None = None
+               ) -> float:
+        """The fraction of the features of ``items`` (dict items, name -> value) that the
+        model has no weight for: features never seen in training (or of zero weight),
+        which it labels by the rest alone; 0 for no features. ``skip``: features not
+        counted (e.g. those that name an object, which a larger problem has more of)."""
+        known = self._require().decoder_.attributes
+        total = missing = 0
+        for item in items:
+            for name in item:
+                if skip is not None and skip(name):
+                    continue
+                total += 1
+                missing += name not in known
+        return missing / total if total else 0.0
+
     def featurize(self, record: Record) -> list[Item]:
         """The items ``F_0 … F_N`` of a record (after checking its tasks)."""
         self.check_tasks(record)

@@ -71,7 +71,8 @@ from explicable.experiments.report import SLOWER, check, fmt, fmt_p, pct, table
 from explicable.experiments.runner import Executor, Sizes, progress
 from explicable.experiments.schema import E3_KEYS
 from explicable.experiments.stats import mean, paired_t
-from explicable.synthesis import ff_expd, improve, optimal, select
+from explicable.synthesis import select
+from explicable.synthesis.settings import PRESETS
 
 #: the per-problem key that carries a kept problem's scenario from the first pass to K*
 SCENARIO = "scenario_json"
@@ -87,24 +88,18 @@ PAPER = {
 }
 #: experiment -> the FF-EXPD weights it uses (explicable.synthesis.ff_expd's θ-only, β-only)
 VARIANTS: dict[str, str] = {"E3": "theta", "E4": "beta"}
-#: experiment -> how FF-EXPD searches (the options of :func:`explicable.synthesis.ff_expd.solve`).
-#: Both look one step ahead in hill-climbing; E3 also scores each node by a second rollout
-#: policy (the reverse tie-break); neither keeps the lookahead in the fallback search. E3
-#: then searches once more with detours (:data:`explicable.synthesis.ff_expd.THETA_DETOURS`),
-#: adds the plans at most :data:`~explicable.synthesis.optimal.SLACK` costlier than optimal
-#: of highest predicted θ̂ (:mod:`explicable.synthesis.optimal`, at most
-#: :data:`~explicable.synthesis.optimal.CAP` of each cost), improves every plan by one-step
-#: deviations completed by rollouts (:mod:`explicable.synthesis.improve`, at most
-#: :data:`~explicable.synthesis.improve.ROUNDS` rounds) and keeps the plan of highest
-#: predicted θ̂ within 1.25× the first's cost. The beam search over plan prefixes
-#: (:mod:`explicable.synthesis.beam`) is left out. The measurements that chose each of these
-#: are in docs/results.md, "Why FF-EXPD's settings are what they are".
-SEARCH: dict[str, dict[str, Any]] = {
-    "E3": {"lookahead": True, "policies": 2, "fallback_lookahead": False,
-           "alternatives": ff_expd.THETA_DETOURS, "improve_rounds": improve.ROUNDS,
-           "optimal_plans": optimal.CAP, "optimal_slack": optimal.SLACK},
-    "E4": {"lookahead": True, "policies": 1, "fallback_lookahead": False},
-}
+#: experiment -> how FF-EXPD searches (the options of :func:`explicable.synthesis.ff_expd.solve`),
+#: from the named settings :data:`explicable.synthesis.settings.PRESETS`. Both look one step
+#: ahead in hill-climbing; E3 also scores each node by a second rollout policy (the reverse
+#: tie-break); neither keeps the lookahead in the fallback search. E3 then searches once more
+#: with detours, adds the plans at most :data:`~explicable.synthesis.settings.OPTIMAL_SLACK`
+#: costlier than optimal of highest predicted θ̂ (:mod:`explicable.synthesis.optimal`),
+#: improves every plan by one-step deviations completed by rollouts
+#: (:mod:`explicable.synthesis.improve`) and keeps the plan of highest predicted θ̂ within
+#: 1.25× the first's cost. The beam search over plan prefixes is left out. The measurements
+#: that chose each of these are in docs/results.md, "Why FF-EXPD's settings are what they are".
+SEARCH: dict[str, dict[str, Any]] = {"E3": PRESETS["e3"].search_options(),
+                                     "E4": PRESETS["e4"].search_options()}
 
 
 def problem_task(item: tuple[int, int, tuple[str, ...], Sizes, ModelRef, dict],

@@ -210,7 +210,7 @@ def problem_task(item: tuple[str, int, Sizes, ModelRef], seed: int) -> dict[str,
         row[f"{name}_fallback"] = p is None
         plans[name] = p if p is not None else plans["ff"]
         times[name] = res.time_s
-        row[f"{name}_suffix"] = res.info.get("suffix")
+        row[f"{name}_suffix"] = res.report.suffix
         row[f"{name}_expanded"] = res.expanded
     for name in PLANNERS:
         p = plans[name]

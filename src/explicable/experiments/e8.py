@@ -151,7 +151,7 @@ def obfuscate_task(item: tuple[int, ModelRef, Sizes], seed: int) -> Row:
     row["ff_theta"], row["ff_beta"] = rover_truth(scn, plan)
     row["obf_theta"], row["obf_beta"] = rover_truth(scn, obf)
     row["ff_steps"], row["obf_steps"] = len(plan), len(obf)
-    row["guard"] = res.info.get("guard", "ff")
+    row["guard"] = res.report.obfuscation_guard or "ff"
     row["obf_time_s"] = round(res.time_s, 4)
     return row
 

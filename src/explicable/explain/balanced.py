@@ -17,7 +17,8 @@ need to talk). When FF-EXPD's plan is itself optimal, it is chosen outright.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 from typing import Any
 
 from explicable.errors import InputError
@@ -25,6 +26,7 @@ from explicable.explain.models import ModelPair
 from explicable.explain.reconcile import Explainer
 from explicable.model.ground import read_text
 from explicable.synthesis.planners import PLANNERS, Planner, PlanOutcome, PlanRequest, register
+from explicable.synthesis.settings import ExpdReport
 
 
 @dataclass(frozen=True)
@@ -66,38 +68,86 @@ def choose(explicable_cost: float, optimal_cost: float, explanation_size: int,
                   f"{explicable_cost:g}")
 
 
+@dataclass(frozen=True)
+class BalanceReport:
+    """The balanced planner's report: its :class:`Choice`, both candidates (plans and
+    costs), the optimal plan's explanation (``optimal_explanation``; ``explanation``: the
+    edits to tell, empty when the explicable plan is chosen) and FF-EXPD's own report."""
+
+    choice: Choice
+    explicable_plan: list[str] | None
+    explicable_cost: float | None
+    optimal_plan: list[str] | None
+    optimal_cost: float | None
+    optimal_explanation: tuple[str, ...]
+    expd: ExpdReport | None = None
+
+    @property
+    def explanation(self) -> tuple[str, ...]:
+        """The edits to tell the human (none when the explicable plan is chosen)."""
+        return self.optimal_explanation if self.choice.chosen == "explain" else ()
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        return () if self.expd is None else self.expd.warnings
+
+    def comments(self) -> list[str]:
+        """The choice and its reason, then the edits to tell."""
+        return [f"{self.choice.chosen}: {self.choice.reason}",
+                *(f"  {text}" for text in self.explanation)]
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "choice": self.choice.chosen, "reason": self.choice.reason,
+            "explanation_cost": self.choice.explanation_cost, "scores": self.choice.scores,
+            "explicable_plan": self.explicable_plan, "explicable_cost": self.explicable_cost,
+            "optimal_plan": self.optimal_plan, "optimal_cost": self.optimal_cost,
+            "explanation": list(self.explanation),
+            "optimal_explanation": list(self.optimal_explanation),
+            "expd": None if self.expd is None else self.expd.to_json()}
+
+
+#: the share of the balanced planner's time limit FF-EXPD gets (the optimal planner and
+#: the explanation share the rest)
+EXPD_SHARE = 0.4
+
+
 def _balanced(req: PlanRequest) -> PlanOutcome:
-    o = req.options
-    human = o.get("human_domain")
+    b = req.options.balance
+    human = b.human_domain
     if not human:
         raise InputError("--planner balanced needs --human-domain HUMAN.pddl")
-    c = o.get("explanation_cost")
+    c = b.explanation_cost
     if c is None:
         raise InputError("--planner balanced needs --explanation-cost C")
-    expd = PLANNERS["ff-expd"].solve(req)
-    opt = PLANNERS["opt"].solve(req)
+    start = time.perf_counter()
+    limit = req.time_limit
+    expd = PLANNERS["ff-expd"].solve(
+        replace(req, time_limit=None if limit is None else EXPD_SHARE * limit))
+    left = None if limit is None else max(0.1, limit - (time.perf_counter() - start))
+    opt = PLANNERS["opt"].solve(replace(req, time_limit=None if left is None else left / 2))
     if opt.plan is None:
         return opt
-    hp = o.get("human_problem")
+    hp = b.human_problem
     models = ModelPair(req.domain_text, req.problem_text, read_text(human, "human domain"),
                        None if hp is None else read_text(hp, "human problem"),
-                       o.get("public_goal"), human_domain_name=human, human_problem_name=hp)
-    explanation = Explainer(models, opt.plan, req.time_limit,
-                            search=o.get("search")).explain(per_action=False)
+                       req.options.expd.public_goal, human_domain_name=human,
+                       human_problem_name=hp)
+    left = None if limit is None else max(0.1, limit - (time.perf_counter() - start))
+    explanation = Explainer(models, opt.plan, left,
+                            search=req.options.search).explain(per_action=False)
     if expd.plan is None:   # FF-EXPD found nothing within the limits: explain
         choice = Choice("explain", float("inf"), opt.cost or 0, len(explanation.edits),
                         float(c), "FF-EXPD found no plan within the limits")
     else:
         choice = choose(expd.cost or 0, opt.cost or 0, len(explanation.edits), float(c))
     picked = expd if choice.chosen == "explicable" else opt
-    info: dict[str, Any] = {
-        "choice": choice.chosen, "reason": choice.reason, "explanation_cost": float(c),
-        "scores": choice.scores, "explicable_plan": expd.plan, "explicable_cost": expd.cost,
-        "optimal_plan": opt.plan, "optimal_cost": opt.cost,
-        "explanation": [e.text() for e in explanation.edits] if choice.chosen == "explain"
-        else [], "optimal_explanation": [e.text() for e in explanation.edits]}
+    expd_report = expd.report if isinstance(expd.report, ExpdReport) else None
+    report = BalanceReport(choice, expd.plan, expd.cost, opt.plan, opt.cost,
+                           tuple(e.text() for e in explanation.edits), expd_report)
     return PlanOutcome(picked.plan, picked.cost, (expd.expanded or 0) + (opt.expanded or 0),
-                       expd.time_s + opt.time_s + explanation.time_s, picked.solvable, info)
+                       expd.time_s + opt.time_s + explanation.time_s, picked.solvable,
+                       report=report)
 
 
 PLANNER: Planner = register(Planner(

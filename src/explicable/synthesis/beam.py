@@ -29,11 +29,10 @@ from typing import Any
 from explicable.model.task import Operator
 from explicable.synthesis.improve import EPS, Labeller, measure, removable
 from explicable.synthesis.rollout import Rollouts
+from explicable.synthesis.settings import BEAM_WIDTH
 
-#: the beam width of ``plan --beam`` (4 and 8 did about as well on 150 rover problems, 2
-#: half as well; E3 and E7 used it until the best optimal plan joined FF-EXPD's choice,
-#: docs/results.md, session 10)
-WIDTH = 4
+#: the beam width of ``plan --beam``
+WIDTH = BEAM_WIDTH
 
 
 @dataclass(frozen=True)

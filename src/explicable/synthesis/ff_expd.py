@@ -130,8 +130,8 @@ from __future__ import annotations
 import math
 import time
 from collections import OrderedDict
-from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import replace
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -151,30 +151,27 @@ from explicable.search.common import Node, SearchResult, collector_paused
 from explicable.search.optimal_dag import OptimalDag, TooLarge, optimal_dag
 from explicable.synthesis import beam, improve, optimal
 from explicable.synthesis.rollout import Rollouts
+from explicable.synthesis.settings import (
+    BETA_ONLY,
+    DEFAULT_WEIGHTS,
+    DETOURS,
+    H_COSTS,
+    LENGTH_RATIO,
+    OBJECTIVES,
+    SELECT_RATIO,
+    SUFFIXES,
+    THETA_DETOURS,
+    THETA_ONLY,
+    ExpdReport,
+    parse_alternative,
+    parse_weights,
+)
 
-#: weights of the combination function, chosen on E3's kind of problem (up to 6 hidden
-#: goals, FF's plan predicted below 0.85) with best-improvement hill-climbing and rollout
-#: completions, on the full run's 532 E3 problems (a one-off script, the run's model). θ
-#: only (E3): with the lookahead theta 1, 1.5, 2, 3, 4, 6 gave θ 0.897, 0.898, 0.898,
-#: 0.898, 0.899, 0.899; without it (as E3 runs) theta 1 and 4 gave 0.895 and 0.897; above
-#: 1 the cost term mostly breaks ties. β only (E4, with the lookahead): beta 1, 1.5, 2, 3
-#: gave β 0.786, 0.787, 0.790, 0.790, 2 the faster. ``private`` weighs the private goal
-#: facts of the split estimate where no rollout is made; 1.5 was best among 1-2 with the
-#: relaxed completion (``benchmarks/sweep_expd.py``, seeds 11-13). The default (the
-#: command line's and E6's) keeps theta=1: with the relaxed completion (E6, tasks without
-#: the exact tables) theta=4 gave θ 0.860 against 0.872 at 3× the time on the sweep's
-#: E3-like problems (``--seed 21``).
-DEFAULT_WEIGHTS: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 1.0, "beta": 0.0}
-THETA_ONLY: dict[str, float] = {**DEFAULT_WEIGHTS, "theta": 4.0}
-BETA_ONLY: dict[str, float] = {"cost": 1.0, "private": 1.5, "theta": 0.0, "beta": 2.0}
+__all__ = ["BETA_ONLY", "DEFAULT_WEIGHTS", "DETOURS", "H_COSTS", "LENGTH_RATIO", "OBJECTIVES",
+           "SELECT_RATIO", "SUFFIXES", "THETA_DETOURS", "THETA_ONLY", "ExpdEvaluator",
+           "ExpdResult", "forget_problems", "optimal_graph", "parse_weights",
+           "predicted_measures", "solve"]
 
-#: E3's final choice (:func:`solve`'s ``alternatives``): after the θ-only search, the same
-#: weights with detours (every applicable action a candidate in hill-climbing), the plan of
-#: higher predicted θ̂ within 1.25× the first plan's cost kept. On the sweep's 80 E3-like
-#: problems (``--seed 11``) θ 0.9101 -> 0.9149 (all optimal plans' best: 0.9152, within
-#: 1.25×: 0.9235) for 3.1× the search time; sideways steps only (``detours=2``) 0.9126
-#: for 1.8×, either without the lookahead 0.9132 / 0.9126 for 2.5× / 1.6×.
-THETA_DETOURS: tuple[dict[str, float], ...] = ({**THETA_ONLY, "detours": 1.0},)
 
 #: the most prefix-state extensions an evaluator keeps (:meth:`ExpdEvaluator._extend`)
 MAX_EXTENDED = 20_000
@@ -187,41 +184,8 @@ PRIVATE_MAX_STATES = 50_000
 #: depend on the other actions), so FF-EXPD can cache each operator's label scores
 PER_ACTION = frozenset({"plan.action"})
 
-#: the cost-to-go estimates ``h_cost`` (see the module docstring)
-H_COSTS = ("split", "ff")
-#: the completions of ``π̄`` after the node (see the module docstring)
-SUFFIXES = ("rollout", "relaxed")
 
 
-def parse_weights(spec: str | Mapping[str, float] | None) -> dict[str, float]:
-    """Weights from ``"theta=2,beta=0,cost=1"`` or a mapping; missing ones default."""
-    out = dict(DEFAULT_WEIGHTS)
-    if spec is None:
-        return out
-    items: Iterable[tuple[str, Any]]
-    if isinstance(spec, str):
-        items = []
-        for part in filter(str.strip, spec.split(",")):
-            if "=" not in part:
-                raise InputError(f"--weights: expected NAME=VALUE, got {part.strip()!r}")
-            k, v = part.split("=", 1)
-            items.append((k.strip(), v.strip()))
-    else:
-        items = spec.items()
-    for k, v in items:
-        if k not in DEFAULT_WEIGHTS:
-            raise InputError(f"unknown weight {k!r} (known: {', '.join(DEFAULT_WEIGHTS)})")
-        try:
-            value = float(v)
-        except (TypeError, ValueError):
-            raise InputError(f"weight {k} must be a number, not {v!r}") from None
-        if not math.isfinite(value):
-            raise InputError(f"weight {k} must be a finite number, not {v!r}")
-        if value < 0 and k not in ("theta", "beta"):
-            raise InputError(f"weight {k} must be >= 0 (only theta and beta may be "
-                             "negative: the obfuscating objective)")
-        out[k] = value
-    return out
 
 
 #: per feature configuration, (decoder, (operator index, last) -> the label scores of the
@@ -646,11 +610,6 @@ def forget_problems() -> None:
     _ESTIMATORS.clear()
 
 
-#: the objectives of :func:`solve`: plans people understand, or (the adversarial use the
-#: paper mentions: deterring observers, testing defences) plans they do not
-OBJECTIVES = ("explicable", "obfuscate")
-#: the obfuscating objective's default length bound, relative to FF's plan
-LENGTH_RATIO = 1.5
 
 
 class _Guarded(ExpdEvaluator):
@@ -677,8 +636,6 @@ class _Guarded(ExpdEvaluator):
         return h, list(self.task.applicable(node.state))
 
 
-#: the final choice's default cost bound, relative to the first plan's cost
-SELECT_RATIO = 1.25
 
 
 def predicted_measures(evaluator: ExpdEvaluator, plan: Sequence[Operator]
@@ -712,6 +669,15 @@ def _choose(evaluator: ExpdEvaluator, plans: Sequence[list[Operator]], by: int,
     return best, got
 
 
+@dataclass(frozen=True)
+class ExpdResult(SearchResult):
+    """FF-EXPD's :class:`~explicable.search.common.SearchResult` with its typed
+    ``report`` (the settings it searched with, the final choice's numbers); ``info`` holds
+    the underlying search's own (hill-climbing, fallback)."""
+
+    report: ExpdReport | None = None
+
+
 @collector_paused
 def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None = None,
           weights: Mapping[str, float] | str | None = None, time_limit: float | None = None,
@@ -724,7 +690,9 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
           improve_rounds: int = 0, improve_depth: int = 1,
           improve_weights: Sequence[float] = improve.PRIVATE_WEIGHTS,
           beam_width: int = 0, optimal_plans: int = 0,
-          optimal_slack: float = 0) -> SearchResult:
+          optimal_slack: float = 0,
+          on_plan: Callable[[str, Sequence[Operator], ExpdEvaluator], None] | None = None
+          ) -> ExpdResult:
     """Plan with FF-EXPD for the task's (agent's) goal; ``public_goal`` (a bit set or atoms,
     default the task's goal) is what the human knows and what the features use.
     ``best_improvement``: hill-climbing takes the best improving child of a node rather
@@ -736,33 +704,36 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     predicted θ and/or β instead: the weights of θ and β turn negative (θ only when both
     are 0). Guard: FF plans first, and no plan longer than ``length_ratio`` × FF's is
     searched (nodes whose depth plus completion exceed it are dead ends); when the search
-    finds none, FF's plan is returned (``info["guard"] == "ff"``). Plans reach the agent's
+    finds none, FF's plan is returned (``report.obfuscation_guard == "ff"``). Plans reach the agent's
     whole goal either way.
 
     ``alternatives``: further weight settings (as ``weights``) searched after the first,
     with the same evaluator (its rollouts and label scores are kept, so a further search
     costs far less than the first); the plan returned is the one of highest predicted θ̂
     (β̂ when the main weights weigh β only) among those whose cost is at most
-    ``select_ratio`` × the first plan's, the first on ties (``info["chosen"]``: its index,
+    ``select_ratio`` × the first plan's, the first on ties (``report.chosen``: its index,
     0 the first). Not with the obfuscating objective. Every search counts in ``time_s``.
 
     ``improve_rounds`` > 0: then improve the plan by one-step deviations completed by the
     rollouts, for at most that many rounds, within ``select_ratio`` × the first plan's
     cost (:func:`explicable.synthesis.improve.improve`; rollout completions only, the
-    explicable objective only; ``info["improved"]``: the rounds that changed the plan);
+    explicable objective only; ``report.improved``: the rounds that changed the plan);
     ``improve_weights``: the private weights of its further rollout policies (each with both
     tie-breaks; empty: the search's policies only).
 
     ``beam_width`` > 0: a beam search of that width adds its plan to the final choice
     (:mod:`explicable.synthesis.beam`; rollout completions only, the explicable objective
-    only; ``info["beam"]``: whether it found a plan within the bound).
+    only; ``report.beam``: whether it found a plan within the bound).
 
     ``optimal_plans`` > 0: the plan of highest predicted measure among at most that many
     optimal plans, or with ``optimal_slack`` plans of cost at most the optimal plus it,
     joins the final choice (module docstring; with the exact tables only, the explicable
-    objective only; ``info["optimal"]``: the optimal cost, the bound, the plans labelled
+    objective only; ``report.optimal``: the optimal cost, the bound, the plans labelled
     and whether the cap stopped them, or None when there is no graph of those plans: no
-    exact tables, or A* gave up)."""
+    exact tables, or A* gave up).
+
+    ``on_plan``: called with ``("search", plan, evaluator)`` once the first search has a
+    plan, before the final choice's further work (the anytime planner's first answer)."""
     if public_goal is None:
         goal = task.goal
     elif isinstance(public_goal, int):
@@ -785,14 +756,17 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
                              f"length), not {length_ratio:g}")
         base = ff.solve(task, time_limit=time_limit, node_limit=node_limit)
         if base.plan is None:
-            return replace(base, planner="ff-expd", info={**base.info, "weights": w,
-                                                          "objective": "obfuscate"})
+            return ExpdResult(None, None, base.expanded, base.evaluated, base.time_s,
+                          base.solvable, "ff-expd", dict(base.info), ExpdReport(
+                              weights=w, h_cost=h_cost, suffix=suffix, lookahead=lookahead,
+                              policies=policies, fallback_lookahead=fallback_lookahead,
+                              objective="obfuscate"))
     cls = _Guarded if obfuscate else ExpdEvaluator
     evaluator = cls(task, model, goal, w, h_cost, suffix, lookahead, policies,
                     fallback_lookahead)
     if base is not None:
         evaluator.max_length = max(len(base.plan or ()), int(length_ratio * len(base.plan or ())))
-    evaluator.detours = _alternative({"detours": detours})[1]
+    evaluator.detours = parse_alternative({"detours": detours})[1]
     looks = evaluator.lookahead  # before the fallback search turns it off
     setup = time.perf_counter() - start
     if time_limit is not None:
@@ -802,7 +776,7 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
     if select_ratio < 1:
         raise InputError("the final choice's cost bound must be at least 1 (x the first "
                          "plan's cost)")
-    others = [_alternative(a) for a in alternatives]
+    others = [parse_alternative(a) for a in alternatives]
     if beam_width < 0:
         raise InputError(f"the beam width must be at least 0, not {beam_width}")
     width = beam_width if not obfuscate and evaluator.rollouts is not None else 0
@@ -816,6 +790,8 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
                       name="ff-expd", first_improvement=not best_improvement)
     chosen: dict[str, Any] = {}
     first_cost = result.cost
+    if on_plan is not None and result.plan is not None:
+        on_plan("search", result.plan, evaluator)
     improving = (improve_rounds, improve_depth, tuple(improve_weights)) \
         if improve_rounds and not obfuscate and evaluator.rollouts is not None else None
     if (others or width or cap) and result.plan is not None:
@@ -827,18 +803,23 @@ def solve(task: Task, model: LabelModel, public_goal: int | Sequence[str] | None
         result, more = _improved(evaluator, result, select_ratio * first_cost, improving,
                                  deadline)
         chosen.update(more)
-    info = {**result.info, **chosen, "weights": evaluator.weights, "h_cost": evaluator.h_cost,
-            "suffix": evaluator.suffix, "lookahead": looks,
-            "fallback_lookahead": evaluator.fallback_lookahead, "policies": evaluator.policies,
-            "setup_s": setup, "objective": "obfuscate" if obfuscate else "explicable"}
+    report = ExpdReport(
+        weights=dict(evaluator.weights), h_cost=evaluator.h_cost, suffix=evaluator.suffix,
+        lookahead=looks, policies=evaluator.policies,
+        fallback_lookahead=evaluator.fallback_lookahead,
+        objective="obfuscate" if obfuscate else "explicable", setup_s=setup,
+        fallback=bool(result.info.get("fallback")), **chosen)
     if base is not None:
         bound = evaluator.max_length
-        info.update(length_bound=bound, ff_length=len(base.plan or ()), guard="kept")
+        report = report.with_(length_bound=bound, ff_length=len(base.plan or ()),
+                              obfuscation_guard="kept")
         if result.plan is None or len(result.plan) > bound:
-            info["guard"] = "ff"
+            report = report.with_(obfuscation_guard="ff", stage="ff")
             result = replace(base, planner="ff-expd", expanded=base.expanded + result.expanded)
     # the evaluator's set-up (features, exact tables) is part of FF-EXPD's search time
-    return replace(result, time_s=result.time_s + setup, info=info)
+    return ExpdResult(result.plan, result.cost, result.expanded, result.evaluated,
+                      result.time_s + setup, result.solvable, "ff-expd", dict(result.info),
+                      report)
 
 
 def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float,
@@ -858,7 +839,8 @@ def _improved(evaluator: ExpdEvaluator, result: SearchResult, bound: float,
     return replace(result, plan=plan, cost=evaluator.task.plan_cost(plan),
                    time_s=result.time_s + spent), {
         "improved": got.moves, "improve_candidates": got.candidates,
-        "improve_predicted": [round(got.start, 6), round(got.predicted, 6)]}
+        "stage": "search+improve" if got.plan != list(result.plan) else "search",
+        "improve_predicted": (round(got.start, 6), round(got.predicted, 6))}
 
 
 def optimal_graph(evaluator: ExpdEvaluator, deadline: float | None = None,
@@ -909,34 +891,8 @@ def _best_optimal(evaluator: ExpdEvaluator, cap: int, slack: float, by: int,
                  "capped": got.capped}
 
 
-#: the detour modes of hill-climbing's candidates (:attr:`ExpdEvaluator.detours`): none
-#: (the actions that lower the rollouts' estimate), every applicable action, or the
-#: sideways ones too (those that raise the estimate by less than 1)
-DETOURS = {"0": 0, "none": 0, "false": 0, "1": 1, "all": 1, "true": 1, "2": 2,
-           "sideways": 2}
 
 
-def _alternative(spec: Mapping[str, Any] | str) -> tuple[dict[str, float], int, bool | None]:
-    """``(weights, detours, lookahead)`` of one of :func:`solve`'s alternatives: weights as
-    :func:`parse_weights` takes them, plus ``detours`` (a :data:`DETOURS` mode) and
-    ``lookahead`` (1/0; default: the first search's)."""
-    if isinstance(spec, str):
-        items: dict[str, Any] = dict(part.split("=", 1) if "=" in part else (part, "")
-                                     for part in filter(str.strip, spec.split(",")))
-    else:
-        items = dict(spec)
-    detours = str(items.pop("detours", 0)).strip().lower()
-    if detours.endswith(".0"):
-        detours = detours[:-2]
-    if detours not in DETOURS:
-        raise InputError(f"detours must be one of {', '.join(DETOURS)}, not {detours!r}")
-    look = items.pop("lookahead", None)
-    if look is not None:
-        text = str(look).strip().lower().removesuffix(".0")
-        if text not in ("0", "1", "true", "false"):
-            raise InputError(f"lookahead must be 0 or 1, not {look!r}")
-        look = text in ("1", "true")
-    return parse_weights(items), DETOURS[detours], look
 
 
 def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
@@ -951,6 +907,7 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
     add)."""
     main, main_detours = evaluator.weights, evaluator.detours
     plans: list[list[Operator]] = [list(first.plan or ())]
+    kinds = ["search"]  # the stage of each plan
     # (``time_limit`` is already what the set-up left)
     spent, expanded, evaluated = first.time_s, first.expanded, first.evaluated
     for w, detours, look in others:
@@ -967,6 +924,7 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
         evaluated += got.evaluated
         if got.plan is not None:
             plans.append(list(got.plan))
+            kinds.append("detours" if detours else "alternative")
     evaluator.weights, evaluator.detours = main, main_detours
     t0 = time.perf_counter()
     by = 1 if main["beta"] and not main["theta"] else 0
@@ -979,11 +937,13 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
                                width, by, deadline)
         if found is not None:
             plans.append(found.plan)
+            kinds.append("beam")
     best_optimal: dict[str, Any] | None = None
     if cap:
         got_optimal = _best_optimal(evaluator, cap, slack, by, deadline)
         if got_optimal is not None:
             plans.append(got_optimal[0].plan)
+            kinds.append("optimal")
             best_optimal = got_optimal[1]
     if improving is not None:  # each plan improved within the bound before the choice
         policies = evaluator.improvement_policies(improving[2])
@@ -996,6 +956,8 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
             if got is None:
                 got = done[key] = improve.improve(evaluator, policies, plan, ratio * base,
                                                   improving[0], by, improving[1], deadline)
+            if got.plan != plan:
+                kinds[k] += "+improve"
             plans[k] = got.plan
             moves.append(got.moves)
     best, measures = _choose(evaluator, plans, by, ratio, base)
@@ -1003,11 +965,11 @@ def _alternatives(evaluator: ExpdEvaluator, first: SearchResult,
     plan = plans[best]
     result = replace(first, plan=plan, cost=evaluator.task.plan_cost(plan),
                      expanded=expanded, evaluated=evaluated, time_s=spent)
-    more = {"improved": moves} if improving is not None else {}
+    more: dict[str, Any] = {"improved": tuple(moves)} if improving is not None else {}
     if width:
         more["beam"] = found is not None
     if cap:
-        more["optimal"] = best_optimal
-    return result, {**more, "chosen": best, "alternatives": len(plans) - 1,
-                    "select_ratio": ratio,
-                    "predicted": [None if m is None else round(m[by], 6) for m in measures]}
+        more["optimal"], more["optimal_ran"] = best_optimal, True
+    return result, {**more, "chosen": best, "alternatives": len(plans) - 1, "stage": kinds[best],
+                    "select_ratio": ratio, "candidates_predicted": tuple(
+                        None if m is None else round(m[by], 6) for m in measures)}

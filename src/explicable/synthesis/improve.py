@@ -54,13 +54,13 @@ from typing import Any, Protocol
 from explicable.model.simulate import trajectory
 from explicable.model.task import Operator, Task
 from explicable.synthesis.rollout import Rollouts
+from explicable.synthesis.settings import IMPROVE_ROUNDS, IMPROVE_WEIGHTS
 
-#: the rounds of improvement E3 uses (more changed nothing on the sweep's problems: a
-#: plan rarely moves more than twice)
-ROUNDS = 4
+#: the rounds of improvement E3 uses (a plan rarely moves more than twice)
+ROUNDS = IMPROVE_ROUNDS
 #: the private weights of the further rollout policies FF-EXPD's improvement completes
-#: with (module docstring; 2 and 4 together did as well as 3 alone, for more time)
-PRIVATE_WEIGHTS: tuple[float, ...] = (3.0,)
+#: with (module docstring)
+PRIVATE_WEIGHTS: tuple[float, ...] = IMPROVE_WEIGHTS
 #: a candidate must beat the current plan's predicted measure by more than this
 EPS = 1e-9
 

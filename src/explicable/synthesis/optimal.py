@@ -27,14 +27,13 @@ from explicable.model.task import Operator
 from explicable.search.optimal_dag import OptimalDag
 from explicable.synthesis.improve import EPS, Labeller, measure, removable
 from explicable.synthesis.rollout import Rollouts
+from explicable.synthesis.settings import OPTIMAL_CAP, OPTIMAL_SLACK
 
-#: the most plans of each cost FF-EXPD labels (150 E3-like rover problems, slack 2: 200
-#: gave θ 0.9173 for 119 ms a problem, 50 gave 0.9171 for 87 ms; docs/results.md,
-#: session 10)
-CAP = 50
+#: the most plans of each cost FF-EXPD labels
+CAP = OPTIMAL_CAP
 #: the slack over the optimal cost of the plans FF-EXPD chooses among (E3 and E7; the rover's
 #: best plans within 1.25x the optimal cost that FF-EXPD missed were 1 or 2 actions longer)
-SLACK = 2
+SLACK = OPTIMAL_SLACK
 
 
 @dataclass(frozen=True)

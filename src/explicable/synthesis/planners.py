@@ -8,9 +8,9 @@ one :func:`register` call; ``explicable plan`` offers every registered name.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any, Protocol
 
 from explicable.console import busy
 from explicable.errors import InputError
@@ -18,6 +18,7 @@ from explicable.heuristics.relaxed import prepare
 from explicable.model.task import Task
 from explicable.search import astar, fast_downward, ff
 from explicable.search.common import SearchResult
+from explicable.synthesis.settings import ExpdSettings
 
 #: Fast Downward's exit codes that are answers, not failures (an incomplete search, time or
 #: memory)
@@ -25,37 +26,89 @@ _FD_ANSWERS = (fast_downward.INCOMPLETE_CODE, *fast_downward.LIMIT_CODES)
 
 
 @dataclass(frozen=True)
+class BalanceSettings:
+    """The balanced planner's settings: the human's view of the domain (a file; required),
+    of the problem (None: the agent's problem) and the cost of telling the human one fact
+    (required)."""
+
+    human_domain: str | None = None
+    human_problem: str | None = None
+    explanation_cost: float | None = None
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """A planner's own settings: ``model`` (the labelling model file FF-EXPD needs),
+    ``expd`` (FF-EXPD's :class:`~explicable.synthesis.settings.ExpdSettings`), ``search``
+    (Fast Downward's search configuration for ``opt``) and ``balance`` (the balanced
+    planner's)."""
+
+    model: str | None = None
+    expd: ExpdSettings = field(default_factory=ExpdSettings)
+    search: str | None = None
+    balance: BalanceSettings = field(default_factory=BalanceSettings)
+
+
+@dataclass(frozen=True)
 class PlanRequest:
     """What a planner gets: ``task`` grounded from ``domain_text``/``problem_text``, the
-    limits, and ``options`` (the planner's own
-    settings, e.g. FF-EXPD's ``model``, ``weights``, ``public_goal``; Fast Downward's
-    ``search``)."""
+    limits (seconds of the whole call, expansions) and the planners' ``options``."""
 
     task: Task
     domain_text: str
     problem_text: str
     time_limit: float | None = None
     node_limit: int | None = None
-    options: Mapping[str, Any] = field(default_factory=dict)
+    options: PlanOptions = field(default_factory=PlanOptions)
+
+
+class PlannerReport(Protocol):
+    """What a planner says besides its plan (FF-EXPD's
+    :class:`~explicable.synthesis.settings.ExpdReport`, the balanced planner's choice)."""
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """What the user should be told (``explicable plan`` prints each on stderr)."""
+        ...
+
+    def to_json(self) -> dict[str, Any]:
+        """The keys ``plan --json`` adds."""
+        ...
+
+    def comments(self) -> list[str]:
+        """Lines ``explicable plan`` prints after the plan, as plan comments."""
+        ...
 
 
 @dataclass(frozen=True)
 class PlanOutcome:
     """A planner's answer: the plan (None when there is none), its cost, the expanded
-    nodes, the time, whether the task is solvable (False proven, None unknown) and
-    ``info`` (the planner's settings, for ``--json``)."""
+    nodes, the time, whether the task is solvable (False proven, None unknown), the
+    search's CPU time where measured, and ``report`` (the planner's own, for ``--json``,
+    warnings and comments; None for the plain planners)."""
 
     plan: list[str] | None
     cost: int | None
     expanded: int | None
     time_s: float
     solvable: bool | None
-    info: dict[str, Any] = field(default_factory=dict)
+    cpu_s: float | None = None
+    report: PlannerReport | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The outcome's keys of ``plan --json`` besides the planner's name and plan."""
+        out: dict[str, Any] = {"cost": self.cost, "expanded": self.expanded,
+                               "time_s": round(self.time_s, 6)}
+        if self.cpu_s is not None:
+            out["cpu_s"] = round(self.cpu_s, 6)
+        if self.report is not None:
+            out.update(self.report.to_json())
+        return out
 
 
 @dataclass(frozen=True)
 class Planner:
-    """A named planner: ``solve(request)``; ``needs_model``: it needs ``options["model"]``
+    """A named planner: ``solve(request)``; ``needs_model``: it needs ``options.model``
     (a model file)."""
 
     name: str
@@ -82,10 +135,10 @@ def get(name: str) -> Planner:
                          f"{', '.join(PLANNERS)}") from None
 
 
-def _outcome(result: SearchResult, info: dict[str, Any] | None = None) -> PlanOutcome:
+def _outcome(result: SearchResult, cpu_s: float | None = None) -> PlanOutcome:
     plan = result.names if result.plan is not None else None
     return PlanOutcome(plan, result.cost, result.expanded, result.time_s, result.solvable,
-                       info or {})
+                       cpu_s)
 
 
 def _ff(req: PlanRequest) -> PlanOutcome:
@@ -96,7 +149,7 @@ def _ff(req: PlanRequest) -> PlanOutcome:
     result = ff.solve(req.task, time_limit=req.time_limit, node_limit=req.node_limit,
                       unit_fallback=True, phase_order="cost")
     # the search's CPU time too: what Fast Downward reports as its search time
-    return _outcome(result, {"cpu_s": round(time.process_time() - start, 6)})
+    return _outcome(result, time.process_time() - start)
 
 
 def _astar(req: PlanRequest) -> PlanOutcome:
@@ -104,39 +157,38 @@ def _astar(req: PlanRequest) -> PlanOutcome:
                                 node_limit=req.node_limit))
 
 
-#: the FF-EXPD settings reported with its plan (``--json``)
-EXPD_INFO = ("h_cost", "suffix", "lookahead", "policies", "fallback_lookahead", "weights",
-             "chosen", "alternatives", "improved", "beam", "optimal")
-#: and with the obfuscating objective, its guard
-OBFUSCATE_INFO = ("objective", "length_bound", "ff_length", "guard")
-
-
 def _ff_expd(req: PlanRequest) -> PlanOutcome:
     # lazy: the learned model brings CRFsuite, joblib and NumPy, which the other planners
     # (and ``explicable plan``'s start-up) do not need
     from explicable.crf.estimator import LabelModel
-    from explicable.synthesis import beam, ff_expd, improve, optimal
+    from explicable.synthesis import anytime
 
-    o = req.options
-    model = LabelModel.load(o["model"])
-    public: Sequence[str] | None = o.get("public_goal")
-    # E3's final choice: a second search with every applicable action a candidate
-    detour = ({**ff_expd.parse_weights(o.get("weights")), "detours": 1.0},) \
-        if o.get("detours") else ()
-    result = ff_expd.solve(req.task, model, public, o.get("weights"),
-                           time_limit=req.time_limit, node_limit=req.node_limit,
-                           h_cost=o.get("h_cost", "split"), suffix=o.get("suffix", "rollout"),
-                           lookahead=o.get("lookahead", True), policies=o.get("policies", 1),
-                           fallback_lookahead=o.get("fallback_lookahead", False),
-                           objective=o.get("objective") or "explicable",
-                           length_ratio=o.get("length_bound") or ff_expd.LENGTH_RATIO,
-                           alternatives=detour,
-                           improve_rounds=improve.ROUNDS if o.get("improve") else 0,
-                           beam_width=beam.WIDTH if o.get("beam") else 0,
-                           optimal_plans=optimal.CAP if o.get("optimal") else 0,
-                           optimal_slack=optimal.SLACK)
-    return _outcome(result, {k: result.info[k] for k in (*EXPD_INFO, *OBFUSCATE_INFO)
-                             if k in result.info})
+    if not req.options.model:
+        raise InputError("--planner ff-expd needs --model MODEL")
+    model = LabelModel.load(req.options.model)
+    result = anytime.plan(req.task, model, req.options.expd, time_limit=req.time_limit,
+                          node_limit=req.node_limit, model_name=req.options.model)
+    out = _outcome(result)
+    return replace(out, report=result.report)
+
+
+@dataclass(frozen=True)
+class OptReport:
+    """``opt``'s report: the time limit it searched under and, when it found no plan
+    without proving the task unsolvable, what stopped it."""
+
+    time_limit: float
+    stopped: str | None = None
+    warnings: tuple[str, ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"time_limit": self.time_limit}
+        if self.stopped is not None:
+            out["stopped"] = self.stopped
+        return out
+
+    def comments(self) -> list[str]:
+        return []
 
 
 #: ``opt``'s time limit when the request gives none (seconds): an optimal search can run
@@ -148,18 +200,19 @@ def _opt(req: PlanRequest) -> PlanOutcome:
     limit = OPT_TIME_LIMIT if req.time_limit is None else req.time_limit
     with busy("opt: Fast Downward's optimal search"):
         res = fast_downward.solve(req.domain_text, req.problem_text,
-                                  search=req.options.get("search"), time_limit=limit)
-    info: dict[str, Any] = {"time_limit": limit}
+                                  search=req.options.search, time_limit=limit)
+    stopped = None
     if res.plan is None and res.solvable is None:
-        info["stopped"] = (f"the time limit of {limit:g} s" + (" (opt's default; give "
-                           "--time-limit S for longer)" if req.time_limit is None else ""))
+        stopped = (f"the time limit of {limit:g} s" + (" (opt's default; give "
+                   "--time-limit S for longer)" if req.time_limit is None else ""))
     if res.plan is None and res.solvable is None and res.exit_code not in _FD_ANSWERS:
-        if req.options.get("search"):
+        if req.options.search:
             raise InputError(f"Fast Downward failed (exit code {res.exit_code}); check --search")
         # no --search of the user's to blame: Fast Downward refused the task itself
         raise InputError(f"Fast Downward failed (exit code {res.exit_code}) on the task, e.g. "
                          "an action cost too large for it")
-    return PlanOutcome(res.plan, res.cost, res.expanded, res.time_s, res.solvable, info)
+    return PlanOutcome(res.plan, res.cost, res.expanded, res.time_s, res.solvable,
+                       report=OptReport(limit, stopped))
 
 
 def _lama(req: PlanRequest) -> PlanOutcome:
