@@ -62,8 +62,10 @@ from explicable.model.plan_io import format_plan, write_plan
 from explicable.model.simulate import Validation
 from explicable.model.simulate import validate as _validate
 from explicable.model.task import Task, normalize_atom
-from explicable.synthesis import beam, ff_expd, improve, optimal, planners
+from explicable.synthesis import anytime, planners
+from explicable.synthesis import settings as _expd_settings
 from explicable.synthesis.select import Choice, expd_select
+from explicable.synthesis.settings import ExpdSettings, preset
 
 __all__ = [
     "Problem", "load_problem", "Plan", "planners_available", "plan", "candidates",
@@ -233,82 +235,10 @@ def planners_available() -> dict[str, str]:
 
 # -- FF-EXPD's settings ------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class ExpdSettings:
-    """How FF-EXPD plans (the flags of ``explicable plan --planner ff-expd``).
-
-    ``weights``: the combination weights ``cost``, ``private``, ``theta``, ``beta`` (a
-    mapping or ``"theta=4,beta=0"``; missing ones default). ``public_goal``: the goal
-    atoms the human knows (None: the problem's whole goal). ``h_cost``: ``"split"`` (exact
-    distances where the task is small) or ``"ff"``; ``suffix``: ``"rollout"`` or
-    ``"relaxed"``; ``lookahead``: score a node by its best helpful child's rollout too;
-    ``policies``: rollout policies per node (1 or 2); ``fallback_lookahead``: keep the
-    lookahead in the complete fallback search. ``detours``: one more search with every
-    applicable action a candidate; ``improve``: improve each plan by one-step deviations;
-    ``beam``: a beam search's plan joins the final choice; ``optimal``: the most
-    explicable plan of those at most 2 costlier than optimal joins it. ``objective``:
-    ``"explicable"`` or ``"obfuscate"``; ``length_bound``: the obfuscating plans' length
-    bound (× FF's; None: 1.5).
-
-    Frozen: derive a variant with :meth:`with_`; :data:`PRESETS` holds the named ones
-    (``"e3"`` is E3's setting).
-    """
-
-    weights: Mapping[str, float] | str | None = None
-    public_goal: tuple[str, ...] | None = None
-    h_cost: str = "split"
-    suffix: str = "rollout"
-    lookahead: bool = True
-    policies: int = 1
-    fallback_lookahead: bool = False
-    detours: bool = False
-    improve: bool = False
-    beam: bool = False
-    optimal: bool = False
-    objective: str = "explicable"
-    length_bound: float | None = None
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "weights", ff_expd.parse_weights(self.weights))
-        if self.public_goal is not None:
-            object.__setattr__(self, "public_goal", tuple(self.public_goal))
-        if self.h_cost not in ff_expd.H_COSTS:
-            raise InputError(f"unknown h_cost {self.h_cost!r} (known: "
-                             f"{', '.join(ff_expd.H_COSTS)})")
-        if self.suffix not in ff_expd.SUFFIXES:
-            raise InputError(f"unknown suffix {self.suffix!r} (known: "
-                             f"{', '.join(ff_expd.SUFFIXES)})")
-        if self.policies not in (1, 2):
-            raise InputError(f"policies must be 1 or 2, not {self.policies!r}")
-        if self.objective not in ff_expd.OBJECTIVES:
-            raise InputError(f"unknown objective {self.objective!r} (known: "
-                             f"{', '.join(ff_expd.OBJECTIVES)})")
-
-    def with_(self, **changes: Any) -> ExpdSettings:
-        """A copy with ``changes`` (field names), checked as a new one."""
-        return replace(self, **changes)
-
-
-#: named FF-EXPD settings: ``"e3"`` is E3's (θ only, ``--weights theta=4 --policies 2
-#: --detours --improve --optimal``), ``"e4"`` E4's (β only, one policy), ``"single"``
-#: FF-EXPD's single search with the θ-only weights, ``"default"`` the command line's
-PRESETS: dict[str, ExpdSettings] = {
-    "default": ExpdSettings(),
-    "single": ExpdSettings(weights=ff_expd.THETA_ONLY),
-    "e3": ExpdSettings(weights=ff_expd.THETA_ONLY, policies=2, detours=True, improve=True,
-                       optimal=True),
-    "e4": ExpdSettings(weights=ff_expd.BETA_ONLY, policies=1),
-}
-
-
-def preset(name: str) -> ExpdSettings:
-    """The settings called ``name`` (:data:`PRESETS`); :class:`InputError` naming the
-    choices otherwise."""
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise InputError(f"unknown preset {name!r}; choose from {', '.join(PRESETS)}") \
-            from None
+#: named FF-EXPD settings (:data:`explicable.synthesis.settings.PRESETS`): ``"e3"`` is
+#: E3's, ``"e4"`` E4's, ``"single"`` the θ-only single search, ``"default"`` the command
+#: line's
+PRESETS: dict[str, ExpdSettings] = _expd_settings.PRESETS
 
 
 def _settings(settings: ExpdSettings | str | None) -> ExpdSettings:
@@ -334,24 +264,13 @@ def _model(model: LabelModel | PathOrText | None, what: str) -> LabelModel | Non
 def _expd(problem: Problem, model: LabelModel, settings: ExpdSettings,
           public: tuple[str, ...], time_limit: float | None, node_limit: int | None
           ) -> planners.PlanOutcome:
-    """FF-EXPD with an in-memory model and typed settings."""
-    s = settings
-    detour = ({**s.weights, "detours": 1.0},) if s.detours else ()
-    result = ff_expd.solve(problem.task, model, list(public), s.weights,
-                           time_limit=time_limit, node_limit=node_limit, h_cost=s.h_cost,
-                           suffix=s.suffix, lookahead=s.lookahead, policies=s.policies,
-                           fallback_lookahead=s.fallback_lookahead, objective=s.objective,
-                           length_ratio=s.length_bound or ff_expd.LENGTH_RATIO,
-                           alternatives=detour,
-                           improve_rounds=improve.ROUNDS if s.improve else 0,
-                           beam_width=beam.WIDTH if s.beam else 0,
-                           optimal_plans=optimal.CAP if s.optimal else 0,
-                           optimal_slack=optimal.SLACK)
+    """Anytime FF-EXPD (:func:`explicable.synthesis.anytime.plan`) with an in-memory model
+    and typed settings."""
+    result = anytime.plan(problem.task, model, settings.with_(public_goal=tuple(public)),
+                          time_limit=time_limit, node_limit=node_limit)
     plan = result.names if result.plan is not None else None
-    info = {k: result.info[k] for k in (*planners.EXPD_INFO, *planners.OBFUSCATE_INFO)
-            if k in result.info}
     return planners.PlanOutcome(plan, result.cost, result.expanded, result.time_s,
-                                result.solvable, info)
+                                result.solvable, report=result.report)
 
 
 def plan(problem: Problem, planner: str = "ff", *, model: LabelModel | PathOrText | None = None,
@@ -391,14 +310,14 @@ def plan(problem: Problem, planner: str = "ff", *, model: LabelModel | PathOrTex
     if chosen.name == "ff-expd":
         out = _expd(problem, labels_model, s, public, time_limit, node_limit)
     else:
-        options: dict[str, Any] = {"search": search, "public_goal": list(public)
-                                   if public_goal is not None else None}
-        tmp = None
+        options = planners.PlanOptions(
+            search=search, expd=s.with_(public_goal=tuple(public)
+                                        if public_goal is not None else None))
+        tmp: list[str] = []
         try:
             if chosen.name == "balanced":
-                options.update(_balanced_options(labels_model, s, human_domain,
-                                                 explanation_cost, model))
-                tmp = options.pop("_tmp", None)
+                options, tmp = _balanced_options(labels_model, options, human_domain,
+                                                 explanation_cost, model)
             out = chosen.solve(planners.PlanRequest(problem.task, problem.domain_text,
                                                     problem.problem_text, time_limit,
                                                     node_limit, options))
@@ -410,14 +329,16 @@ def plan(problem: Problem, planner: str = "ff", *, model: LabelModel | PathOrTex
                else "a time or node limit was reached")
         raise NoPlanError(f"{problem.problem_name}: no plan found: {why}")
     result = Plan(tuple(out.plan), out.cost, problem, chosen.name, out.time_s, out.expanded,
-                  public_goal=public, info=dict(out.info))
+                  public_goal=public,
+                  info={} if out.report is None else out.report.to_json())
     return result.with_measures(labels_model) if labels_model is not None else result
 
 
-def _balanced_options(model: LabelModel, s: ExpdSettings, human_domain: PathOrText | None,
-                      explanation_cost: float | None, given: Any) -> dict[str, Any]:
-    """The balanced planner's options: files for the model and a human domain given as a
-    text (``_tmp``: the temporary ones, removed after the call)."""
+def _balanced_options(model: LabelModel, options: planners.PlanOptions,
+                      human_domain: PathOrText | None, explanation_cost: float | None,
+                      given: Any) -> tuple[planners.PlanOptions, list[str]]:
+    """The balanced planner's options (files for the model and a human domain given as a
+    text) and the temporary files to remove after the call."""
     if human_domain is None:
         raise InputError("planner balanced needs human_domain (a path or a PDDL text)")
     if explanation_cost is None:
@@ -433,12 +354,8 @@ def _balanced_options(model: LabelModel, s: ExpdSettings, human_domain: PathOrTe
     htext, _, hpath = _read(human_domain, "human domain")
     if hpath is None:
         hpath = _domain_file(htext)
-    return {"model": model_path, "weights": dict(s.weights), "h_cost": s.h_cost,
-            "suffix": s.suffix, "lookahead": s.lookahead, "policies": s.policies,
-            "fallback_lookahead": s.fallback_lookahead, "detours": s.detours,
-            "improve": s.improve, "beam": s.beam, "optimal": s.optimal,
-            "objective": s.objective, "length_bound": s.length_bound,
-            "human_domain": hpath, "explanation_cost": float(explanation_cost), "_tmp": tmp}
+    return replace(options, model=model_path, balance=planners.BalanceSettings(
+        hpath, None, float(explanation_cost))), tmp
 
 
 def candidates(problem: Problem, k: int | None = 10, *, quality: float | None = None,
