@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
 
@@ -131,14 +130,12 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--planner {planner.name} needs --model MODEL")
     refuse_input_as_output(args.out, args.domain, args.problem, args.model, args.human_domain,
                            args.human_problem)
-    started = time.perf_counter() - _process_age()
+    started = time.perf_counter()  # the grounding counts in --time-limit
     task = ground_files(args.domain, args.problem)
-    limit = args.time_limit
-    if limit is not None:  # the command's start-up and the grounding count
-        limit = max(limit * 0.01, limit - (time.perf_counter() - started))
     res = planner.solve(PlanRequest(task, read_text(args.domain, "domain"),
                                     read_text(args.problem, "problem"),
-                                    limit, args.node_limit, options(args)))
+                                    args.time_limit, args.node_limit, options(args),
+                                    started=started))
     report = res.report
     for text in () if report is None else report.warnings:
         print(f"warning: {text}", file=sys.stderr)
@@ -178,15 +175,3 @@ def options(args: argparse.Namespace) -> PlanOptions:
                        balance=BalanceSettings(args.human_domain, args.human_problem,
                                                args.explanation_cost))
 
-
-def _process_age() -> float:
-    """Seconds since this process started (Linux's ``/proc``; 0 where it cannot be told):
-    ``--time-limit`` counts the interpreter's start-up too."""
-    try:
-        with open("/proc/self/stat", encoding="ascii") as f:
-            start_ticks = int(f.read().rsplit(")", 1)[1].split()[19])
-        with open("/proc/uptime", encoding="ascii") as f:
-            uptime = float(f.read().split()[0])
-        return max(0.0, uptime - start_ticks / os.sysconf("SC_CLK_TCK"))
-    except (OSError, ValueError, IndexError):
-        return 0.0

@@ -52,7 +52,9 @@ class PlanOptions:
 @dataclass(frozen=True)
 class PlanRequest:
     """What a planner gets: ``task`` grounded from ``domain_text``/``problem_text``, the
-    limits (seconds of the whole call, expansions) and the planners' ``options``."""
+    limits (seconds, expansions), the planners' ``options`` and ``started``: the
+    :func:`time.perf_counter` value the time limit counts from (None: when the planner
+    starts; ``explicable plan`` counts its grounding too)."""
 
     task: Task
     domain_text: str
@@ -60,6 +62,7 @@ class PlanRequest:
     time_limit: float | None = None
     node_limit: int | None = None
     options: PlanOptions = field(default_factory=PlanOptions)
+    started: float | None = None
 
 
 class PlannerReport(Protocol):
@@ -166,7 +169,10 @@ def _ff_expd(req: PlanRequest) -> PlanOutcome:
     if not req.options.model:
         raise InputError("--planner ff-expd needs --model MODEL")
     model = LabelModel.load(req.options.model)
-    result = anytime.plan(req.task, model, req.options.expd, time_limit=req.time_limit,
+    limit = req.time_limit
+    if limit is not None and req.started is not None:
+        limit = max(0.01 * limit, limit - (time.perf_counter() - req.started))
+    result = anytime.plan(req.task, model, req.options.expd, time_limit=limit,
                           node_limit=req.node_limit, model_name=req.options.model)
     out = _outcome(result)
     return replace(out, report=result.report)
