@@ -410,6 +410,27 @@ def test_ff_expd_on_rover_problems_read_by_up(model_file: Path) -> None:
     assert [str(a) for a in by_object.plan.actions] == [str(a) for a in by_file.plan.actions]
 
 
+def test_kstar_candidates_with_the_models_measures(model_file: Path) -> None:
+    """top-k + EXPD-SELECT in UP: K*'s plans with the model's θ̂ and β̂, as the Python API
+    computes them on the original PDDL."""
+    model = ex.load_model(model_file)
+    sc = rover_scenarios(1, 9)[0]
+    text = problem_pddl(sc, goal="agent")
+    problem = read(ROVER_DOMAIN, text)
+    goal = public_goal(sc)
+    own_problem = ex.load_problem(ROVER_DOMAIN, text)
+    with AnytimePlanner(name="explicable-kstar",
+                        params={"k": 4, "model": model, "public_goal": goal}) as kstar:
+        results = list(kstar.get_solutions(problem, timeout=60))
+    assert len(results) == 4
+    written = Written.of(problem)
+    for r in results:
+        own = ex.Plan(tuple(written.action_names(r.plan)), int(r.metrics["cost"]),
+                      own_problem, public_goal=tuple(goal)).with_measures(model)
+        assert float(r.metrics["theta_hat"]) == pytest.approx(own.theta_hat, abs=1e-6)
+        assert float(r.metrics["beta_hat"]) == pytest.approx(own.beta_hat, abs=1e-6)
+
+
 def test_ff_expd_public_goal_as_up_expressions(model_file: Path) -> None:
     sc = rover_scenarios(1, 8)[0]
     problem = read(ROVER_DOMAIN, problem_pddl(sc, goal="agent"))

@@ -187,6 +187,27 @@ def _oneshot(engine: Engine, problem: up_model.AbstractProblem, timeout: float |
     return result
 
 
+def _labelling_model(model: str | Path | api.LabelModel | None) -> api.LabelModel:
+    """A fitted labelling model from a model file or a :class:`~explicable.api.LabelModel`;
+    :class:`InputError` otherwise."""
+    if model is None:
+        raise InputError("needs a labelling model: params={'model': FILE or LabelModel}")
+    if isinstance(model, api.LabelModel):
+        if not hasattr(model, "crf_"):
+            raise InputError("the LabelModel is not fitted (fit or load it first)")
+        return model
+    if isinstance(model, str | Path):
+        return api.load_model(model)
+    raise InputError(f"model is a labelling model file or a LabelModel, not "
+                     f"{type(model).__name__}")
+
+
+def _goal_list(goal: Sequence[str | FNode] | str | FNode | None) -> list[str | FNode] | None:
+    if goal is None:
+        return None
+    return [goal] if isinstance(goal, str | FNode) else list(goal)
+
+
 class _Classical(Engine):
     """What the toolkit's planners share: the kinds of problem they take."""
 
@@ -266,18 +287,7 @@ class FFExpdPlanner(_Classical, OneshotPlannerMixin):
         Engine.__init__(self)
         OneshotPlannerMixin.__init__(self)
         try:
-            if model is None:
-                raise InputError("needs a labelling model: params={'model': FILE or "
-                                 "LabelModel}")
-            if isinstance(model, api.LabelModel):
-                if not hasattr(model, "crf_"):
-                    raise InputError("the LabelModel is not fitted (fit or load it first)")
-                self.model = model
-            elif isinstance(model, str | Path):
-                self.model = api.load_model(model)
-            else:
-                raise InputError("model is a labelling model file or a LabelModel, not "
-                                 f"{type(model).__name__}")
+            self.model = _labelling_model(model)
             if settings is None or isinstance(settings, api.ExpdSettings):
                 self.settings = settings or api.ExpdSettings()
             elif isinstance(settings, str):
@@ -289,9 +299,7 @@ class FFExpdPlanner(_Classical, OneshotPlannerMixin):
                                  f"not {type(settings).__name__}")
         except (InputError, TypeError) as exc:
             raise UPUsageError(f"explicable-ff-expd: {exc}") from None
-        if public_goal is not None and isinstance(public_goal, str | FNode):
-            public_goal = [public_goal]
-        self.public_goal = None if public_goal is None else list(public_goal)
+        self.public_goal = _goal_list(public_goal)
         self.node_limit = node_limit
 
     @property
@@ -342,15 +350,25 @@ class KStarPlanner(_Classical, AnytimePlannerMixin):
     limit stopped K*). The first plan is optimal. ``params``: ``k`` (the number of plans;
     default 10) or ``quality`` (every plan of cost at most that times the optimal cost, at
     most ``max_plans``), ``unordered`` (with ``quality``: one plan per set of actions).
-    Each result's ``metrics`` hold its ``cost`` and ``rank`` (0 = cheapest).
+    Each result's ``metrics`` hold its ``cost`` and ``rank`` (0 = cheapest); with ``model``
+    (a labelling model file or a fitted :class:`~explicable.api.LabelModel`) also the
+    plan's predicted ``theta_hat`` and ``beta_hat`` for ``public_goal`` (as FF-EXPD's;
+    default the whole goal): the candidates of top-k + EXPD-SELECT.
     """
 
     _KIND = KSTAR_KIND
 
     def __init__(self, k: int | None = None, quality: float | None = None,
-                 unordered: bool = False, max_plans: int = candidates.DEFAULT_MAX_PLANS):
+                 unordered: bool = False, max_plans: int = candidates.DEFAULT_MAX_PLANS,
+                 model: str | Path | api.LabelModel | None = None,
+                 public_goal: Sequence[str | FNode] | None = None):
         Engine.__init__(self)
         AnytimePlannerMixin.__init__(self)
+        try:
+            self.model = None if model is None else _labelling_model(model)
+        except InputError as exc:
+            raise UPUsageError(f"explicable-kstar: {exc}") from None
+        self.public_goal = _goal_list(public_goal)
         if k is None and quality is None:
             k = 10
         if k is not None and quality is not None:
@@ -415,8 +433,20 @@ class KStarPlanner(_Classical, AnytimePlannerMixin):
         except Exception as exc:  # noqa: BLE001 (an engine answers with a status)
             yield _internal_error(prepared, exc)
             return
+        try:
+            public = written.toolkit.public_goal(
+                None if self.public_goal is None else written.atoms(self.public_goal))
+        except InputError as exc:
+            yield prepared.result(Status.UNSUPPORTED_PROBLEM, message=f"{self.name}: {exc}")
+            return
         best = top.costs[0]
         for rank, (actions, cost) in enumerate(zip(top.plans, top.costs, strict=True)):
+            metrics: dict[str, Any] = {"cost": cost, "rank": rank}
+            if self.model is not None:
+                found = api.Plan(tuple(actions), cost, written.toolkit, "kstar",
+                                 public_goal=public).with_measures(self.model)
+                metrics.update(theta_hat=f"{found.theta_hat:.6f}",
+                               beta_hat=f"{found.beta_hat:.6f}")
             last = rank == len(top.plans) - 1
             if not last:
                 status = Status.INTERMEDIATE
@@ -427,8 +457,7 @@ class KStarPlanner(_Classical, AnytimePlannerMixin):
             if output_stream is not None:
                 output_stream.write(f"{self.name}: plan {rank + 1}, cost {cost}\n")
             yield prepared.result(status, written.plan(actions),
-                                  message=top.summary() if last else None,
-                                  metrics={"cost": cost, "rank": rank})
+                                  message=top.summary() if last else None, metrics=metrics)
 
 
 class PlanValidator(_Classical, PlanValidatorMixin):
