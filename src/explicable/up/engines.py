@@ -70,7 +70,7 @@ from explicable.up.bridge import KSTAR_KIND, PLANNER_KIND, Written, refusal
 Status = PlanGenerationResultStatus
 
 _CREDITS = dict(author="explicable developers", contact="the explicable project",
-                website="https://pypi.org/project/explicable/", license="GPL-3.0-or-later")
+                website="the explicable package (README.md)", license="GPL-3.0-or-later")
 
 
 def _credits(name: str, short: str, long: str) -> Credits:
@@ -124,7 +124,7 @@ def _internal_error(prepared: _Prepared, exc: BaseException) -> PlanGenerationRe
         + traceback.format_exc()))
 
 
-def _warn_ignored(engine: Engine, heuristic: Any, output_stream: Any) -> None:
+def _warn_ignored(engine: Engine, heuristic: Any) -> None:
     if heuristic is not None:
         warnings.warn(f"{engine.name} does not use a custom heuristic", stacklevel=3)
 
@@ -254,7 +254,7 @@ class FFPlanner(_Classical, OneshotPlannerMixin):
                heuristic: Callable[[up_model.State], float | None] | None = None,
                timeout: float | None = None, output_stream: IO[str] | None = None
                ) -> PlanGenerationResult:
-        _warn_ignored(self, heuristic, output_stream)
+        _warn_ignored(self, heuristic)
 
         def search(written: Written, left: float | None) -> api.Plan:
             return api.plan(written.toolkit, "ff", time_limit=left, node_limit=self.node_limit)
@@ -323,7 +323,7 @@ class FFExpdPlanner(_Classical, OneshotPlannerMixin):
                heuristic: Callable[[up_model.State], float | None] | None = None,
                timeout: float | None = None, output_stream: IO[str] | None = None
                ) -> PlanGenerationResult:
-        _warn_ignored(self, heuristic, output_stream)
+        _warn_ignored(self, heuristic)
 
         def search(written: Written, left: float | None) -> api.Plan:
             if Relaxation(written.task).relaxed_plan(written.task.init) is None:
