@@ -228,3 +228,27 @@ def test_built_in_datasets_and_other_observers():
         ex.generate("mars")
     with pytest.raises(ex.InputError):
         ex.relabel(rover, "telepathic")
+
+
+def test_bad_arguments_are_the_projects_errors(problem):
+    cases = [
+        (lambda: ex.plan(problem, time_limit="10"), "time_limit must be a positive number"),
+        (lambda: ex.plan(problem, time_limit=float("nan")), "time_limit must be"),
+        (lambda: ex.plan(problem, node_limit=1.5), "node_limit must be a positive whole"),
+        (lambda: ex.plan(problem, public_goal=5), "a public goal is a sequence of atoms"),
+        (lambda: ex.plan(problem, "ff-expd", model=5), "model must be a LabelModel"),
+        (lambda: ex.plan(problem, "ff-expd", model="missing.json"), "model file not found"),
+        (lambda: ex.plan("domain.pddl"), "plan takes a Problem"),
+        (lambda: ex.load_problem(5, "(define)"), "the domain must be a path or a PDDL text"),
+        (lambda: ex.validate(problem, "(move c0 c1)"), "a plan is a sequence of action"),
+        (lambda: ex.label(problem, [["(move c0 c1)"]]), "label needs tasks"),
+        (lambda: ex.label(problem, [["(fly c0)"]], "DELIVER"), "unknown action 'fly'"),
+        (lambda: ex.label(problem, [[]], "DELIVER", human="psychic"), "unknown human"),
+        (lambda: ex.select(ex.LabelModel(), []), "no candidate plans"),
+        (lambda: ex.select(ex.LabelModel(), [ex.plan(problem)]), "not fitted yet"),
+    ]
+    for call, message in cases:
+        with pytest.raises(ex.InputError, match=message):
+            call()
+    assert ex.plan(problem, public_goal=iter(["(pkg-at p1 c8)"])).public_goal \
+        == ("(pkg-at p1 c8)",)

@@ -36,7 +36,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
@@ -144,6 +144,10 @@ class Problem:
             return self.goal
         if isinstance(public_goal, str):
             public_goal = [public_goal]
+        public_goal = list(public_goal) if isinstance(public_goal, Iterable) else None
+        if public_goal is None or not all(isinstance(a, str) for a in public_goal):
+            raise InputError("a public goal is a sequence of atoms such as "
+                             "'(pkg-at p1 c8)'")
         atoms = tuple(normalize_atom(a) for a in public_goal)
         self.task.goal_from_atoms(atoms)   # InputError for an unknown atom
         return atoms
@@ -184,7 +188,7 @@ class Plan:
     def __len__(self) -> int:
         return len(self.actions)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[str]:
         return iter(self.actions)
 
     def __getitem__(self, i: int) -> str:
@@ -295,10 +299,7 @@ def plan(problem: Problem, planner: str = "ff", *, model: LabelModel | PathOrTex
     """
     if not isinstance(problem, Problem):
         raise InputError("plan takes a Problem (from load_problem)")
-    if time_limit is not None and not 0 < time_limit < float("inf"):
-        raise InputError(f"time_limit must be a positive number of seconds, not {time_limit}")
-    if node_limit is not None and node_limit <= 0:
-        raise InputError("node_limit must be positive")
+    _check_limits(time_limit, node_limit)
     chosen = planners.get(planner)
     labels_model = _model(model, "model")
     s = _settings(settings)
@@ -332,6 +333,18 @@ def plan(problem: Problem, planner: str = "ff", *, model: LabelModel | PathOrTex
                   public_goal=public,
                   info={} if out.report is None else out.report.to_json())
     return result.with_measures(labels_model) if labels_model is not None else result
+
+
+def _check_limits(time_limit: float | None, node_limit: int | None) -> None:
+    """:class:`InputError` unless the limits are None or a positive number of seconds and
+    a positive whole number of expansions."""
+    if time_limit is not None and (isinstance(time_limit, bool)
+                                   or not isinstance(time_limit, int | float)
+                                   or not 0 < time_limit < float("inf")):
+        raise InputError(f"time_limit must be a positive number of seconds, not {time_limit!r}")
+    if node_limit is not None and (isinstance(node_limit, bool) or not isinstance(node_limit, int)
+                                   or node_limit <= 0):
+        raise InputError(f"node_limit must be a positive whole number, not {node_limit!r}")
 
 
 def _balanced_options(model: LabelModel, options: planners.PlanOptions,
