@@ -7,6 +7,10 @@ import re
 import time
 from pathlib import Path
 
+from unified_planning.engines import ValidationResultStatus
+from unified_planning.io import PDDLReader
+from unified_planning.shortcuts import PlanValidator, get_environment
+
 TUTORIAL = Path(__file__).resolve().parents[1] / "docs" / "tutorial.md"
 
 
@@ -37,3 +41,13 @@ def test_every_block_of_the_tutorial_runs(tmp_path, monkeypatch, capsys):
     assert "2 " in out and "unsolvable" in out and "(adj c1 c2) holds initially" in out
     assert (tmp_path / "plans.jsonl").exists() and (tmp_path / "secret.plan").exists()
     assert elapsed < 120, f"the tutorial took {elapsed:.0f} s"
+    # an independent check: unified-planning's reader and validator accept the plan file the
+    # tutorial wrote (FF-EXPD's, for the problem with the secret visit)
+    (tmp_path / "secret.pddl").write_text(namespace["secret"].problem_text)
+    get_environment().credits_stream = None
+    reader = PDDLReader()
+    problem = reader.parse_problem(str(tmp_path / "courier.pddl"), str(tmp_path / "secret.pddl"))
+    plan = reader.parse_plan(problem, str(tmp_path / "secret.plan"))
+    assert len(plan.actions) == len(namespace["expd"].actions)
+    with PlanValidator(name="sequential_plan_validator") as validator:
+        assert validator.validate(problem, plan).status == ValidationResultStatus.VALID
