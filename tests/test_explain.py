@@ -286,3 +286,24 @@ def test_per_action_distances_from_fast_downward_keep_constant_atoms(monkeypatch
     assert texts(x.edits) == ["the goal includes (visited x)"]
     assert [(a["step"], texts_of(a["edits"])) for a in x.actions] == \
         [(1, ["the goal includes (visited x)"])]
+
+
+def test_a_human_domain_with_its_own_cost_function():
+    # the human thinks walking costs an effort per pair of places, not the door's toll
+    human = domain(jump_pre="", jump_cost="5").replace(
+        "(toll ?d - door) - number)", "(toll ?d - door) - number (effort ?a ?b - place))"
+    ).replace("(increase (total-cost) (toll ?d))", "(increase (total-cost) (effort ?a ?b))")
+    efforts = " ".join(f"(= (effort {a} {b}) {1 if (a, b) == ('s', 't') else 5})"
+                       for a in "smxt" for b in "smxt")
+    human_problem = problem().replace("(= (total-cost) 0)", f"(= (total-cost) 0) {efforts}")
+    _, x = explain(domain(jump_pre="", jump_cost="5"), problem(), human, VIA_M,
+                   human_problem=human_problem)
+    assert texts(x.differences) == ["(walk ?a ?b ?d) costs (toll ?d), not (effort ?a ?b)"]
+    assert texts(x.edits) == texts(x.differences)
+    assert x.human_optimal_cost == 1 and x.verified.optimal_cost == 2
+    with pytest.raises(InputError, match="no values"):   # the human problem gives them
+        ModelPair(domain(jump_pre="", jump_cost="5"), problem(), human)
+    other = human.replace("(effort ?a ?b - place))", "(effort ?a - place ?d - door))") \
+        .replace("(toll ?d - door) - number", "(toll ?d - place) - number")
+    with pytest.raises(InputError, match="function toll with other arguments"):
+        ModelPair(domain(jump_pre="", jump_cost="5"), problem(), other, human_problem)

@@ -233,7 +233,10 @@ class ModelPair:
 
     :meth:`render` gives the human's model with a set of edits applied as PDDL texts.
     Raises :class:`InputError` when the models cannot be compared: different types,
-    predicates, functions, constants, objects, action schemas or derived predicates.
+    predicates, constants, objects, action schemas or derived predicates, or a function
+    both declare with other arguments. The human's domain may declare cost functions of
+    its own (an action's cost is then a ``cost`` edit, ``(walk ?a ?b) costs (toll ?a ?b),
+    not (effort ?a)``); their values come from the human's problem.
     """
 
     def __init__(self, domain_text: str, problem_text: str, human_domain_text: str,
@@ -252,10 +255,14 @@ class ModelPair:
         prob = _read(problem_text, problem_name, "problem")
         hprob = _read(hp_text, hp_name, "problem")
         de, he = _entries(dom), _entries(hdom)
+        #: cost functions only the human's domain declares (their values come from the
+        #: human's problem)
+        self._human_functions: list[Sexp] = []
         for key, what in ((":types", "types"), (":predicates", "predicates"),
                           (":functions", "functions"), (":constants", "constants")):
-            if key == ":functions" and not he.get(key):
-                continue   # a human domain without costs: every action costs the same
+            if key == ":functions":
+                self._human_functions = self._other_functions(de, he, human_domain_name)
+                continue
             if _signature(de, key) != _signature(he, key):
                 raise InputError(f"the human domain declares other {what} than the agent's "
                                  f"({domain_name}); models must share their vocabulary",
@@ -269,6 +276,11 @@ class ModelPair:
                                      "compared)", human_domain_name)
         self._head = [dom[0], dom[1]] + [e for e in dom[2:] if not (
             isinstance(e, list) and e and str(e[0]).lower() in (":action", ":requirements"))]
+        if self._human_functions:   # one :functions block declaring both sides' functions
+            agent_fns = [f for e in de.get(":functions", []) for f in e[1:]]
+            self._head = [e for e in self._head if not (
+                isinstance(e, list) and e and str(e[0]).lower() == ":functions")]
+            self._head.append([":functions", *agent_fns, *self._human_functions])
         reqs: list[str] = []
         for e in de.get(":requirements", []) + he.get(":requirements", []):
             reqs += [r for r in e[1:] if r not in reqs]
@@ -308,6 +320,14 @@ class ModelPair:
         else:
             self.human_goal, self.human_goal_formula = self._goal(hpe)
         self.believed = self._believed_values(human_values)
+        names = {str(f[0]).lower() for f in self._human_functions if isinstance(f, list)}
+        #: the values of the human-only functions (the human problem's)
+        self._human_only_values = {t: v for t, v in human_values.items()
+                                   if (t[1:-1].split()[0] if t.startswith("(") else t) in names}
+        if names and not self._human_only_values:
+            raise InputError(f"the human domain's cost functions {', '.join(sorted(names))} "
+                             "have no values; give them in a human problem "
+                             "(--human-problem)", human_domain_name)
         #: predicates an action of either model changes, and derived ones
         self._fluents = {lit[1:-1].split()[0] for sch in (*self.agent_schemas.values(),
                                                           *self.human_schemas.values())
@@ -315,6 +335,30 @@ class ModelPair:
         self._fluents |= {str(d[1][0]).lower() for d in de.get(":derived", [])}
         self.edits: tuple[Edit, ...] = tuple(sorted(self._differences(),
                                                     key=lambda e: (KINDS.index(e.kind), e)))
+
+    @staticmethod
+    def _other_functions(de: dict[str, list], he: dict[str, list], where: str) -> list[Sexp]:
+        """The function declarations only the human's domain has; :class:`InputError`
+        when a function both declare has other argument types. A human domain without
+        functions is one in which every action costs the same."""
+        def decls(entries: dict[str, list]) -> dict[str, tuple[Sexp, tuple]]:
+            out = {}
+            items: list[Sexp] = [f for e in entries.get(":functions", []) for f in e[1:]]
+            for i, f in enumerate(items):
+                if isinstance(f, list) and f:
+                    j = i + 1   # an optional "- number" after the declaration
+                    tail = items[j:j + 2] if j < len(items) and items[j] == "-" else []
+                    out[str(f[0]).lower()] = ([f, *tail], tuple(
+                        t for _, t in _typed_pairs(f[1:])))
+            return out
+
+        agent, human = decls(de), decls(he)
+        for name in set(agent) & set(human):
+            if agent[name][1] != human[name][1]:
+                raise InputError(f"the human domain declares the function {name} with other "
+                                 "arguments than the agent's; models must share their "
+                                 "vocabulary", where)
+        return [x for name in sorted(set(human) - set(agent)) for x in human[name][0]]
 
     # -- reading ------------------------------------------------------------------------
     @staticmethod
@@ -482,7 +526,7 @@ class ModelPair:
         if state is not None:
             init = {a for a in init if a[1:-1].split()[0] not in self._fluents} \
                 | {normalize_atom(a) for a in state}
-        values = {}
+        values = dict(self._human_only_values)
         for term, value in self.agent_values.items():
             e = next((x for x in self.edits if x.kind == "cost-value" and x.item == term), None)
             values[term] = value if e is None or e in chosen else e.human
