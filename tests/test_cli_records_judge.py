@@ -76,7 +76,7 @@ def test_public_goal_by_predicate_file_and_atom(files, capsys):
     (files / "public.txt").write_text("; what the human knows\n(at pkg1 c)\n")
     out = str(files / "r.jsonl")
     for flags in (["--public-goals", str(files / "public.txt")],
-                  ["--public-goal", "(AT pkg1 c)"]):
+                  ["--public-goal", "(AT pkg1 c)"], ["--public-goal", "(at pkg* *)"]):
         assert main(["records", d, p, a, *flags, "--out", out]) == 0
         (rec,) = read_dataset(out)
         assert rec.public_goal == ["(at pkg1 c)"]
@@ -130,6 +130,7 @@ def test_bad_input_is_one_error_line(files, capsys):
     cases = [
         (["--public-predicate", "carrying"], "no atom of the goal has it"),
         (["--public-goal", "(at pkg1 a)"], "not an atom of the problem's goal"),
+        (["--public-goal", "(at box* *)"], "no atom of the problem's goal matches"),
         (["--public-goals", str(files / "empty.txt")], "no atom like"),
         (["--task", "(at x=y"], "expected"),
     ]

@@ -15,8 +15,9 @@ from explicable.fileio import refuse_input_as_output
 def add_goal_arguments(p: argparse.ArgumentParser) -> None:
     """The options naming the public goal and the tasks (shared with ``judge``)."""
     p.add_argument("--public-goal", action="append", default=[], metavar="ATOM",
-                   help="an atom of the goal the human knows; repeat for several (default, "
-                        "with no --public-*: the whole goal)")
+                   help="an atom of the goal the human knows, or a pattern of them, "
+                        "'(at package* *)'; repeat for several (default, with no --public-*: "
+                        "the whole goal)")
     p.add_argument("--public-predicate", action="append", default=[], metavar="PRED",
                    help="every goal atom of this predicate is public (e.g. "
                         "communicated_soil_data); repeat for several")

@@ -53,8 +53,9 @@ def read_atoms(path: str | Path) -> list[str]:
 def public_goal(task: Task, atoms: Sequence[str] = (), predicates: Sequence[str] = (),
                 files: Sequence[str | Path] = (), where: str | Path | None = None
                 ) -> list[str]:
-    """The public goal: the given ``atoms``, the goal atoms of each of ``predicates`` and
-    the atoms of ``files``, in the goal's order; the whole goal when none is given.
+    """The public goal: the given ``atoms`` (or atom patterns, ``(at package* *)``: ``*``
+    any text and ``?`` one character of an argument), the goal atoms of each of
+    ``predicates`` and the atoms of ``files``, in the goal's order; the whole goal when none is given.
     :class:`InputError` (naming ``where``, the problem) for an atom that is not in the
     goal, or a predicate no goal atom has."""
     goal = task.fact_names(task.goal)
@@ -69,6 +70,13 @@ def public_goal(task: Task, atoms: Sequence[str] = (), predicates: Sequence[str]
             wanted.add(a)
     for a in atoms:
         a = normalize_atom(a)
+        if "*" in a or "?" in a:   # a pattern: the goal atoms it matches
+            got = {g for g in goal if TaskSpec("PATTERN", (a,)).matches(g)}
+            if not got:
+                raise InputError(f"--public-goal {a}: no atom of the problem's goal matches",
+                                 where)
+            wanted |= got
+            continue
         if a not in goal:
             raise InputError(f"--public-goal {a} is not an atom of the problem's goal",
                              where)
