@@ -26,6 +26,14 @@ from joblib import Parallel, delayed
 
 from explicable.crf import model_file
 from explicable.crf.decode import Item, ViterbiDecoder
+from explicable.crf.selection import (
+    MODES,
+    REG_GRID,
+    Setting,
+    choose_setting,
+    filter_items,
+    training_sequences,
+)
 from explicable.crf.sequence import DEFAULT_C1, DEFAULT_C2, MAX_ITERATIONS, SequenceCRF
 from explicable.crf.tuning import (
     CV_MAX_ITERATIONS,
@@ -34,10 +42,18 @@ from explicable.crf.tuning import (
     choose_regularization,
 )
 from explicable.errors import InputError, NotFittedError
-from explicable.features import FeatureConfig, extract_sequence
+from explicable.features import (
+    EXTRA_EXTRACTORS,
+    EXTRA_PREFIXES,
+    FeatureConfig,
+    extract_sequence,
+)
 from explicable.labels.measures import beta, theta
 from explicable.labels.pairs import LabelPair
 from explicable.labels.records import Record
+
+#: the ``features`` value that chooses the feature set by cross-validation
+AUTO = "auto"
 
 #: turns a record into its items ``F_0 … F_N`` (one per label pair)
 RecordFeaturizer = Callable[[Record], Sequence[Item]]
@@ -99,7 +115,9 @@ class LabelModel:
     Fitted attributes: ``crf_`` (the :class:`~explicable.crf.sequence.SequenceCRF`),
     ``features_`` (the canonical configuration), ``tasks_`` (the task vocabulary),
     ``regularization_`` (the search's outcome, None when there was none),
-    ``n_sequences_``; ``decoder_`` and ``labels_`` derive from ``crf_``. They exist only
+    ``n_sequences_``, ``selection_`` (with ``features="auto"`` or several annotators a
+    plan, the :class:`~explicable.crf.selection.SettingChoice` of the search; None
+    otherwise and after :meth:`load`); ``decoder_`` and ``labels_`` derive from ``crf_``. They exist only
     after :meth:`fit` (or :meth:`load`): before, reading one raises
     :class:`~explicable.errors.NotFittedError` (an :class:`AttributeError` too, so
     ``hasattr(model, "crf_")`` tells whether the model is fitted).
@@ -109,7 +127,7 @@ class LabelModel:
     """
 
     #: the attributes that :meth:`fit` (or :meth:`load`) sets
-    FITTED = ("crf_", "features_", "tasks_", "regularization_", "n_sequences_")
+    FITTED = ("crf_", "features_", "tasks_", "regularization_", "n_sequences_", "selection_")
 
     crf_: SequenceCRF
     features_: str
@@ -122,8 +140,9 @@ class LabelModel:
                  seed: int = 0, folds: int = 3, grid: Sequence[tuple[float, float]] = DEFAULT_GRID,
                  max_iterations: int = MAX_ITERATIONS, cv_max_iterations: int = CV_MAX_ITERATIONS,
                  n_jobs: int = 1, featurizer: RecordFeaturizer | None = None,
-                 base_dir: str | Path | None = None):
+                 base_dir: str | Path | None = None, annotators: str = "auto"):
         self.features = features
+        self.annotators = annotators
         self.c1, self.c2 = c1, c2
         self.cv = cv
         self.seed = seed
@@ -176,6 +195,8 @@ class LabelModel:
         for name, v in (("c1", self.c1), ("c2", self.c2)):
             if v is not None and (not isinstance(v, int | float) or not math.isfinite(v) or v < 0):
                 raise InputError(f"{name} must be a number >= 0, not {v!r}")
+        if self.features == AUTO:
+            return AUTO
         return _canonical_features(self.features)
 
     # -- training -------------------------------------------------------------------------
@@ -205,6 +226,11 @@ class LabelModel:
         records = list(records)
         if not records:
             raise InputError("no training records (the dataset is empty)")
+        if self.annotators not in ("auto", *MODES):
+            raise InputError(f"annotators must be auto, {' or '.join(MODES)}, not "
+                             f"{self.annotators!r}")
+        if features == AUTO or _several_annotators(records):
+            return self._fit_plans(records, augment, features)
         xseqs, yseqs, groups = self._sequences(records, augment, features)
         c1, c2, choice = self._regularization(xseqs, yseqs, groups, len(records))
         crf = SequenceCRF(c1=float(c1), c2=float(c2), max_iterations=int(self.max_iterations))
@@ -213,6 +239,76 @@ class LabelModel:
         self.features_ = features
         self.tasks_ = tuple(sorted(frozenset(records[0].tasks)))
         self.regularization_ = choice
+        self.n_sequences_ = len(xseqs)
+        self.selection_ = None
+        return self
+
+    def _fit_plans(self, records: list[Record], augment: Augmenter | None,
+                   features: str) -> LabelModel:
+        """:meth:`fit` by plans (:mod:`explicable.crf.selection`): the records of one plan
+        (its annotators, by ``plan_id``) share their items; with ``features="auto"`` the
+        feature set, and with several annotators their use, are chosen by
+        cross-validation beside ``(c1, c2)``."""
+        tasks = frozenset(records[0].tasks)
+        plans: dict[str, list[Record]] = {}
+        for r in records:
+            _check_record(r, tasks)
+            plans.setdefault(_plan_id(r), []).append(r)
+        groups = list(plans.values())
+        for rs in groups:
+            if any(r.plan != rs[0].plan for r in rs):
+                raise InputError(f"record {rs[-1].id!r}: its plan differs from that of "
+                                 f"{rs[0].id!r} (the same plan_id)")
+        if features == AUTO:
+            base = auto_base(records)
+            rich = base + "," + ",".join(EXTRA_EXTRACTORS)
+            sets = [(base, EXTRA_PREFIXES), (rich, ())]
+            extract = rich
+        else:
+            sets = [(features, ())]
+            extract = features
+        reps = [rs[0] for rs in groups]
+        pre = self._parallel_items(reps, None, extract)
+        items = [pre[i][0] if pre is not None else self._items(r, len(r.labels), extract)
+                 for i, r in enumerate(reps)]
+        for r, x in zip(reps, items, strict=True):
+            if len(x) != len(r.labels):
+                raise InputError(f"record {r.id!r}: the features give {len(x)} items for "
+                                 f"{len(r.labels)} label pairs (one per action plus a_0)")
+        labels = [[[lp.key() for lp in r.labels] for r in rs] for rs in groups]
+        c1, c2 = self.c1, self.c2
+        modes = MODES if self.annotators == "auto" else (self.annotators,)
+        grid = [(float(a), float(b)) for a, b in REG_GRID
+                if (c1 is None or a == c1) and (c2 is None or b == c2)] \
+            or [(float(DEFAULT_C1 if c1 is None else c1), float(DEFAULT_C2 if c2 is None else c2))]
+        choice = None
+        folds = int(self.folds)
+        if self.cv and len(groups) >= max(folds, 2):
+            choice = choose_setting(items, labels, sets, k=folds, seed=int(self.seed),
+                                    n_jobs=int(self.n_jobs), reg_grid=grid, modes=modes)
+            setting = choice.best
+        else:
+            name, drop = sets[-1]
+            setting = Setting(name, drop, grid[0][0], grid[0][1], modes[-1] if len(modes) == 1
+                              else "majority")
+        kept = [filter_items(x, setting.drop) for x in items]
+        xseqs, yseqs = training_sequences(kept, labels, setting.mode)
+        xseqs, yseqs = list(xseqs), [list(y) for y in yseqs]
+        if augment is not None:
+            for r, x in zip(reps, kept, strict=True):
+                for ax, ay in augment(r, x, r.labels):
+                    xseqs.append(list(ax))
+                    yseqs.append([y if isinstance(y, str) else y.key() for y in ay])
+        crf = SequenceCRF(c1=setting.c1, c2=setting.c2, max_iterations=int(self.max_iterations))
+        crf.fit(xseqs, yseqs)
+        self.crf_ = crf
+        self.features_ = _canonical_features(setting.features)
+        self.tasks_ = tuple(sorted(tasks))
+        self.regularization_ = None if choice is None else RegularizationChoice(
+            setting.c1, setting.c2, folds,
+            tuple((s.c1, s.c2, a) for s, a in choice.scores
+                  if s.features == setting.features and s.mode == setting.mode))
+        self.selection_ = choice
         self.n_sequences_ = len(xseqs)
         return self
 
@@ -439,6 +535,7 @@ class LabelModel:
         model.crf_ = crf
         model.tasks_ = content.tasks
         model.n_sequences_ = content.n_sequences
+        model.selection_ = None
         model.regularization_ = content.regularization
         return model
 
@@ -454,6 +551,30 @@ def _same(a: Any, b: Any) -> bool:
         return bool(a is b or a == b)
     except Exception:  # noqa: BLE001 -- a value without a plain equality
         return False
+
+
+def _plan_id(r: Record) -> str:
+    pid = r.extra.get("plan_id")
+    return pid if isinstance(pid, str) and pid else r.id
+
+
+def _several_annotators(records: Sequence[Record]) -> bool:
+    """Whether some plan has more than one record (an export's annotators)."""
+    seen: set[str] = set()
+    for r in records:
+        pid = _plan_id(r)
+        if pid in seen:
+            return True
+        seen.add(pid)
+    return False
+
+
+def auto_base(records: Sequence[Record]) -> str:
+    """The base feature set of ``features="auto"``: ``plan,progress``, with
+    ``progress.tasks`` when the records name a goal part per task (``task_goals``)."""
+    if any(len(r.tasks) > 1 and isinstance(r.extra.get("task_goals"), dict) for r in records):
+        return "plan,progress,progress.tasks"
+    return "plan,progress"
 
 
 def _check_record(r: Record, tasks: frozenset[str]) -> None:

@@ -43,13 +43,23 @@ from explicable.features.featurizer import (
     extract_suffix,
     featurizer_for,
 )
+from explicable.features.geometry import GeometryFeatures
 from explicable.features.grounding import ground_record
+from explicable.features.groups import GoalGroups
+from explicable.features.history import History
 from explicable.features.plan import ActionFeatures, StateFeatures
 from explicable.features.progress import ProgressFeatures
 from explicable.features.task_progress import TaskProgressFeatures
 
+#: the extractors that ``features="auto"`` adds to the base set (history last: it looks at
+#: the others' items)
+EXTRA_EXTRACTORS = ("geometry", "progress.groups", "history")
+#: the key prefixes of the features of :data:`EXTRA_EXTRACTORS` (to drop them again)
+EXTRA_PREFIXES = ("geo:", "x:geo:", "gn:", "gopen=", "gr=", "x:gn:", "x:gopen=", "x:gr=",
+                  "p1:", "run=", "lp:", "w:")
+
 __all__ = [
-    "DEFAULT", "FAMILIES", "Extractor", "FeatureConfig", "FeatureContext", "Featurizer",
+    "DEFAULT", "EXTRA_EXTRACTORS", "EXTRA_PREFIXES", "FAMILIES", "Extractor", "FeatureConfig", "FeatureContext", "Featurizer",
     "Features", "NOSTATE", "clear_caches", "clear_state_caches", "extract_sequence",
     "extract_suffix", "featurizer_for", "ground_record", "register_extractor", "registered",
     "tail_augmenter", "task_cache",
@@ -60,3 +70,6 @@ register_extractor("plan.state", StateFeatures, "plan")
 register_extractor("progress", ProgressFeatures, "progress")
 register_extractor("progress.relaxed", lambda: ProgressFeatures(exact=False))
 register_extractor("progress.tasks", TaskProgressFeatures)
+register_extractor("geometry", GeometryFeatures)
+register_extractor("history", History)
+register_extractor("progress.groups", GoalGroups)

@@ -43,6 +43,8 @@ class Featurizer:
                 raise InputError(f"unknown feature extractor {name!r}") from None
         self.state_free = [e for e in self.extractors if not e.needs_state]
         self.stateful = [e for e in self.extractors if e.needs_state]
+        #: extractors that add features from the others' items (``window(items)``)
+        self._windows = [e for e in self.extractors if hasattr(e, "window")]
         self._step_fast = [(e, getattr(e, "step_scores", None)) for e in self.extractors]
 
     def states(self, ops: Sequence[Operator], init: int | None = None,
@@ -82,6 +84,8 @@ class Featurizer:
                 check_items(ex, got, t)
                 for item, f in zip(out, got, strict=False):
                     item.update(f)
+        for ex in self._windows:
+            ex.window(out[:t])
         for item in out[t:]:
             item[NOSTATE] = 1.0
         return out
