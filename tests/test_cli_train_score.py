@@ -29,7 +29,7 @@ def data(tmp_path_factory):
     write_dataset(d / "test.jsonl", generate(8, max_hidden=3, min_hidden=1, seed=2))
     r = run("train", str(d / "train.jsonl"), "--out", str(d / "model.json"), "--no-cv")
     assert r.returncode == 0, r.stderr
-    assert "trained on 40 plans (80 sequences)" in r.stdout
+    assert "trained on 40 plans (40 sequences)" in r.stdout
     assert "cross-validation: none" in r.stdout
     return d
 
@@ -70,7 +70,12 @@ def test_score_json_lines(data):
     assert [row["id"] for row in rows] == [x.id for x in recs]
     hits = total = 0
     for row, rec in zip(rows, recs, strict=True):
-        assert set(row) == {"id", "predicted", "theta", "beta", "theta_true", "beta_true"}
+        assert set(row) == {"id", "predicted", "theta", "beta", "theta_true", "beta_true",
+                            "theta_interval", "beta_interval"}
+        # the sampled labellings' interval holds the Viterbi labelling's value or lies
+        # within [0, 1] around it
+        lo, hi = row["theta_interval"]
+        assert 0 <= lo <= hi <= 1 and lo - 0.2 <= row["theta"] <= hi + 0.2
         assert len(row["predicted"]) == len(rec.plan) + 1
         assert row["predicted"][0]["current"] == ["START"]
         assert row["theta_true"] == theta(rec.labels) and row["beta_true"] == beta(rec.labels)

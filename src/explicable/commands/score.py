@@ -7,6 +7,7 @@ import json
 import math
 import sys
 
+from explicable.commands.argtypes import whole_number
 from explicable.console import progress
 from explicable.errors import InputError
 
@@ -20,6 +21,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true",
                    help='one JSON object per record: {"id", "predicted", "theta", "beta", '
                         '"theta_true", "beta_true"}')
+    p.add_argument("--samples", type=whole_number(0, "must be >= 0"), default=200,
+                   metavar="N", help="label sequences drawn from the model per plan for the "
+                   "95%% interval of theta^ and beta^ (default 200; 0: no interval)")
+    p.add_argument("--seed", type=whole_number(0, "must be >= 0"), default=0,
+                   help="seed of the sampled label sequences (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -27,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from explicable.commands.train import blame, load_records
     from explicable.crf.estimator import LabelModel
+    from explicable.crf.sampling import measure_interval
     from explicable.labels.measures import beta, theta
 
     model = LabelModel.load(args.model)
@@ -37,12 +44,16 @@ def run(args: argparse.Namespace) -> int:
     for r, line in progress(list(zip(records, lines, strict=True)), len(records), "scoring",
                             args.quiet, unit="plan"):
         try:
-            model.check_tasks(r)
-            pred = model.predict_one(r)
+            items = model.featurize(r)
+            pred = model.predict_items(items)
         except InputError as exc:
             raise blame(exc, args.data, [r], [line]) from None
         row = {"id": r.id, "predicted": [p.to_json() for p in pred],
                "theta": theta(pred), "beta": beta(pred)}
+        if args.samples:
+            iv = measure_interval(model.decoder_, items, args.samples, args.seed)
+            row["theta_interval"] = [round(x, 6) for x in iv.theta]
+            row["beta_interval"] = [round(x, 6) for x in iv.beta]
         if r.labels is not None:
             row["theta_true"] = theta(r.labels)
             row["beta_true"] = beta(r.labels)
@@ -89,4 +100,17 @@ def summary_line(rows: list[dict], hits: int, pairs: int) -> str:
                  f"{mean([abs(r['theta'] - r['theta_true']) for r in true]):.4f}, beta MAE "
                  f"{mean([abs(r['beta'] - r['beta_true']) for r in true]):.4f}, label "
                  f"accuracy {hits / pairs:.3f}")
+    ranged = [r for r in rows if "theta_interval" in r]
+    if ranged:
+        width_t = mean([r["theta_interval"][1] - r["theta_interval"][0] for r in ranged])
+        width_b = mean([r["beta_interval"][1] - r["beta_interval"][0] for r in ranged])
+        text += (f"; 95% intervals from the model's sampled labellings: mean width theta^ "
+                 f"{width_t:.4f}, beta^ {width_b:.4f}")
+        known = [r for r in ranged if "theta_true" in r]
+        if known:
+            inside_t = mean([float(r["theta_interval"][0] - 1e-9 <= r["theta_true"]
+                                   <= r["theta_interval"][1] + 1e-9) for r in known])
+            inside_b = mean([float(r["beta_interval"][0] - 1e-9 <= r["beta_true"]
+                                   <= r["beta_interval"][1] + 1e-9) for r in known])
+            text += f", true theta inside {inside_t:.1%}, beta {inside_b:.1%} of plans"
     return text

@@ -1,9 +1,11 @@
-"""`explicable train DATA --out MODEL [--features plan,progress] [--seed S] [--no-cv]`."""
+"""`explicable train DATA --out MODEL [--features auto|plan,progress,...] [--annotators
+auto|all|majority] [--seed S] [--no-cv] [--jobs N]`."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -22,9 +24,19 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "plans of DATA and write the model file.")
     p.add_argument("data", metavar="DATA", help="dataset (JSON Lines) with labelled plans")
     p.add_argument("--out", required=True, metavar="MODEL", help="model file to write")
-    p.add_argument("--features", default="plan,progress",
-                   help="feature families or extractors, comma-separated "
-                        "(plan, progress, progress.relaxed, plug-ins; default plan,progress)")
+    p.add_argument("--features", default="auto",
+                   help="feature families or extractors, comma-separated (plan, progress, "
+                        "progress.relaxed, progress.tasks, geometry, progress.groups, history, "
+                        "plug-ins), or auto (default): plan,progress (with progress.tasks "
+                        "when the records name a goal part per task) or that plus geometry, "
+                        "progress.groups and history, chosen by cross-validation")
+    p.add_argument("--annotators", choices=("auto", "all", "majority"), default="auto",
+                   help="with several records of a plan (annotators, by plan_id): train on "
+                        "every annotator's labels (all), on the per-step majority, or choose "
+                        "by cross-validation (auto, default)")
+    p.add_argument("--iterations", type=whole_number(1, "must be >= 1"), default=None,
+                   metavar="N", help="L-BFGS iterations of the final fit (default 50 with "
+                                     "--features auto, else 100)")
     # numpy's generators take no negative seed (a traceback)
     p.add_argument("--seed", type=whole_number(0, "must be >= 0"), default=0,
                    help="seed of cross-validation folds and "
@@ -33,12 +45,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="skip cross-validation of L1/L2 (use the defaults)")
     p.add_argument("--c1", type=float, default=None, help="fix the L1 weight")
     p.add_argument("--c2", type=float, default=None, help="fix the L2 weight")
-    p.add_argument("--augment", type=int, default=1, metavar="N",
+    p.add_argument("--augment", type=int, default=0, metavar="N",
                    help="extra copies of each plan whose tail has only state-free features, "
                         "so the model can label relaxed-plan suffixes (default 1; 0: none)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N",
+    p.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), metavar="N",
                    help="worker processes for feature extraction and cross-validation "
-                        "(default 1; the model does not depend on it)")
+                        "(default 2, or 1 on one core; the model does not depend on it)")
     p.add_argument("--quiet", action="store_true",
                    help="print nothing on success (and no progress line)")
     p.set_defaults(func=run)
@@ -88,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
     if args.augment < 0:
         raise InputError("--augment must be >= 0")
     refuse_input_as_output(args.out, args.data)
-    config = FeatureConfig.parse(args.features)
+    auto = args.features.strip() == "auto"
+    config = FeatureConfig.parse("plan,progress" if auto else args.features)
     records, lines = load_records(args.data)
     if not records:
         raise InputError("no records (the dataset is empty)", args.data)
@@ -97,9 +110,10 @@ def run(args: argparse.Namespace) -> int:
     for name, v in (("c1", args.c1), ("c2", args.c2)):
         if v is not None and not (math.isfinite(v) and v >= 0):
             raise InputError(f"--{name} must be a number >= 0, not {v!r}")
-    model = LabelModel(features=str(config), c1=args.c1, c2=args.c2, cv=not args.no_cv,
-                       n_jobs=args.jobs,
-                       seed=args.seed)
+    iterations = args.iterations or (50 if auto else 100)
+    model = LabelModel(features="auto" if auto else str(config), c1=args.c1, c2=args.c2,
+                       cv=not args.no_cv, n_jobs=args.jobs, seed=args.seed,
+                       annotators=args.annotators, max_iterations=iterations)
     augment = tail_augmenter(config, copies=args.augment, seed=args.seed) if args.augment else None
     try:
         with busy(f"training on {plural(len(records), 'plan')}", args.quiet):
@@ -111,8 +125,13 @@ def run(args: argparse.Namespace) -> int:
         crf = model.crf_
         sys.stdout.write(f"trained on {plural(len(records), 'plan')} "
                          f"({plural(model.n_sequences_, 'sequence')}), "
-                         f"{len(model.labels_)} label pairs, features {config}, "
+                         f"{len(model.labels_)} label pairs, features {model.features_}, "
                          f"c1={crf.c1:g} c2={crf.c2:g} -> {args.out}\n")
+        if model.selection_ is not None:
+            best = model.selection_.best
+            sys.stdout.write(f"chosen by {model.selection_.folds}-fold cross-validation: "
+                             f"features {best.features}, c1={best.c1:g} c2={best.c2:g}, "
+                             f"annotators {best.mode}\n")
         sys.stdout.write(summary_lines(records, model.regularization_))
     return 0
 

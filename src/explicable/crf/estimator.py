@@ -251,9 +251,9 @@ class LabelModel:
         cross-validation beside ``(c1, c2)``."""
         tasks = frozenset(records[0].tasks)
         plans: dict[str, list[Record]] = {}
-        for r in records:
+        for i, r in enumerate(records):
             _check_record(r, tasks)
-            plans.setdefault(_plan_id(r), []).append(r)
+            plans.setdefault(_plan_id(r) or f"#{i}", []).append(r)
         groups = list(plans.values())
         for rs in groups:
             if any(r.plan != rs[0].plan for r in rs):
@@ -288,7 +288,7 @@ class LabelModel:
                                     n_jobs=int(self.n_jobs), reg_grid=grid, modes=modes)
             setting = choice.best
         else:
-            name, drop = sets[-1]
+            name, drop = sets[0]   # without the search, the base set
             setting = Setting(name, drop, grid[0][0], grid[0][1], modes[-1] if len(modes) == 1
                               else "majority")
         kept = [filter_items(x, setting.drop) for x in items]
@@ -553,9 +553,10 @@ def _same(a: Any, b: Any) -> bool:
         return False
 
 
-def _plan_id(r: Record) -> str:
+def _plan_id(r: Record) -> str | None:
+    """The plan an annotator's record labels (an export's ``plan_id``), else None."""
     pid = r.extra.get("plan_id")
-    return pid if isinstance(pid, str) and pid else r.id
+    return pid if isinstance(pid, str) and pid else None
 
 
 def _several_annotators(records: Sequence[Record]) -> bool:
@@ -563,6 +564,8 @@ def _several_annotators(records: Sequence[Record]) -> bool:
     seen: set[str] = set()
     for r in records:
         pid = _plan_id(r)
+        if pid is None:
+            continue
         if pid in seen:
             return True
         seen.add(pid)
