@@ -8,13 +8,14 @@ satisfies :class:`explicable.experiments.protocol.Experiment` and list it in
 from __future__ import annotations
 
 from explicable.errors import InputError
-from explicable.experiments import e1, e2, e3_e4, e6, e7, e8
+from explicable.experiments import e1, e2, e3_e4, e6, e7, e8, e9
 from explicable.experiments.prepare import SHARED
 from explicable.experiments.protocol import Experiment, Preparation
 
 #: every experiment, in report order
 EXPERIMENTS: tuple[Experiment, ...] = (e1.EXPERIMENT, e2.EXPERIMENT, e3_e4.EXPERIMENT,
-                                       e6.EXPERIMENT, e7.EXPERIMENT, e8.EXPERIMENT)
+                                       e6.EXPERIMENT, e7.EXPERIMENT, e8.EXPERIMENT,
+                                       e9.EXPERIMENT)
 
 
 def names() -> tuple[str, ...]:

@@ -104,11 +104,26 @@ class Sizes:
     e8_rover: int = 20
     e8_max_hidden: int = 4
     e8_obfuscate: int = 100
+    #: E9 (other observers): the observers, training sizes, annotators a plan (noisy
+    #: observers and populations; deterministic ones get 1), test plans, the feature
+    #: configuration and whether the model's search runs (``features="auto"`` needs it to
+    #: choose), scenarios judged in planning and candidates per scenario
+    e9_observers: tuple[str, ...] = ("spec", "line", "greedy", "priority", "forgiving",
+                                     "boltzmann", "coarse", "population")
+    e9_sizes: tuple[int, ...] = (25, 50, 100, 200, 400, 800)
+    e9_annotators: tuple[int, ...] = (1, 3, 5)
+    e9_test: int = 100
+    e9_features: str = "auto"
+    e9_cv: bool = True
+    e9_problems: int = 20
+    e9_candidates: int = 8
 
     def to_json(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["ks"] = list(self.ks)
         d["e7_ks"] = list(self.e7_ks)
+        for key in ("e9_observers", "e9_sizes", "e9_annotators"):
+            d[key] = list(getattr(self, key))
         return d
 
 
@@ -118,14 +133,20 @@ QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_g
               kstar_candidates=100, blocks_train=500, e7_train=100, e7_cv=False, e7_test=12,
               e7_ks=(1, 2, 3), e7_problems=20, e7_all_cap=200, e7_oracle_nodes=30_000,
               e7_kstar_max_plans=200, e7_kstar_candidates=50, e7_ablation=False, e8_rover=3,
-              e8_max_hidden=3, e8_obfuscate=20)
+              e8_max_hidden=3, e8_obfuscate=20, e9_observers=("line", "population"),
+              e9_sizes=(25, 50), e9_annotators=(1, 3), e9_test=20,
+              e9_features="plan,progress,geometry,progress.groups,history", e9_cv=False,
+              e9_problems=2, e9_candidates=4)
 TINY = Sizes(e1_train=30, e1_test=4, e1_ablation=False, ks=(1, 3), cv=False, model_train=30,
              e2_goals=3, e2_candidates=3, e3_trials=1, e3_problems=4, e3_keep_below=1.01,
              oracle_plans=3, kstar_max_plans=300, kstar_candidates=20, expd_node_limit=5_000,
              blocks_train=30, e6_problems=2, e7_train=12, e7_test=3, e7_ks=(1, 2),
              e7_problems=2, e7_all_cap=20, e7_oracle_nodes=20_000, e7_kstar_max_plans=50,
              e7_kstar_candidates=10, e7_ablation=False, e8_rover=1,
-             e8_max_hidden=2, e8_obfuscate=4)
+             e8_max_hidden=2, e8_obfuscate=4, e9_observers=("line", "population"),
+             e9_sizes=(10,), e9_annotators=(1, 2), e9_test=6, e9_cv=False,
+             e9_features="plan,progress,geometry,progress.groups,history", e9_problems=1,
+             e9_candidates=3)
 PRESETS = {"full": FULL, "quick": QUICK, "tiny": TINY}
 
 
@@ -155,9 +176,11 @@ def sizes_from(spec: str | None, quick: bool) -> Sizes:
     unknown = sorted(set(obj) - names)
     if unknown:
         raise InputError(f"unknown size field(s): {', '.join(unknown)}", SIZES_ENV)
-    for key in ("ks", "e7_ks"):
+    for key in ("ks", "e7_ks", "e9_sizes", "e9_annotators"):
         if key in obj:
             obj[key] = tuple(int(k) for k in obj[key])
+    if "e9_observers" in obj:
+        obj["e9_observers"] = tuple(str(k) for k in obj["e9_observers"])
     return dataclasses.replace(base, **obj)
 
 

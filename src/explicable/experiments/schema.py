@@ -34,6 +34,13 @@ E6_KEYS = ("n_problems", "opt_explicable_share", "expd_explicable_share", "opt_t
            "expd_theta", "p_theta", "opt_cost", "expd_cost",
            # plain FF (unit costs: the human's model) and FF-EXPD's paired test against it
            "ff_explicable_share", "ff_theta", "p_ff_theta", "ff_cost")
+#: E9: other observers, one row per observer, training size, annotators and features;
+#: and the planners judged by each observer
+E9_KEYS = ("observer", "n_train", "annotators", "features", "chosen", "mode", "accuracy",
+           "ceiling", "gap", "theta_ratio_mean", "theta_ratio_std", "beta_ratio_mean",
+           "beta_ratio_std", "train_s")
+E9_PLANNING_KEYS = ("observer", "n_train", "n_problems", "expd_select_theta", "rand_theta",
+                    "oracle_theta", "ff_theta", "ffexpd_theta", "p_ffexpd_ff")
 #: E8: explanations, balancing, obfuscation; and the balanced planner's rows
 E8_KEYS = ("blocks_n", "blocks_size_mean", "blocks_size_max", "blocks_differences_mean",
            "blocks_time_mean_s", "blocks_time_max_s", "blocks_verified", "rover_n",
@@ -72,13 +79,14 @@ KEYS: dict[str, tuple[tuple[str, ...], bool]] = {
     "E4": (E3_KEYS, True), "E6": (E6_KEYS, False),
     "E7": (E7_SYNTHESIS_KEYS, True), "E7_prediction": (E7_PREDICTION_KEYS, True),
     "E8": (E8_KEYS, False), "E8_balanced": (E8_BALANCED_KEYS, True),
+    "E9": (E9_KEYS, True), "E9_planning": (E9_PLANNING_KEYS, True),
 }
 #: integer-valued keys (never null)
-INTEGER_KEYS = {"k", "n", "n_skipped", "n_goals", "trial", "n_problems", "oracle_all_capped",
+INTEGER_KEYS = {"k", "n", "n_skipped", "n_train", "annotators", "n_goals", "trial", "n_problems", "oracle_all_capped",
                 "n_oracle", "oracle_capped", "fallbacks", "n_kstar", "kstar_capped",
                 "kstar_timeouts", "oracle_q125_capped", "exact_limit"}
 #: string-valued keys (never null)
-STRING_KEYS = {"domain"}
+STRING_KEYS = {"domain", "observer", "features", "chosen", "mode"}
 
 
 def _is_number(v: Any) -> bool:
