@@ -95,7 +95,7 @@ def test_tiny_run_of_everything_writes_every_file(tmp_path):
     out = tmp_path / "out"
     res = _run(out)
     assert set(res) == {"settings", "E1", "E2", "E3", "E4", "E6", "E7", "E7_prediction", "E8",
-                        "E8_balanced"}
+                        "E8_balanced", "E9", "E9_planning"}
     assert [r["k"] for r in res["E1"]] == [1, 3] and [r["k"] for r in res["E2"]] == [1, 3]
     assert res["E6"]["n_problems"] == 2
     for r in res["E2"]:  # ORACLE-SELECT bounds both others
