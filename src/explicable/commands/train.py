@@ -132,11 +132,11 @@ def run(args: argparse.Namespace) -> int:
             sys.stdout.write(f"chosen by {model.selection_.folds}-fold cross-validation: "
                              f"features {best.features}, c1={best.c1:g} c2={best.c2:g}, "
                              f"annotators {best.mode}\n")
-        sys.stdout.write(summary_lines(records, model.regularization_))
+        sys.stdout.write(summary_lines(records, model))
     return 0
 
 
-def summary_lines(records: Sequence[Record], choice) -> str:
+def summary_lines(records: Sequence[Record], model) -> str:
     """What the training data held and how well the model did in cross-validation: the
     label counts (the most frequent pairs, the share of actions no task explains) and the
     chosen setting's pooled held-out label accuracy, or why there was none."""
@@ -155,11 +155,11 @@ def summary_lines(records: Sequence[Record], choice) -> str:
     more = f", {len(counts) - 5} more" if len(counts) > 5 else ""
     lines = [f"labels of {actions} actions: {top}{more}; no task (inexplicable): "
              f"{empty / actions if actions else 0:.1%}"]
-    if choice is None:
+    choice, accuracy = model.regularization_, model.cv_accuracy_
+    if choice is None or accuracy is None:
         lines.append("cross-validation: none (--no-cv, --c1 and --c2 given, or fewer plans "
                      "than folds); the label accuracy on unseen plans is unknown")
     else:
-        best = next(acc for a, b, acc in choice.scores if (a, b) == (choice.c1, choice.c2))
-        lines.append(f"cross-validation: label accuracy {best:.3f} on held-out plans "
+        lines.append(f"cross-validation: label accuracy {accuracy:.3f} on held-out plans "
                      f"({choice.folds} folds, the best of {len(choice.scores)} settings)")
     return "".join(line + "\n" for line in lines)
