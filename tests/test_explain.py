@@ -307,3 +307,15 @@ def test_a_human_domain_with_its_own_cost_function():
         .replace("(toll ?d - door) - number", "(toll ?d - place) - number")
     with pytest.raises(InputError, match="function toll with other arguments"):
         ModelPair(domain(jump_pre="", jump_cost="5"), problem(), other, human_problem)
+
+
+def test_an_action_the_time_limit_stopped_is_not_called_unexplainable():
+    from explicable.commands.explain import format_explanation
+
+    models = ModelPair(RELAY, RELAY_PROBLEM, RELAY, None, ["(reported t)"])
+    x = Explainer(models, RELAY_PLAN).explain(per_action=False)
+    x.actions = [{"step": 1, "action": RELAY_PLAN[0], "edits": None, "stopped": True}]
+    x.actions_done = False
+    text = format_explanation(x)
+    assert "step 1 (walk s x): (not finished: the time limit)" in text
+    assert "no set of edits" not in text

@@ -110,7 +110,8 @@ def format_explanation(x) -> str:
     if x.actions:
         lines.append("actions the human cannot explain, and what makes each explicable:")
         for a in x.actions:
-            what = "no set of edits" if a["edits"] is None else \
+            what = "(not finished: the time limit)" if a.get("stopped") else \
+                "no set of edits" if a["edits"] is None else \
                 "; ".join(e["text"] for e in a["edits"])
             lines.append(f"  step {a['step']} {a['action']}: {what}")
     if not x.actions_done:
