@@ -1,4 +1,4 @@
-"""K* candidate plans (``explicable.datasets.candidates``) on E3's kind of rover problems:
+"""K* candidate plans (``explicable.search.kstar``) on E3's kind of rover problems:
 wall time per call one at a time and four at a time, against the rover's exact solver
 drawing E3's 20 random optimal plans on the same problems (the peer, measured in the same
 run; Fast Downward's A* on the project's translation, which keeps every variable, takes
@@ -19,11 +19,11 @@ import statistics
 import time
 from concurrent.futures import ThreadPoolExecutor
 
-from explicable.datasets import candidates
 from explicable.domains import BUILTIN
 from explicable.domains.rover.scenario import generate_scenario, problem_pddl
 from explicable.domains.rover.solver import Solver, random_optimal_plans
 from explicable.domains.rover.state import initial_state
+from explicable.search import kstar as candidates
 
 
 def main() -> None:

@@ -174,10 +174,10 @@ def _sweep_domain(args) -> None:
 
 def _ladder(scenarios, label_plan, theta) -> None:
     """Print the all-optimal and 1.25x oracles' mean θ from K*'s plans (as E3's ladder)."""
-    from explicable.datasets.candidates import top_plans
     from explicable.domains import BUILTIN
     from explicable.domains.rover.scenario import problem_pddl
     from explicable.errors import NoPlanError
+    from explicable.search.kstar import top_plans
 
     every, near, ratio = [], [], []
     domain = BUILTIN["rover"].read_text()

@@ -13,13 +13,10 @@ from pathlib import Path
 
 import pytest
 
-from explicable.crf.estimator import LabelModel
-from explicable.datasets.rover import generate
 from explicable.domains.blocks.template import agent_task
 from explicable.domains.rover.scenario import generate_scenario, problem_pddl, public_goal
 from explicable.domains.rover.template import scenario_task
 from explicable.errors import InputError
-from explicable.features import tail_augmenter
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.search import ff
@@ -31,12 +28,8 @@ ROVER = Path(__file__).parents[1] / "src/explicable/domains/rover/domain.pddl"
 
 
 @pytest.fixture(scope="module")
-def model(tmp_path_factory):
-    m = LabelModel(cv=False, seed=0)
-    m.fit(generate(120, max_hidden=3, seed=21), augment=tail_augmenter(copies=1))
-    path = tmp_path_factory.mktemp("model") / "rover.model"
-    m.save(path)
-    return m, path
+def model(rover_model):
+    return rover_model
 
 
 def scenario(seed, hidden=4):
@@ -165,3 +158,17 @@ def test_cli_json_reports_stages_and_warnings(model, tmp_path):
     assert out["predicted_theta"] is not None and out["ff_predicted_theta"] is not None
     assert "warning: policies:" in proc.stderr and "warning: optimal:" in proc.stderr
     assert {s["name"] for s in out["stages"] if not s["ran"]} >= {"policies", "optimal"}
+
+
+def test_ff_out_of_time_the_search_still_answers(model, monkeypatch):
+    m, _ = model
+    sc = scenario(11, hidden=3)
+    task = scenario_task(sc)
+    # FF gets (almost) none of the time: FF-EXPD's search answers alone, its plan tidied
+    monkeypatch.setattr(anytime, "FF_SHARE", 1e-9)
+    res = anytime.plan(task, m, PRESETS["single"].with_(public_goal=tuple(public_goal(sc))),
+                       time_limit=30.0)
+    assert res.plan is not None and validate(task, res.names).valid
+    assert res.report.stages[0].note == "no plan within its share of the time limit"
+    assert res.report.stage.startswith("search") and res.report.ff_cost is None
+    assert guards.tidy(task, res.plan) == list(res.plan)

@@ -1,4 +1,4 @@
-"""K* candidate plans (``explicable.datasets.candidates`` and ``explicable candidates``) with
+"""K* candidate plans (``explicable.search.kstar`` and ``explicable candidates``) with
 the real K* binary of ``kstar-planner``: hand-counted plan sets, the rover's exact count of
 optimal plans as a cross-check, limits that are reported, records that ``score`` and
 ``select`` read, and bad input."""
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from explicable.datasets.candidates import candidate_records, driver_limit, top_plans
+from explicable.datasets.candidates import candidate_records
 from explicable.domains import BUILTIN, domain_path
 from explicable.domains.rover.scenario import generate_scenario, problem_from_atoms, problem_pddl
 from explicable.domains.rover.solver import Solver
@@ -22,6 +22,7 @@ from explicable.errors import InputError, NoPlanError
 from explicable.labels.records import read_dataset, write_dataset
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
+from explicable.search.kstar import driver_limit, top_plans
 
 EXE = str(Path(sys.executable).with_name("explicable"))
 ROVER = BUILTIN["rover"].read_text()
@@ -220,7 +221,7 @@ def test_a_killed_driver_takes_its_search_with_it():
     import sys
     import time
 
-    from explicable.datasets.candidates import run_process_group
+    from explicable.search.kstar import run_process_group
 
     code = ("import subprocess, sys, time\n"
             "p = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)'])\n"

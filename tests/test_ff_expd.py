@@ -15,28 +15,23 @@ import numpy as np
 import pytest
 
 from explicable.crf.estimator import LabelModel
-from explicable.datasets.rover import generate
 from explicable.datasets.rover_human import label_plan
 from explicable.domains.rover.scenario import generate_scenario, problem_pddl, public_goal
 from explicable.domains.rover.template import scenario_task
-from explicable.features import featurizer_for, tail_augmenter
+from explicable.features import featurizer_for
 from explicable.labels.measures import theta
 from explicable.model.ground import ground_texts
 from explicable.model.simulate import validate
 from explicable.search import ff
 from explicable.search.common import Node
-from explicable.synthesis import beam, ff_expd, improve, optimal
+from explicable.synthesis import beam, estimate, ff_expd, improve, optimal
 
 EXE = str(Path(sys.executable).with_name("explicable"))
 
 
 @pytest.fixture(scope="module")
-def model(tmp_path_factory):
-    m = LabelModel(cv=False, seed=0)
-    m.fit(generate(150, max_hidden=3, seed=21), augment=tail_augmenter(copies=1))
-    path = tmp_path_factory.mktemp("model") / "rover.model"
-    m.save(path)
-    return m, path
+def model(rover_model):
+    return rover_model
 
 
 def scenarios(n, seed, max_hidden=6):
@@ -197,13 +192,13 @@ def test_split_cost_falls_back_to_the_relaxed_extra():
     sc = scenarios(1, 6)[0]
     task = scenario_task(sc)
     goal = task.goal_from_atoms(public_goal(sc))
-    old = ff_expd.MAX_PRIVATE
+    old = estimate.MAX_PRIVATE
     try:
-        ff_expd.MAX_PRIVATE = 0
+        estimate.MAX_PRIVATE = 0
         from explicable.features import featurizer_for
-        est = ff_expd._PublicDistance.create(task, goal, featurizer_for(task, goal).cache)
+        est = estimate.PublicDistance.create(task, goal, featurizer_for(task, goal).cache)
     finally:
-        ff_expd.MAX_PRIVATE = old
+        estimate.MAX_PRIVATE = old
     assert est.private is None
     h_ff, _, h_pub = Relaxation(task).relaxed_plan_split(task.init, goal)
     assert h_ff - h_pub > 0

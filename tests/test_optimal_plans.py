@@ -19,7 +19,6 @@ import pytest
 
 from explicable.crf.estimator import LabelModel
 from explicable.datasets import errands as ds
-from explicable.datasets.candidates import top_plans
 from explicable.datasets.optimal import OptimalPlans
 from explicable.datasets.rover import generate
 from explicable.domains import BUILTIN, errands
@@ -29,6 +28,7 @@ from explicable.domains.rover.state import initial_state
 from explicable.domains.rover.template import scenario_task
 from explicable.features import tail_augmenter
 from explicable.model.simulate import validate
+from explicable.search.kstar import top_plans
 from explicable.search.optimal_dag import INF, TooLarge, optimal_dag
 from explicable.synthesis import ff_expd, improve, optimal
 

@@ -118,12 +118,12 @@ def test_split_cost_applies_to_a_users_unit_cost_domain():
     optimal search for the public goal."""
     from explicable.features import featurizer_for
     from explicable.search import astar
-    from explicable.synthesis import ff_expd
+    from explicable.synthesis import estimate
 
     text, public = problem(0, 2, 6, 8)
     task = ground_texts(DOMAIN, text)
     goal = task.goal_from_atoms(public)
-    est = ff_expd._PublicDistance.create(task, goal, featurizer_for(task, goal).cache)
+    est = estimate.PublicDistance.create(task, goal, featurizer_for(task, goal).cache)
     assert est is not None and est.private is not None and len(est.private) == 1
     pub = task.replace(goal=goal)
     state = task.init

@@ -7,12 +7,12 @@ import random
 
 import pytest
 
-from explicable.datasets.candidates import top_plans
 from explicable.datasets.rover_bound import best_within
 from explicable.datasets.rover_human import label_plan
 from explicable.domains import BUILTIN
 from explicable.domains.rover.scenario import Scenario, generate_scenario, problem_pddl
 from explicable.labels.measures import theta
+from explicable.search.kstar import top_plans
 
 
 def small_scenarios(seed: int, count: int, max_plans: int) -> list[Scenario]:

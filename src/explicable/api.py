@@ -44,7 +44,6 @@ from typing import Any, Protocol
 
 from explicable.crf.estimator import LabelModel, clone
 from explicable.datasets import blocks as blocks_data
-from explicable.datasets import candidates as kstar
 from explicable.datasets import errands as errands_data
 from explicable.datasets import observers
 from explicable.datasets import rover as rover_data
@@ -62,6 +61,7 @@ from explicable.model.plan_io import format_plan, write_plan
 from explicable.model.simulate import Validation
 from explicable.model.simulate import validate as _validate
 from explicable.model.task import Task, normalize_atom
+from explicable.search import kstar
 from explicable.synthesis import anytime, planners
 from explicable.synthesis import settings as _expd_settings
 from explicable.synthesis.select import Choice, expd_select

@@ -30,7 +30,7 @@ def _number(low: float, what: str):
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from explicable.datasets.candidates import DEFAULT_MAX_PLANS, DEFAULT_TIME_LIMIT
+    from explicable.search.kstar import DEFAULT_MAX_PLANS, DEFAULT_TIME_LIMIT
 
     p = sub.add_parser("candidates", help="candidate plans from the K* planner (top-k, "
                                           "top-quality) as a dataset",
@@ -82,11 +82,12 @@ def _builtin_tasks(name: str) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from explicable.datasets.candidates import candidate_records, top_plans
+    from explicable.datasets.candidates import candidate_records
     from explicable.domains import BUILTIN
     from explicable.labels.pairs import valid_task_name
     from explicable.labels.records import write_dataset
     from explicable.model.ground import ground_texts, read_text
+    from explicable.search.kstar import top_plans
 
     if args.unordered and args.quality is None:
         raise InputError("--unordered needs --quality Q (K*'s unordered planner is "

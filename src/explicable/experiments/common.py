@@ -124,7 +124,7 @@ def needed_plans(task: Any, plans: Sequence[Sequence[str]]) -> list[int]:
 def near_rung(res: Any, optimal: int, candidates: int, best_of: Any, measured: Any
               ) -> dict[str, Any]:
     """The oracle ladder's 1.25× rung of one problem from K*'s plans ``res`` (a
-    :class:`~explicable.datasets.candidates.TopPlans`, cheapest first, its first
+    :class:`~explicable.search.kstar.TopPlans`, cheapest first, its first
     ``optimal`` plans optimal): the best ground truth over the cheapest ``candidates`` plans
     and every optimal one, by θ and by β, each with its cost ratio to the optimal cost, and
     whether K* had more plans than were looked at (``measured(i)``: plan ``i``'s (θ, β);

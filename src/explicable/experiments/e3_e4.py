@@ -14,7 +14,7 @@ within its limits (expansions, seconds), FF's plan stands in for it (counted as 
 never helps FF-EXPD).
 
 The oracle ladder (:func:`kstar_plans`, :func:`ladder_task`) adds two rungs from one K* call per kept problem
-(:mod:`explicable.datasets.candidates`: every plan of cost at most ``kstar_quality`` ×
+(:mod:`explicable.search.kstar`: every plan of cost at most ``kstar_quality`` ×
 optimal, cheapest first, at most ``kstar_max_plans``): the best of *all* optimal plans
 (capped when K* stopped while its plans were still optimal) and the best within
 ``kstar_quality`` × the optimal cost, over the cheapest ``kstar_candidates`` plans and
@@ -35,7 +35,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from explicable.datasets.candidates import TopPlans, candidate_records, top_plans
+from explicable.datasets.candidates import candidate_records
 from explicable.datasets.rover_bound import best_within
 from explicable.domains import BUILTIN
 from explicable.domains.rover.scenario import (
@@ -71,6 +71,7 @@ from explicable.experiments.report import SLOWER, check, fmt, fmt_p, pct, table
 from explicable.experiments.runner import Executor, Sizes, progress
 from explicable.experiments.schema import E3_KEYS
 from explicable.experiments.stats import mean, paired_t
+from explicable.search.kstar import TopPlans, top_plans
 from explicable.synthesis import select
 from explicable.synthesis.settings import PRESETS
 

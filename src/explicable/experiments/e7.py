@@ -30,7 +30,7 @@ Per domain:
   (rollouts need compressed tables; with action costs they are priced in the
   agent's costs, :mod:`explicable.synthesis.ff_expd`).
 * **The 1.25x rung and top-k + EXPD-SELECT (K*).** One K* call per problem
-  (:func:`kstar_plans`, :mod:`explicable.datasets.candidates`: plans of cost at most
+  (:func:`kstar_plans`, :mod:`explicable.search.kstar`: plans of cost at most
   ``kstar_quality`` x optimal, cheapest first, at most ``e7_kstar_max_plans`` within
   ``e7_kstar_time_limit`` seconds; the calls run in threads, K* waits on its child
   processes). :func:`ladder_task`: the best ground truth over the cheapest
@@ -52,7 +52,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from explicable.datasets.candidates import TopPlans, top_plans
 from explicable.domains import errands as domains
 from explicable.errors import NoPlanError
 from explicable.experiments.common import (
@@ -76,6 +75,7 @@ from explicable.experiments.runner import Executor, Settings, Sizes, progress, t
 from explicable.experiments.schema import E7_PREDICTION_KEYS, E7_SYNTHESIS_KEYS
 from explicable.experiments.stats import mean, paired_t
 from explicable.features.task_progress import MAX_STATES, table_sizes
+from explicable.search.kstar import TopPlans, top_plans
 from explicable.synthesis import ff_expd
 
 DOMAINS = domains.NAMES

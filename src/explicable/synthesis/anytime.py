@@ -1,10 +1,11 @@
 """FF-EXPD as an anytime planner (``explicable plan --planner ff-expd``): a plan on time,
 every time, and never one the model cannot vouch for.
 
-1. **FF first.** FF plans (as ``--planner ff``); its plan, without loops or removable
-   actions (:func:`explicable.synthesis.guards.tidy`), is the answer until a better one
-   comes. When FF finds none, neither stage below has a plan to beat and FF-EXPD searches
-   alone within what is left of the time.
+1. **FF first.** FF plans (as ``--planner ff``, within :data:`FF_SHARE` of the time
+   limit); its plan, without loops or removable actions
+   (:func:`explicable.synthesis.guards.tidy`), is the answer until a better one comes.
+   When FF finds none, FF-EXPD searches alone within what is left of the time, and its
+   plan is only tidied (there is no plan to compare it with).
 2. **The model's trust.** A model trained on another domain is refused
    (:meth:`~explicable.crf.estimator.LabelModel.check_domain`). A model whose
    cross-validated accuracy is below :attr:`ExpdSettings.min_accuracy`, or that never saw
@@ -47,6 +48,9 @@ from explicable.search.common import SearchResult
 from explicable.synthesis import ff_expd, guards
 from explicable.synthesis.settings import ExpdReport, ExpdSettings, StageReport
 
+#: the share of the time limit FF gets (FF-EXPD's search, which does not need FF's plan,
+#: gets the rest when FF has none by then)
+FF_SHARE = 0.5
 #: of the time left after FF, the share the search's own limits get (the child is stopped
 #: at :data:`HARD_SHARE` of the whole limit in any case)
 SEARCH_SHARE = 0.85
@@ -83,10 +87,11 @@ def plan(task: Task, model: LabelModel, settings: ExpdSettings,
     model.check_domain({op.schema for op in task.operators}, model_name)
     goal = task.goal if settings.public_goal is None \
         else task.goal_from_atoms(list(settings.public_goal))
-    base = ff.solve(task, time_limit=time_limit, node_limit=node_limit, unit_fallback=True,
-                    phase_order="cost")
-    stages = [StageReport("ff", True, "no plan" if base.plan is None else
-                          f"a plan of cost {base.cost}")]
+    base = ff.solve(task, time_limit=None if time_limit is None else FF_SHARE * time_limit,
+                    node_limit=node_limit, unit_fallback=True, phase_order="cost")
+    stages = [StageReport("ff", True, f"a plan of cost {base.cost}" if base.plan is not None
+                          else "no plan" if base.solvable is False or time_limit is None
+                          else "no plan within its share of the time limit")]
     ff_plan = None if base.plan is None else guards.tidy(task, base.plan)
     if base.plan is None and base.solvable is False:
         return _result(task, None, base, settings, stages, "ff", "no plan", start)
@@ -159,6 +164,10 @@ class _Search:
         """Guard a plan of FF-EXPD's and send it (or say why not)."""
         s, task = self.settings, self.task
         if not s.guards or s.obfuscating or self.ff_plan is None:
+            if s.guards and not s.obfuscating:  # no FF plan to compare with: tidy only
+                cleaned = guards.tidy(task, found)
+                stage += "+tidy" if len(cleaned) < len(found) else ""
+                found = cleaned
             emit(_Update("plan", stage, [op.index for op in found], self.measures(found)
                          if found else None, report=rep))
             return

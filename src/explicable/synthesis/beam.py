@@ -6,7 +6,7 @@ move one step at a time from one plan, so they keep the order in which the searc
 steps serve the tasks. On E3's rover problems most of what FF-EXPD misses against the best
 plans within 1.25× the optimal cost is of that kind: a plan that serves the public tasks
 and the hidden cells in another order from its first step, which the model would rank
-higher (docs/results.md, session 9). :func:`beam_plan` keeps several prefixes instead.
+higher. :func:`beam_plan` keeps several prefixes instead.
 
 From the initial state, each layer extends every prefix of the beam by every applicable
 action (no no-op, no return to a state of the prefix); each extension is completed by each

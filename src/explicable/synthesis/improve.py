@@ -22,23 +22,17 @@ search cached are reused).
 by it (:class:`~explicable.synthesis.rollout.Rollouts` ``private_weight``, both
 tie-breaks): greedy tours that serve the private goals in another order. The plan
 improvement climbs one step at a time, so a plan that serves the hidden goals in a worse
-order is a local optimum for completions of one kind; on 150 E3-like rover problems (seed
-202, docs/results.md, session 9) these completions raised θ from 0.9097 to 0.9117 (the
-best within 1.25×: 0.9161), on the full run's E3 from 0.9076 to 0.9090, on E7's warehouse
-from 0.686 to 0.694, for about 50 % more FF-EXPD time on the rover. Candidates
+order is a local optimum for completions of one kind (docs/results.md measures what these
+completions add). Candidates
 costlier than ``bound`` are skipped, and so are actions that change nothing (a no-op is
 never part of a sensible plan) and actions that lead back to a state of the prefix (a
 loop). Each round moves to the candidate of highest predicted measure (ties: the cheaper,
 then the earlier deviation) that beats the current plan's and has no removable action
 (:func:`removable`: an action whose removal leaves a plan, or a loop back to a state of
 the plan), for at most ``rounds`` rounds.
-The filter matters: the model is trained on FF's plans, which hold no removable action
-(none of 300 checked), and it labels such actions (observing a cell no goal names, a second
-``observe``) as explicable with confidence; without the filter the improvement chose them
-and lowered E3's true θ from 0.917 to 0.809 on the sweep's problems while its predicted θ
-rose. Among K*'s cheapest 200 plans within 1.25× the optimal cost of 30 E3-like problems,
-the plan of highest predicted θ without a removable action had its predicted θ as its true
-θ in all 30 and matched the best true θ (docs/results.md, session 8).
+The filter matters: a model trained on plans without removable actions has never seen
+one, and may label such actions (observing a cell no goal names, a second ``observe``) as
+explicable with confidence; the improvement would choose them while the true θ falls.
 
 Every plan it returns is applicable and reaches the task's goal (each candidate is a real
 prefix plus a real rollout to the goal), and the same inputs give the same plan.

@@ -4,9 +4,8 @@ small slack of the optimal cost, for FF-EXPD's final choice.
 FF-EXPD's searches, its beam and its plan improvement build plans from greedy rollouts and
 one-step changes; on E3's rover problems the plans they miss against the best plans within
 1.25× the optimal cost are mostly *optimal* plans that serve the public tasks and the
-hidden cells in another order from the first step, which the model ranks higher (16 of 18
-such problems on 150 E3-like problems, docs/results.md, session 10); most of the rest are
-plans one or two actions longer than optimal. :func:`best_optimal` enumerates the plans of
+hidden cells in another order from the first step, which the model ranks higher; most of
+the rest are plans one or two actions longer than optimal. :func:`best_optimal` enumerates the plans of
 a graph of :mod:`explicable.search.optimal_dag` (the optimal plans, or with a slack every
 plan within it) instead, depth first, labelling each prefix once (its Viterbi state
 extended by one step's label scores, shared by every plan below it), and returns the one

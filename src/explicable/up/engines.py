@@ -14,7 +14,7 @@
 
 Each writes the UP problem as PDDL with UP's own writer, grounds it with the toolkit's
 translator, plans through the toolkit's Python API (:mod:`explicable.api`; K* through
-:func:`explicable.datasets.candidates.top_plans`, whose result says which limit stopped it)
+:func:`explicable.search.kstar.top_plans`, whose result says which limit stopped it)
 and answers with the user's own actions and objects. The statuses:
 ``SOLVED_SATISFICING`` for a plan (``SOLVED_OPTIMALLY`` where optimality is proved: K*'s
 plans of the optimal cost, an empty plan); ``UNSOLVABLE_PROVEN`` only when a complete search
@@ -60,10 +60,10 @@ from unified_planning.model.metrics import MinimizeActionCosts, MinimizeSequenti
 from unified_planning.plans import PlanKind, SequentialPlan
 
 from explicable import api
-from explicable.datasets import candidates
 from explicable.errors import InputError, NoPlanError
 from explicable.heuristics.relaxed import Relaxation
 from explicable.model.simulate import validate
+from explicable.search import kstar as candidates
 from explicable.search.fast_downward import MAX_WAIT_S
 from explicable.up.bridge import KSTAR_KIND, PLANNER_KIND, Written, refusal
 
