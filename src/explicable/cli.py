@@ -8,6 +8,7 @@ import importlib
 import signal
 import sys
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -126,9 +127,11 @@ def interrupts_kept() -> Iterator[None]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    started = time.perf_counter()  # what a command's --time-limit counts from
     argv = sys.argv[1:] if argv is None else argv
     parser = build_parser(requested_command(argv))
     args = parser.parse_args(argv)
+    args.started = started
     try:
         with interrupts_kept():
             return int(args.func(args) or 0)

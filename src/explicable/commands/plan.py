@@ -130,7 +130,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--planner {planner.name} needs --model MODEL")
     refuse_input_as_output(args.out, args.domain, args.problem, args.model, args.human_domain,
                            args.human_problem)
-    started = time.perf_counter()  # the grounding counts in --time-limit
+    # the command's parsing, the grounding and the model's loading count in --time-limit
+    started = getattr(args, "started", None) or time.perf_counter()
     task = ground_files(args.domain, args.problem)
     res = planner.solve(PlanRequest(task, read_text(args.domain, "domain"),
                                     read_text(args.problem, "problem"),

@@ -41,6 +41,7 @@ from typing import Any
 from explicable.crf.estimator import LabelModel
 from explicable.errors import InputError
 from explicable.features import featurizer_for
+from explicable.heuristics.relaxed import prepare
 from explicable.model.simulate import trajectory
 from explicable.model.task import Operator, Task
 from explicable.search import ff
@@ -55,7 +56,7 @@ FF_SHARE = 0.5
 #: at :data:`HARD_SHARE` of the whole limit in any case)
 SEARCH_SHARE = 0.85
 #: the share of the time limit at which a search still running is stopped
-HARD_SHARE = 0.92
+HARD_SHARE = 0.9
 
 
 @dataclass
@@ -87,7 +88,9 @@ def plan(task: Task, model: LabelModel, settings: ExpdSettings,
     model.check_domain({op.schema for op in task.operators}, model_name)
     goal = task.goal if settings.public_goal is None \
         else task.goal_from_atoms(list(settings.public_goal))
-    base = ff.solve(task, time_limit=None if time_limit is None else FF_SHARE * time_limit,
+    prepare(task)  # numba's start-up (large tasks): not in FF's share of the time
+    left = None if deadline is None else max(0.0, deadline - time.perf_counter())
+    base = ff.solve(task, time_limit=None if left is None else FF_SHARE * left,
                     node_limit=node_limit, unit_fallback=True, phase_order="cost")
     stages = [StageReport("ff", True, f"a plan of cost {base.cost}" if base.plan is not None
                           else "no plan" if base.solvable is False or time_limit is None
