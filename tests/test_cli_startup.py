@@ -50,10 +50,10 @@ def test_plan_imports_no_heavy_library(tmp_path, planner):
 
 
 def test_the_probe_sees_a_heavy_import():
-    # the check can fail: ``candidates`` takes its defaults from explicable.datasets
-    code, modules = loaded("candidates", "--help")
+    # the check can fail: ``reproduce --help`` names the registry's experiments
+    code, modules = loaded("reproduce", "--help")
     assert code == 0
-    assert "explicable.commands.candidates" in modules and "explicable.datasets" in modules
+    assert "explicable.commands.reproduce" in modules and "explicable.experiments" in modules
 
 
 def test_requested_command():
