@@ -48,3 +48,39 @@ def test_compressed_tables_equal_the_plain_search_on_e7_domains(domain):
             later += max(0, builds - 1)
     if domain == "warehouse":
         assert later > 20
+
+
+def test_axiom_memo_is_shared_by_tasks_with_the_same_axioms_and_changes_no_distance():
+    """The blocks' plain tables (derived ``tower-built``) evaluate the axioms of each
+    successor through a memo shared by tasks whose axioms are the same bit patterns
+    (the template task and a task made from it for another initial state): distances
+    with the memo warm equal those of tables built with it cleared before every query,
+    and the second task's build adds no state the first one's did not."""
+    from explicable.datasets.blocks import test_problems
+    from explicable.domains.blocks.scenario import public_goal
+    from explicable.domains.blocks.template import agent_task as blocks_task
+    from explicable.heuristics import exact
+
+    prob = test_problems(0)[0]
+    task = blocks_task(prob.scenario)
+    assert task.axioms
+    goal = task.goal_from_atoms(public_goal(prob.scenario))
+    rng = random.Random(5)
+    walk = random_walk(task, rng, 2)
+    exact.forget_axiom_memos()
+    cold = []
+    for s in walk:
+        exact.forget_axiom_memos()
+        cold.append(ExactDistances(task, goal, RelaxedLayers(task, goal), compress=False)(s))
+    exact.forget_axiom_memos()
+    warm_table = ExactDistances(task, goal, RelaxedLayers(task, goal), compress=False)
+    assert [warm_table(s) for s in walk] == cold
+    assert any(d is not None and 0 < d < exact.UNSOLVABLE for d in cold)
+    memo = exact._derived_of(task)
+    assert memo.memo  # the plain search went through it
+    other = task.replace(init=walk[-1])
+    assert exact._derived_of(other) is memo
+    size = len(memo.memo)
+    again = ExactDistances(other, goal, RelaxedLayers(other, goal), compress=False)
+    assert again(walk[-1]) == cold[-1]
+    assert len(memo.memo) == size

@@ -116,8 +116,8 @@ def test_tiny_run_of_everything_writes_every_file(tmp_path):
 
 @pytest.mark.slow
 def test_same_seed_same_results_serial_and_joblib(tmp_path):
-    a = _run(tmp_path / "a", "--only", "E2,E3")
-    b = _run(tmp_path / "b", "--only", "E2,E3")
+    a = _run(tmp_path / "a", "--only", "E2,E3", "--jobs", "1")
+    b = _run(tmp_path / "b", "--only", "E2,E3", "--jobs", "1")
     c = _run(tmp_path / "c", "--only", "E2,E3", "--jobs", "2")
     assert _strip_times(a) == _strip_times(b) == _strip_times(c)
     assert c["settings"]["jobs"] == 2
@@ -130,7 +130,7 @@ def test_same_seed_same_results_serial_and_joblib(tmp_path):
 @pytest.mark.slow
 def test_local_dask_cluster_gives_the_same_results(tmp_path):
     pytest.importorskip("distributed")
-    serial = _run(tmp_path / "s", "--only", "E2")
+    serial = _run(tmp_path / "s", "--only", "E2", "--jobs", "1")
     dask = _run(tmp_path / "d", "--only", "E2", "--jobs", "2", "--dask", "local")
     assert _strip_times(serial) == _strip_times(dask)
     assert "(dask)" in (tmp_path / "d" / "report.md").read_text()
@@ -178,3 +178,37 @@ def test_bad_flags_are_one_line_errors(tmp_path, capsys):
     assert main(["reproduce", "--jobs", "0", "--out", str(tmp_path)]) == 2
     assert main(["reproduce", "--sizes", '{"bogus": 1}', "--out", str(tmp_path)]) == 2
     assert not (tmp_path / "results.json").exists()
+
+
+def test_jobs_default_to_the_cores_this_process_may_use():
+    """``--jobs`` defaults to ``os.sched_getaffinity``'s cores (the settings record it)."""
+    import os
+
+    from explicable.commands.reproduce import default_jobs
+
+    assert default_jobs() == len(os.sched_getaffinity(0))
+
+
+def test_quick_e1_measures_the_shared_rover_model(tmp_path):
+    """With ``e1_shared_model`` (the quick run) E1 trains no model of its own: its rows are
+    the saved rover model's numbers on E1's test plans (recomputed here from the file),
+    and the report says which model it measured; the full run keeps its own training."""
+    from explicable.crf.estimator import LabelModel
+    from explicable.experiments import e1
+    from explicable.experiments.runner import FULL, QUICK, Settings, task_seed
+
+    assert e1.shares_model(Settings(sizes=QUICK)) and not e1.shares_model(Settings(sizes=FULL))
+    out = tmp_path / "o"
+    sizes = '{"preset": "tiny", "e1_shared_model": true}'
+    assert main(["reproduce", "--sizes", sizes, "--only", "E1", "--out", str(out), "--quiet",
+                 "--jobs", "1"]) == 0
+    res = json.loads((out / "results.json").read_text())
+    model = LabelModel.load(out / "models" / "rover.crfmodel")
+    base = task_seed(0, "E1", 0)
+    for row in res["E1"]:
+        tests = e1._rover_generate(4, max_hidden=row["k"], min_hidden=1,
+                                   seed=base + 1000 + row["k"])
+        want = e1.evaluate(model, tests)
+        assert row["label_accuracy"] == want["label_accuracy"]
+        assert row["theta_ratio_mean"] == want["theta_ratio_mean"]
+    assert "E2-E5's rover model" in (out / "report.md").read_text()

@@ -19,6 +19,7 @@ On a cluster (every worker needs this package installed, e.g. pip install
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from explicable.errors import InputError
@@ -55,6 +56,15 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
         return None if text is None else text.replace(EXPERIMENTS, experiment_names())
 
 
+def default_jobs() -> int:
+    """The cores this process may run on (``os.sched_getaffinity``, else
+    ``os.cpu_count``): the default ``--jobs``."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "reproduce", help="run the experiments; results, report, plots, CSV",
@@ -64,8 +74,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="smaller sizes instead of the paper's")
     p.add_argument("--out", default="reproduce-out", metavar="DIR",
                    help="output folder (default: %(default)s)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N",
-                   help="parallel worker processes (default: 1)")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="parallel worker processes (default: the machine's cores, "
+                        f"here {default_jobs()})")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default: 0)")
     p.add_argument("--only", metavar="E1,E3,...",
                    help=f"run only these experiments (of {EXPERIMENTS}; E5 needs E4 and "
@@ -85,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
     from explicable.experiments import registry, reproduce
     from explicable.experiments.runner import Settings, env_sizes, sizes_from
 
+    if args.jobs is None:
+        args.jobs = default_jobs()
     if args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, not {args.jobs}")
     only = registry.parse_only(args.only)

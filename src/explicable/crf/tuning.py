@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pycrfsuite
 from joblib import Parallel, delayed
 
 from explicable.crf.decode import Item
@@ -56,9 +57,13 @@ def fold_ids(n_groups: int, k: int, seed: int) -> np.ndarray:
 
 def _fold_score(xseqs: Sequence[Sequence[Item]], yseqs: Sequence[Sequence[str]],
                 train_idx: Sequence[int], test_idx: Sequence[int], c1: float, c2: float,
-                params: dict[str, Any]) -> tuple[int, int]:
+                params: dict[str, Any], packed: Sequence[Any] | None = None
+                ) -> tuple[int, int]:
+    """The held-out hits and items of one fold's fit (``packed``: the sequences already
+    as CRFsuite's ``ItemSequence``, made once for every fit of the serial search)."""
     crf = SequenceCRF(c1=c1, c2=c2, **params)
-    crf.fit([xseqs[i] for i in train_idx], [yseqs[i] for i in train_idx])
+    train_x = packed if packed is not None else xseqs
+    crf.fit([train_x[i] for i in train_idx], [yseqs[i] for i in train_idx])
     dec = crf.decoder_
     hits = total = 0
     for i in test_idx:
@@ -115,7 +120,9 @@ def choose_regularization(xseqs: Sequence[Sequence[Item]], yseqs: Sequence[Seque
             train = [i for h in range(k) if h != f for i in members[h]]
             jobs.append((c1, c2, train, members[f]))
     if n_jobs == 1:
-        results = [_fold_score(xseqs, yseqs, tr, te, c1, c2, params) for c1, c2, tr, te in jobs]
+        packed = [pycrfsuite.ItemSequence(x) for x in xseqs]  # converted once, not per fit
+        results = [_fold_score(xseqs, yseqs, tr, te, c1, c2, params, packed)
+                   for c1, c2, tr, te in jobs]
     else:
         results = Parallel(n_jobs=n_jobs)(
             delayed(_fold_score)(xseqs, yseqs, tr, te, c1, c2, params)

@@ -23,6 +23,7 @@ from explicable.datasets.rover_human import label_plan
 from explicable.domains.rover.scenario import TASKS, problem_pddl, public_goal
 from explicable.domains.rover.template import scenario_task
 from explicable.features.cache import clear_caches
+from explicable.heuristics.exact import forget_axiom_memos
 from explicable.labels.measures import beta, theta
 from explicable.labels.pairs import LabelPair
 from explicable.labels.records import Record
@@ -150,6 +151,7 @@ def fresh_problem() -> None:
     domain."""
     clear_caches(problems_only=True)
     ff_expd.forget_problems()
+    forget_axiom_memos()
 
 
 # --------------------------------------------------------------------------- rover

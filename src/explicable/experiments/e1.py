@@ -132,6 +132,26 @@ def e1_rows(settings: Settings) -> list[Row]:
                   task_seed(settings.seed, "E1", 0), cv=sz.cv, **kw)
 
 
+def shares_model(settings: Settings) -> bool:
+    """Whether E1 measures the rover model of E2-E5 instead of training its own: when
+    ``e1_shared_model`` is set (the quick run) and that model is trained as E1's would be
+    (as many plans, 1-3 hidden goals, the same features and cross-validation), without
+    the ablation (which trains on E1's own plans)."""
+    sz = settings.sizes
+    return (sz.e1_shared_model and sz.model_train == sz.e1_train
+            and sz.model_max_hidden == sz.e1_train_max_hidden == 3 and not sz.e1_ablation)
+
+
+def shared_row(item: tuple[int, Settings, Any], seed: int) -> Row:
+    """One ``k`` of E1 with a given model (:func:`shares_model`): its test plans as
+    :func:`run_e1` draws them."""
+    k, settings, ref = item
+    sz = settings.sizes
+    base = task_seed(settings.seed, "E1", 0)
+    tests = _rover_generate(sz.e1_test, max_hidden=k, min_hidden=1, seed=base + 1000 + k)
+    return {"k": k, **evaluate(ref.get(), tests), "features": ",".join(FEATURES)}
+
+
 def report_lines(rows: Sequence[Row]) -> list[str]:
     """E1's report: the table of rows and how many mean ratios are within 50-150 %."""
     out = table(["k", "n", "skipped", "θ ratio (mean ± std)", "β ratio (mean ± std)",
@@ -160,10 +180,22 @@ class E1:
     def needs(self, names: tuple[str, ...]) -> tuple[str, ...]:
         return ("E1",)
 
+    def needs_for(self, names: tuple[str, ...], settings: Settings) -> tuple[str, ...]:
+        """:meth:`needs` at these settings: the rover model instead of E1's own
+        training when :func:`shares_model`."""
+        return ("rover model",) if shares_model(settings) else ("E1",)
+
     def run(self, ctx: Context) -> Outcome:
-        rows = ctx.prepared["E1"]
+        if "E1" in ctx.prepared:
+            rows = ctx.prepared["E1"]
+        else:
+            ref = ctx.prepared["rover model"]
+            rows = ctx.executor.map(shared_row, [(k, ctx.settings, ref)
+                                                 for k in ctx.settings.sizes.ks],
+                                    "E1-shared", "E1")
+        info = {"E1": {"model": "own" if "E1" in ctx.prepared else "rover model"}}
         return Outcome(results={"E1": [{k: r.get(k) for k in KEYS} for r in rows]},
-                       tables={"e1": [dict(r) for r in rows]})
+                       tables={"e1": [dict(r) for r in rows]}, info=info)
 
     def plots(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
               names: tuple[str, ...], out: Path) -> dict[str, str]:
@@ -172,8 +204,13 @@ class E1:
 
     def sections(self, results: Mapping[str, Any], info: Mapping[str, Mapping[str, Any]],
                  names: tuple[str, ...]) -> list[Section]:
+        lines = report_lines(results["E1"])
+        if info.get("E1", {}).get("model") == "rover model":
+            lines += ["", "The model is E2-E5's rover model (trained the same way as E1's "
+                      "own: as many plans with 1-3 hidden goals, the same features), not "
+                      "one trained for E1 alone (`e1_shared_model`, the quick run)."]
         return [Section("E1", "E1 — prediction of θ and β by the learned model", PAPER,
-                        report_lines(results["E1"]))]
+                        lines)]
 
 
 EXPERIMENT = E1()

@@ -128,9 +128,10 @@ def render(results: Mapping[str, Any], info: Mapping[str, Any],
         lines.append("")
     trained = [(k, v) for k, v in walls.items() if "model" in k]
     if trained:
-        lines += ["## Models", "", "E1 trains its own models (its sizes); E2-E5 share one "
-                  "rover model and E6 uses a blocks model, both trained once in this run and "
-                  "saved under `models/`.", ""]
+        lines += ["## Models", "", "E1 trains its own models (its sizes; the quick run's E1 "
+                  "measures the rover model instead); E2-E5 share one rover model and E6 "
+                  "uses a blocks model, both trained once in this run and saved under "
+                  "`models/`.", ""]
         lines += [f"* {k}: trained in {fmt(v, 1)} s" for k, v in trained]
         lines.append("")
     sizes = info.get("sizes")

@@ -42,6 +42,14 @@ def _prep(item: tuple[str, Settings], seed: int) -> tuple[Any, float]:
     return registry.preparations()[name](settings), time.perf_counter() - t0
 
 
+def needs(exp: Experiment, names: tuple[str, ...], settings: Settings) -> tuple[str, ...]:
+    """The preparations ``exp`` needs to run ``names`` at ``settings``: its optional
+    ``needs_for(names, settings)`` (e.g. E1, which measures the shared rover model in the
+    quick run), else its ``needs(names)``."""
+    at = getattr(exp, "needs_for", None)
+    return at(names, settings) if at is not None else exp.needs(names)
+
+
 def selected(only: Iterable[str]) -> list[tuple[Experiment, tuple[str, ...]]]:
     """The experiments to run for the names ``only`` and the names each runs (with the
     names they imply, e.g. E5 -> E4), in report order."""
@@ -93,7 +101,7 @@ def run(settings: Settings, out: str | Path, only: Sequence[str] = EXPERIMENTS,
         for exp, names in plan:
             note(f"{'/'.join(names)}: {exp.description}")
             t0 = time.perf_counter()
-            o = exp.run(Context(settings, ex, {n: prepared[n] for n in exp.needs(names)},
+            o = exp.run(Context(settings, ex, {n: prepared[n] for n in needs(exp, names, settings)},
                                 names))
             secs = time.perf_counter() - t0
             results.update(o.results)
@@ -123,7 +131,7 @@ def _prepare(ex: Executor, settings: Settings, plan: list[tuple[Experiment, tupl
     """The preparations the ``plan`` needs, run in parallel (their times into ``wall_s``);
     trained models are saved under ``out/models/``."""
     need = [n for n in registry.preparations()
-            if any(n in exp.needs(names) for exp, names in plan)]
+            if any(n in needs(exp, names, settings) for exp, names in plan)]
     note("preparing in parallel: " + ", ".join(need))
     done = ex.map(_prep, [(n, settings) for n in need], "prep", "E1 and models")
     prepared = {}

@@ -45,6 +45,9 @@ class Sizes:
     e1_train_max_hidden: int = 3
     #: E1: also train the feature ablation (plan only; plan + relaxed progress)
     e1_ablation: bool = True
+    #: E1: measure the rover model of E2-E5 instead of training a model of its own, when
+    #: that one is trained the same way (as many plans, 1-3 hidden goals; the quick run)
+    e1_shared_model: bool = False
     #: the maximum numbers of hidden goals of E1 and E2
     ks: tuple[int, ...] = (1, 2, 3, 4, 5, 6)
     #: choose the CRF's L1/L2 by cross-validation (False: the defaults) for every model
@@ -128,7 +131,8 @@ class Sizes:
 
 
 FULL = Sizes()
-QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, model_train=300, e2_goals=10,
+QUICK = Sizes(e1_train=300, e1_test=30, e1_ablation=False, e1_shared_model=True,
+              model_train=300, e2_goals=10,
               e2_candidates=10, e3_trials=2, e3_problems=20, oracle_plans=10,
               kstar_candidates=100, blocks_train=500, e7_train=100, e7_cv=False, e7_test=12,
               e7_ks=(1, 2, 3), e7_problems=20, e7_all_cap=200, e7_oracle_nodes=30_000,

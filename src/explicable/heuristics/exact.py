@@ -44,6 +44,7 @@ of ``benchmarks/bench_label.py``): building the table for a new problem takes â‰
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
@@ -59,6 +60,59 @@ _NO_MOVES: dict[int, int] = {}
 _FAILED = object()
 #: the most trigger-bit sets a transport keeps the candidates of (:meth:`_Transport.candidates`)
 _CANDIDATES_KEPT = 50_000
+
+class _AxiomMemo:
+    """:meth:`~explicable.model.task.Task.evaluate_axioms` by state, for the plain
+    searches, shared by the tasks whose axioms are the same bit patterns (the problems of
+    one domain with the same objects, e.g. the blocks' renamed training copies: their
+    tables meet the same states again and again, about 25 times each); at most
+    :data:`_AXIOM_MEMO_SIZE` states (then it starts again)."""
+
+    __slots__ = ("memo", "get")
+
+    def __init__(self) -> None:
+        self.memo: dict[int, int] = {}
+        self.get = self.memo.get
+
+    def put(self, state: int, derived: int) -> int:
+        if len(self.memo) >= _AXIOM_MEMO_SIZE:
+            self.memo.clear()
+        self.memo[state] = derived
+        return derived
+
+
+#: the most states an :class:`_AxiomMemo` keeps
+_AXIOM_MEMO_SIZE = 200_000
+#: the most axiom structures :func:`_derived_of` keeps memos of
+_AXIOM_MEMOS_KEPT = 16
+#: the axioms' bit patterns -> their memo (a pure function of the state, whatever task
+#: it came from)
+_AXIOM_MEMOS: dict[tuple, _AxiomMemo] = {}
+#: task -> the key of its axioms in :data:`_AXIOM_MEMOS`
+_AXIOM_KEYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def forget_axiom_memos() -> None:
+    """Drop every axiom memo (before a timed call that should start as a first one)."""
+    _AXIOM_MEMOS.clear()
+
+
+def _derived_of(task: Task) -> _AxiomMemo:
+    """The axiom memo of ``task``'s axioms (their bit patterns, layers and defaults: what
+    :meth:`~explicable.model.task.Task.evaluate_axioms` computes from)."""
+    key = _AXIOM_KEYS.get(task)
+    if key is None:
+        key = _AXIOM_KEYS[task] = (
+            task.derived_mask, task.derived_defaults,
+            tuple((rec, tuple((ax.condition, ax.clear, ax.effect) for ax in layer))
+                  for layer, rec in task.axiom_layers))
+    got = _AXIOM_MEMOS.get(key)
+    if got is None:
+        if len(_AXIOM_MEMOS) >= _AXIOM_MEMOS_KEPT:
+            _AXIOM_MEMOS.clear()
+        got = _AXIOM_MEMOS[key] = _AxiomMemo()
+    return got
+
 
 def _bits_of(mask: int) -> list[int]:
     """The single bits of ``mask``, lowest first."""
@@ -485,6 +539,7 @@ class ExactDistances:
         goal = self.goal
         task = self.task
         axioms = self._axioms
+        derive = _derived_of(task) if axioms else None
         triggers = self._triggers
         index = {root: 0}
         states = [root]
@@ -500,7 +555,10 @@ class ExactDistances:
                             if s & pre == pre:
                                 n = (s & keep) | add
                                 if axioms:
-                                    n = task.evaluate_axioms(n)
+                                    m = derive.get(n)
+                                    if m is None:
+                                        m = derive.put(n, task.evaluate_axioms(n))
+                                    n = m
                                 n &= rel
                                 j = index.get(n)
                                 if j is None:
