@@ -70,16 +70,17 @@ def _actions(solver: Solver, s: RoverState, observable: int | None
              ) -> Iterator[tuple[str, RoverState]]:
     """Every applicable action of the PDDL domain in ``s`` and its native successor
     (``observe`` only on the cells of the mask ``observable`` unless it is None)."""
-    b = solver.board
-    here = 1 << s.cell
-    for to in b.neighbours[s.cell]:
-        yield f"(navigate l{s.cell} l{to})", s._replace(cell=to, unvisited=s.unvisited & ~(1 << to))
+    cell, loaded, res, empty, unobs, unvis = s
+    here = 1 << cell
+    for to in solver.board.neighbours[cell]:
+        yield (f"(navigate l{cell} l{to})",
+               RoverState(to, loaded, res, empty, unobs, unvis & ~(1 << to)))
     if observable is None or observable & here:
-        yield f"(observe l{s.cell})", s._replace(unobserved=s.unobserved & ~here)
-    if not s.loaded and s.resources & here:
-        yield f"(load l{s.cell})", s._replace(loaded=True, resources=s.resources ^ here)
-    if s.loaded and s.empty & here:
-        yield f"(unload l{s.cell})", s._replace(loaded=False, empty=s.empty ^ here)
+        yield f"(observe l{cell})", RoverState(cell, loaded, res, empty, unobs & ~here, unvis)
+    if not loaded and res & here:
+        yield f"(load l{cell})", RoverState(cell, True, res ^ here, empty, unobs, unvis)
+    if loaded and empty & here:
+        yield f"(unload l{cell})", RoverState(cell, False, res, empty ^ here, unobs, unvis)
 
 
 def best_within(scenario: Scenario, quality: float = 1.25, solver: Solver | None = None,
@@ -104,8 +105,8 @@ def best_within(scenario: Scenario, quality: float = 1.25, solver: Solver | None
     edges: dict[RoverState, list[tuple[str, RoverState, int]]] = {}
     public: dict[RoverState, int] = {}
     agent: dict[RoverState, int] = {}
-    best: dict[tuple[RoverState, int], int] = {}
-    count: dict[tuple[RoverState, int], int] = {}
+    #: (state, actions left) -> (most explicable actions, plans); (_NONE, 0): no plan
+    memo: dict[tuple[RoverState, int], tuple[int, int]] = {}
 
     def p(s: RoverState) -> int:
         v = public.get(s)
@@ -120,45 +121,47 @@ def best_within(scenario: Scenario, quality: float = 1.25, solver: Solver | None
                             for a, n in _actions(solver, s, observable)]
         return e
 
-    def search(s: RoverState, left: int) -> int:
+    def search(s: RoverState, left: int) -> tuple[int, int]:
         key = (s, left)
-        v = best.get(key)
-        if v is not None:
-            return v
+        got = memo.get(key)
+        if got is not None:
+            return got
         h = agent.get(s)
         if h is None:
             h = agent[s] = solver.agent_cost(s)
         if h > left:
-            v, c = _NONE, 0
+            got = (_NONE, 0)
         elif left == 0:
-            v, c = 0, 1
+            got = (0, 1)
         else:
             v, c = _NONE, 0
             for _, n, w in out(s):
-                sub = search(n, left - 1)
-                if sub != _NONE:
-                    v = max(v, sub + w)
-                    c += count[(n, left - 1)]
-        best[key], count[key] = v, c
-        return v
+                sv, sc = search(n, left - 1)
+                if sv != _NONE:
+                    if sv + w > v:
+                        v = sv + w
+                    c += sc
+            got = (v, c)
+        memo[key] = got
+        return got
 
     limit = sys.getrecursionlimit()
     sys.setrecursionlimit(max(limit, 4 * bound + 100))
     try:
-        values = {n: search(s0, n) for n in range(opt, bound + 1)}
+        values = {n: search(s0, n)[0] for n in range(opt, bound + 1)}
     finally:
         sys.setrecursionlimit(limit)
     length = max(values, key=lambda n: (values[n] / n, -n))
     plan: list[str] = []
     s, left = s0, length
     while left:
-        target = best[(s, left)]
+        target = memo[(s, left)][0]
         for a, n, w in out(s):
-            sub = best.get((n, left - 1), _NONE)
+            sub = memo.get((n, left - 1), (_NONE, 0))[0]
             if sub != _NONE and sub + w == target:
                 plan.append(a)
                 s, left = n, left - 1
                 break
     return BestWithin(values[length] / length, tuple(plan), opt, bound,
-                      sum(count[(s0, n)] for n in values), len(best), values[opt] / opt,
-                      count[(s0, opt)])
+                      sum(memo[(s0, n)][1] for n in values), len(memo), values[opt] / opt,
+                      memo[(s0, opt)][1])
