@@ -9,14 +9,15 @@ nothing of it is copied into the output. Per domain:
 
 * **Problems.** The folder's problems in natural order; the first ``--train`` are the
   training problems, the next ``--test`` the held-out test problems.
-* **The public/hidden split (the rule).** The goal's atoms are grouped by predicate. With
-  two or more predicates, the predicate with the fewest goal atoms (ties: the
-  alphabetically first) is the hidden goal, the rest public. With one predicate, every
-  third atom in the problem's goal order (the 3rd, 6th, ...) is hidden. A goal of one or
-  two atoms of one predicate has no hidden part. The human knows the public goal; the
-  agent plans for the whole goal.
-* **Tasks.** One task a predicate of the public goal (``on`` -> ``ON``), naming that
-  predicate's public atoms (the labeller's ``PREDICATE=TASK`` parts).
+* **The public/hidden split (the rule).** The goal atoms of the domain's problems (those
+  used, training and test) are grouped by predicate. With two or more predicates, the
+  predicate with the fewest goal atoms over them all (ties: the alphabetically first) is
+  the hidden goal of every problem, the rest public. With one predicate, every third atom
+  in each problem's goal order (the 3rd, 6th, ...) is hidden. A problem whose whole goal
+  would be hidden (or of one or two atoms of the one predicate) has no hidden part. The
+  human knows the public goal; the agent plans for the whole goal.
+* **Tasks.** One task a public goal predicate of the domain (``on`` -> ``ON``), naming
+  that predicate's public atoms of a problem (the labeller's ``PREDICATE=TASK`` parts).
 * **The human (labels and judge).** The model-based human of spec 3.4 with the domain as
   its model (unit costs): exact optimal distances, or, where they are out of reach, the
   bounded observer (h^FF in the human's model). ``--human auto`` (the default) tries the
@@ -123,15 +124,29 @@ def predicate(atom: str) -> str:
     return atom.strip("()").split()[0]
 
 
-def split_goal(goal: Sequence[str]) -> tuple[list[str], list[str]]:
-    """``(public, hidden)`` by the module's rule."""
-    groups: OrderedDict[str, list[str]] = OrderedDict()
-    for a in goal:
-        groups.setdefault(predicate(a), []).append(a)
-    if len(groups) >= 2:
-        hide = min(groups, key=lambda p: (len(groups[p]), p))
-        return [a for a in goal if predicate(a) != hide], list(groups[hide])
-    hidden = [a for i, a in enumerate(goal) if i % 3 == 2]
+def hidden_predicate(goals: Sequence[Sequence[str]]) -> str | None:
+    """The domain's hidden goal predicate: of the predicates in the goals of the problems
+    used, the one with the fewest goal atoms over them all (ties: the alphabetically
+    first); None when every goal has one predicate, the same."""
+    counts: dict[str, int] = {}
+    for goal in goals:
+        for a in goal:
+            counts[predicate(a)] = counts.get(predicate(a), 0) + 1
+    if len(counts) < 2:
+        return None
+    return min(counts, key=lambda p: (counts[p], p))
+
+
+def split_goal(goal: Sequence[str], hide: str | None = None) -> tuple[list[str], list[str]]:
+    """``(public, hidden)`` by the module's rule: the atoms of the domain's hidden
+    predicate ``hide``, or with None every third atom; nothing hidden where that would
+    leave no public goal."""
+    if hide is not None:
+        hidden = [a for a in goal if predicate(a) == hide]
+    else:
+        hidden = [a for i, a in enumerate(goal) if i % 3 == 2]
+    if len(hidden) == len(goal):
+        return list(goal), []
     return [a for a in goal if a not in hidden], hidden
 
 
@@ -152,14 +167,21 @@ class Setup:
                  fd_time_limit: float):
         self.problem = api.load_problem(domain, prob)
         self.name = prob.stem
-        goal = [normalize_atom(a) for a in self.problem.goal]
-        self.public, self.hidden = split_goal(goal)
-        self.specs = task_specs(self.public)
-        self.tasks = sorted(s.split("=")[1] for s in self.specs)
-        self.task_goals = {s.split("=")[1]: s.split("=")[0] for s in self.specs}
+        self.goal = [normalize_atom(a) for a in self.problem.goal]
+        self.split(None, [])
         self.human_kind = human
         self._human: ModelBasedLabeller | None = None
         self.max_states, self.fd_time_limit = max_states, fd_time_limit
+
+    def split(self, hide: str | None, tasks: Sequence[str]) -> None:
+        """The public/hidden split by the domain's hidden predicate, and the domain's task
+        vocabulary ``tasks`` (every record of a domain has the same)."""
+        self.public, self.hidden = split_goal(self.goal, hide)
+        self.specs = task_specs(self.public)
+        self.tasks = sorted(tasks) or sorted(s.split("=")[1] for s in self.specs)
+        self.task_goals = {s.split("=")[1]: s.split("=")[0] for s in self.specs}
+        self._human = None
+
 
     @property
     def human(self) -> ModelBasedLabeller:
@@ -215,6 +237,14 @@ def run_domain(bench: Path, name: str, args: argparse.Namespace) -> dict[str, An
                   for d, p in train_files + test_files]
     except (InputError, NoPlanError) as exc:
         return {**out, "error": f"grounding: {exc}"}
+    hide = hidden_predicate([s.goal for s in setups])
+    for s in setups:
+        s.split(hide, [])
+    tasks = sorted({t for s in setups for t in s.task_goals})
+    for s in setups:
+        s.split(hide, tasks)
+    out["hidden_predicate"] = hide or "every third goal atom"
+    out["tasks"] = tasks
     # which human: exact where it labels FF's plan of the largest test problem in time
     kind = args.human
     if kind == "auto":
@@ -289,6 +319,9 @@ def test_problem(s: Setup, model: Any, args: argparse.Namespace) -> dict[str, An
             plans[name] = list(p.actions)
             row[f"{name}_fallback"] = False
             row[f"{name}_theta_hat"] = p.theta_hat
+            # which of FF-EXPD's stages ran (a stage that cannot run is said there)
+            row[f"{name}_info"] = {k: v for k, v in p.info.items()
+                                   if isinstance(v, str | int | float | bool | type(None))}
         except NoPlanError:
             plans[name] = plans["ff"]
             row[f"{name}_fallback"] = True

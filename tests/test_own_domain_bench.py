@@ -22,12 +22,20 @@ from test_own_domain import DOMAIN  # noqa: E402  (the courier domain of the wal
 
 
 def test_the_split_rule():
-    # two or more predicates: the one with the fewest goal atoms is hidden (ties: the
-    # alphabetically first); the public goal keeps the problem's order
-    goal = ["(at p1 c1)", "(visited c2)", "(at p2 c3)", "(held p3)"]
-    assert own.split_goal(goal) == (["(at p1 c1)", "(visited c2)", "(at p2 c3)"], ["(held p3)"])
+    # two or more predicates over the domain's problems: the one with the fewest goal
+    # atoms over them all is hidden (ties: the alphabetically first), in every problem
+    goals = [["(at p1 c1)", "(visited c2)", "(at p2 c3)", "(held p3)"],
+             ["(at p1 c2)", "(visited c1)", "(visited c3)"]]
+    assert own.hidden_predicate(goals) == "held"
+    # at, visited, held: 3 atoms each, a tie: the alphabetically first
+    assert own.hidden_predicate(goals + [["(held p1)", "(held p2)"]]) == "at"
+    assert own.split_goal(goals[0], "held") == (
+        ["(at p1 c1)", "(visited c2)", "(at p2 c3)"], ["(held p3)"])
+    assert own.split_goal(goals[1], "held") == (goals[1], [])  # none of it: none hidden
+    assert own.split_goal(["(held p1)"], "held") == (["(held p1)"], [])  # all: none
     # one predicate: every third atom is hidden
     on = [f"(on b{i} b{i + 1})" for i in range(7)]
+    assert own.hidden_predicate([on, on[:3]]) is None
     assert own.split_goal(on) == ([on[0], on[1], on[3], on[4], on[6]], [on[2], on[5]])
     assert own.split_goal(on[:2]) == (on[:2], [])
     # one task a predicate of the public goal
