@@ -6,6 +6,7 @@ Fast Downward engine, and the validator's verdicts against UP's."""
 from __future__ import annotations
 
 import random
+import re
 import warnings
 from pathlib import Path
 
@@ -460,3 +461,36 @@ def test_ff_expd_unsolvable_and_timeout(model_file: Path) -> None:
     problem = read(ROVER_DOMAIN, rover_problem(5, hidden=8, w=8, h=8))
     res = solve("explicable-ff-expd", problem, timeout=1e-3, model=str(model_file))
     assert res.status in (Status.TIMEOUT, Status.SOLVED_SATISFICING)
+
+
+def _python_blocks(path: Path, section: str | None = None) -> list[str]:
+    text = path.read_text(encoding="utf-8")
+    if section is not None:  # the blocks of one ``## section`` only
+        text = text.split(f"## {section}\n", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"^```python\n(.*?)^```$", text, flags=re.S | re.M)
+
+
+def test_the_docs_examples_run(tmp_path: Path, model_file: Path, monkeypatch) -> None:
+    """The README's and docs/unified-planning.md's examples run as written, on a rover
+    problem whose goal has the atoms they name."""
+    root = Path(__file__).resolve().parents[1]
+    cells = [(x, y) for y in range(4) for x in range(4)]
+    adj = " ".join(f"(adj l{y * 4 + x} l{(y + dy) * 4 + x + dx})" for x, y in cells
+                   for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))
+                   if 0 <= x + dx < 4 and 0 <= y + dy < 4)
+    objs = " ".join(f"l{i}" for i in range(16))
+    (tmp_path / "domain.pddl").write_text(ROVER_DOMAIN)
+    (tmp_path / "problem.pddl").write_text(
+        f"(define (problem docs) (:domain rover) (:objects {objs} - cell)\n"
+        f"  (:init (at l5) {adj} (resource-at l9) (storage-empty l0))\n"
+        f"  (:goal (and (stored l0) (observed l3) (visited l12))))\n")
+    (tmp_path / "rover.model").write_bytes(model_file.read_bytes())
+    monkeypatch.chdir(tmp_path)
+    readme = _python_blocks(root / "README.md", "From unified-planning")
+    docs = _python_blocks(root / "docs" / "unified-planning.md")
+    assert len(readme) == 1 and len(docs) >= 2
+    for code in (*readme, *docs):
+        namespace: dict = {"__name__": "docs"}
+        exec(compile(code, "example", "exec"), namespace)
+        if "result" in namespace:  # the blocks that plan
+            assert namespace["result"].status == Status.SOLVED_SATISFICING
