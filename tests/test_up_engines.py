@@ -148,14 +148,31 @@ def test_ff_solves_ups_classical_examples(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", CLASSICAL)
-def test_ff_expd_solves_ups_classical_examples(name: str, model_file: Path) -> None:
-    # a model learned on the rover labels any domain's plans (its features are
-    # domain-independent): FF-EXPD plans for every problem FF does
+def test_ff_expd_refuses_a_model_of_another_domain(name: str, model_file: Path) -> None:
     problem = EXAMPLES[name].problem
-    res = solve("explicable-ff-expd", problem, timeout=60, model=str(model_file))
+    res = solve("explicable-ff-expd", problem, model=str(model_file))
+    if {a.name for a in problem.actions} & {"navigate", "observe", "load", "unload"}:
+        # the robot loaders' load and unload are actions the rover model knows
+        assert res.status == Status.SOLVED_SATISFICING and up_valid(problem, res.plan)
+    else:
+        assert res.status == Status.UNSUPPORTED_PROBLEM and res.plan is None
+        assert "trained on another domain" in res.log_messages[0].message
+
+
+@pytest.mark.parametrize("name", ["hierarchical_blocks_world", "robot_loader_adv"])
+def test_ff_expd_with_a_model_of_a_up_example(name: str) -> None:
+    """A model of the example's own domain (K*'s plans labelled by the model-based human,
+    all through the Python API): FF-EXPD plans through UP as through the API."""
+    problem = EXAMPLES[name].problem
+    own = Written.of(problem).toolkit
+    records = ex.label(own, ex.candidates(own, k=20), tasks="GOAL")
+    model = ex.LabelModel(cv=False, seed=0).fit(records)
+    res = solve("explicable-ff-expd", problem, timeout=60, model=model)
     assert res.status == Status.SOLVED_SATISFICING, res.log_messages
     assert up_valid(problem, res.plan)
-    assert 0 <= float(res.metrics["theta_hat"]) <= 1
+    direct = ex.plan(own, "ff-expd", model=model)
+    assert Written.of(problem).action_names(res.plan) == list(direct.actions)
+    assert float(res.metrics["theta_hat"]) == pytest.approx(direct.theta_hat, abs=1e-6)
 
 
 def test_ups_parallel_engine_runs_ours_in_other_processes() -> None:
