@@ -5,6 +5,7 @@ from __future__ import annotations
 import _thread
 import argparse
 import importlib
+import os
 import signal
 import sys
 import threading
@@ -126,8 +127,22 @@ def interrupts_kept() -> Iterator[None]:
             signal.signal(signal.SIGTERM, term)
 
 
+def _process_age() -> float:
+    """Seconds since this process started (Linux's ``/proc``; 0 where it cannot be told)."""
+    try:
+        with open("/proc/self/stat", encoding="ascii") as f:
+            start_ticks = int(f.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime", encoding="ascii") as f:
+            uptime = float(f.read().split()[0])
+        return min(30.0, max(0.0, uptime - start_ticks / os.sysconf("SC_CLK_TCK")))
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 def main(argv: list[str] | None = None) -> int:
-    started = time.perf_counter()  # what a command's --time-limit counts from
+    # what a command's --time-limit counts from: the process's start when this is the
+    # command line's own process (not a call of main from Python)
+    started = time.perf_counter() - (_process_age() if argv is None else 0.0)
     argv = sys.argv[1:] if argv is None else argv
     parser = build_parser(requested_command(argv))
     args = parser.parse_args(argv)
