@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import random
 
 import pytest
@@ -53,9 +54,10 @@ def test_a_failed_fit_leaves_the_model_unfitted(records):
 
 def test_get_params_round_trips_through_set_params_and_clone(records, fitted):
     params = fitted.get_params()
-    assert set(params) == {"features", "c1", "c2", "cv", "seed", "folds", "grid",
-                           "max_iterations", "cv_max_iterations", "n_jobs", "featurizer",
-                           "base_dir"}
+    # every constructor parameter, and only those
+    assert set(params) == set(inspect.signature(LabelModel.__init__).parameters) - {"self"}
+    assert {"features", "c1", "c2", "cv", "seed", "folds", "grid", "max_iterations",
+            "cv_max_iterations", "n_jobs", "featurizer", "base_dir"} <= set(params)
     assert params["c1"] == 0.01 and params["featurizer"] is toy_featurizer
     fresh = LabelModel()
     assert fresh.set_params(**params) is fresh
