@@ -1,7 +1,7 @@
 """Run settings, per-task seeds, progress bars and the parallel map of the experiments.
 
 * :class:`Sizes` holds how much each experiment does; :data:`FULL` is the paper's settings
-  (spec section 7), :data:`QUICK` the ``--quick`` run (under 3 minutes on 2 cores) and
+  (spec section 7), :data:`QUICK` the ``--quick`` run (the README gives its time) and
   :data:`TINY` a smoke run for tests. :func:`sizes_from` reads an override (a preset name or
   a JSON object of fields), from ``--sizes`` or the ``EXPLICABLE_REPRODUCE_SIZES``
   environment variable.
