@@ -33,7 +33,7 @@ def _run(out, *flags):
 def test_tiny_e3_run(tmp_path, capsys):
     out = tmp_path / "out"
     rc = main(["reproduce", "--sizes", '{"preset": "tiny", "model_train": 12, "e3_problems": 3}',
-               "--only", "E3", "--seed", "3", "--out", str(out), "--quiet"])
+               "--only", "E3", "--seed", "3", "--jobs", "1", "--out", str(out), "--quiet"])
     assert rc == 0
     res = json.loads((out / "results.json").read_text())
     assert check_results(res) == []
