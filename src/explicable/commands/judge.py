@@ -11,7 +11,12 @@ import sys
 import time
 from pathlib import Path
 
-from explicable.commands.records import add_goal_arguments, make_records, warn_uncovered
+from explicable.commands.records import (
+    add_goal_arguments,
+    add_human_arguments,
+    make_records,
+    warn_uncovered,
+)
 from explicable.errors import InputError
 
 
@@ -33,18 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--human-domain", metavar="HUMAN.pddl",
                    help="the human's view of the domain (default: DOMAIN)")
     add_goal_arguments(p)
-    p.add_argument("--human", choices=("exact", "bounded"), default="exact",
-                   help="exact: optimal distances in the human's model (default); bounded: "
-                        "the length of FF's relaxed plan there (a different observer)")
-    p.add_argument("--max-states", type=int, default=50_000, metavar="N",
-                   help="largest exact table per goal part (default 50000)")
-    p.add_argument("--fd-time-limit", type=float, default=300.0, metavar="S",
-                   help="seconds for each Fast Downward call of the exact human (default "
-                        "300)")
-    p.add_argument("--fallback", choices=("none", "bounded"), default="none",
-                   help="where an exact distance is out of reach: an error naming the state "
-                        "(none, the default), or that plan judged by the bounded human, "
-                        "with a warning (bounded)")
+    add_human_arguments(p)
     p.add_argument("--json", action="store_true",
                    help='one JSON object per plan {"id", "plan_file", "length", "cost", '
                         '"theta", "beta", "human", "theta_pred", "beta_pred", "label_accuracy", '

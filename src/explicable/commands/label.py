@@ -8,6 +8,7 @@ import math
 import socket
 import sys
 
+from explicable.commands.records import add_human_arguments
 from explicable.errors import InputError
 from explicable.fileio import refuse_input_as_output
 from explicable.wording import plural
@@ -72,20 +73,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--ties", choices=("all", "none"), default="all",
                    help="when the distances of several tasks fall at once, the current "
                         "label is all of them (default) or none (the rover's rule)")
-    m.add_argument("--human", choices=("exact", "bounded"), default="exact",
-                   help="exact: optimal distances in the human's model (default); bounded: "
-                        "a different observer who judges progress by the length of FF's "
-                        "relaxed plan (h^FF) there")
-    m.add_argument("--max-states", type=int, default=50_000, metavar="N",
-                   help="largest exact table per goal part before Fast Downward answers "
-                        "state by state (default 50000)")
-    m.add_argument("--fd-time-limit", type=float, default=300.0, metavar="S",
-                   help="seconds for each Fast Downward call (default 300); past it the "
-                        "command stops with an error rather than guess a distance")
-    m.add_argument("--fallback", choices=("none", "bounded"), default="none",
-                   help="where an exact distance is out of reach (--fd-time-limit): stop "
-                        "with an error naming the state (none, the default), or label that "
-                        "plan with the bounded human instead, with a warning (bounded)")
+    add_human_arguments(m)
     m.add_argument("--json", action="store_true",
                    help="print one JSON object per record: {\"id\", \"time_s\", "
                         "\"methods\", \"human\", \"model\", \"distance\", \"method\", "

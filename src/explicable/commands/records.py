@@ -34,6 +34,24 @@ def add_goal_arguments(p: argparse.ArgumentParser) -> None:
                    help="several --task values separated by commas")
 
 
+def add_human_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of the model-based human (shared by ``label model`` and ``judge``)."""
+    p.add_argument("--human", choices=("exact", "bounded"), default="exact",
+                   help="exact: optimal distances in the human's model (default); bounded: "
+                        "a different observer who judges progress by the length of FF's "
+                        "relaxed plan (h^FF) there")
+    p.add_argument("--max-states", type=int, default=50_000, metavar="N",
+                   help="largest exact table per goal part before Fast Downward answers "
+                        "state by state (default 50000)")
+    p.add_argument("--fd-time-limit", type=float, default=300.0, metavar="S",
+                   help="seconds for each Fast Downward call (default 300); past it the "
+                        "command stops with an error rather than guess a distance")
+    p.add_argument("--fallback", choices=("none", "bounded"), default="none",
+                   help="where an exact distance is out of reach (--fd-time-limit): stop "
+                        "with an error naming the state (none, the default), or label that "
+                        "plan with the bounded human instead, with a warning (bounded)")
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("records", help="plan files as dataset records (for label model, "
                                        "score, select, judge)",
