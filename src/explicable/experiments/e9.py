@@ -36,6 +36,7 @@ from explicable.datasets import rover
 from explicable.domains.rover.scenario import Scenario, public_goal
 from explicable.domains.rover.solver import random_optimal_plans
 from explicable.domains.rover.template import scenario_task
+from explicable.experiments import plots
 from explicable.experiments.common import (
     ModelRef,
     expd_plan,
@@ -288,7 +289,7 @@ def plot(rows: Sequence[Row], path: Path) -> None:
     ax2.set_title("E9: θ ratio spread")
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    plots.save_figure(fig, path)
 
 
 class E9:
