@@ -172,9 +172,9 @@ def test_tiny_e7_run(tmp_path):
 
 
 def test_bad_flags_are_one_line_errors(tmp_path, capsys):
-    assert main(["reproduce", "--only", "E9", "--out", str(tmp_path)]) == 2
+    assert main(["reproduce", "--only", "E99", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error:") and "E9" in err and err.count("\n") == 1
+    assert err.startswith("error:") and "E99" in err and err.count("\n") == 1
     assert main(["reproduce", "--jobs", "0", "--out", str(tmp_path)]) == 2
     assert main(["reproduce", "--sizes", '{"bogus": 1}', "--out", str(tmp_path)]) == 2
     assert not (tmp_path / "results.json").exists()
