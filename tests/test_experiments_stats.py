@@ -103,9 +103,9 @@ def test_sizes_presets_and_overrides():
 
 
 def test_parse_only():
-    assert parse_only(None) == ("E1", "E2", "E3", "E4", "E5", "E6", "E7", "E8")
+    assert parse_only(None) == ("E1", "E2", "E3", "E4", "E5", "E6", "E7", "E8", "E9")
     assert parse_only("e3, E1") == ("E1", "E3")
-    for bad in ("E9", "E1,X", ","):
+    for bad in ("E99", "E1,X", ","):
         with pytest.raises(InputError):
             parse_only(bad)
 
