@@ -80,6 +80,14 @@ def problems(bench: Path, domain: str, first: int, skip: int = 0) -> list[tuple[
     folder = bench / domain
     if not folder.is_dir():
         raise InputError(f"no domain folder {domain!r}", bench)
+    return problem_files(folder, skip, first)
+
+
+def problem_files(folder: Path, skip: int = 0, first: int | None = None
+                  ) -> list[tuple[Path, Path]]:
+    """(domain file, problem file) pairs of a collection folder in natural order (problems
+    ``skip + 1`` to ``first``); each problem's domain file found by the collection's
+    naming (``domain_p01.pddl``, ``domain-p01.pddl``, ``p01-domain.pddl``, ``domain.pddl``)."""
     names = sorted((p for p in folder.glob("*.pddl") if "domain" not in p.name), key=_natural)
     out = []
     for p in names[skip:first]:

@@ -59,6 +59,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
 from explicable import api
 from explicable.datasets.labeller import ModelBasedLabeller
 from explicable.errors import InputError, NoPlanError
@@ -71,6 +73,7 @@ from explicable.labels.records import Record
 from explicable.model.task import normalize_atom
 from explicable.search import ff
 from explicable.synthesis.select import expd_select
+from ipc import problem_files
 
 DEFAULT_DOMAINS = ("blocks", "gripper", "logistics00", "miconic", "satellite", "driverlog",
                    "rovers", "zenotravel", "depot", "elevators-sat08-strips")
@@ -101,23 +104,6 @@ def budget(seconds: float | None):
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
-
-
-def natural(path: Path) -> list:
-    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", path.name)]
-
-
-def problem_files(folder: Path) -> list[tuple[Path, Path]]:
-    """(domain file, problem file) pairs of a collection folder, in natural order."""
-    out = []
-    for p in sorted((p for p in folder.glob("*.pddl") if "domain" not in p.name), key=natural):
-        prefix = p.stem.split("-")[0]
-        for cand in (f"domain_{p.name}", f"domain-{p.name}", f"{prefix}-domain.pddl",
-                     "domain.pddl"):
-            if (folder / cand).exists():
-                out.append((folder / cand, p))
-                break
-    return out
 
 
 def predicate(atom: str) -> str:
