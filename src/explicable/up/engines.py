@@ -222,7 +222,26 @@ class _Classical(Engine):
         return problem_kind <= cls._KIND
 
 
-class FFPlanner(_Classical, OneshotPlannerMixin):
+class _Oneshot(_Classical, OneshotPlannerMixin):
+    """A satisficing ``OneshotPlanner`` of the toolkit: ``_search(written, left)`` plans the
+    written problem within ``left`` seconds."""
+
+    @staticmethod
+    def satisfies(optimality_guarantee: OptimalityGuarantee) -> bool:
+        return optimality_guarantee == OptimalityGuarantee.SATISFICING
+
+    def _search(self, written: Written, left: float | None) -> api.Plan:
+        raise NotImplementedError
+
+    def _solve(self, problem: up_model.AbstractProblem,
+               heuristic: Callable[[up_model.State], float | None] | None = None,
+               timeout: float | None = None, output_stream: IO[str] | None = None
+               ) -> PlanGenerationResult:
+        _warn_ignored(self, heuristic)
+        return _oneshot(self, problem, timeout, output_stream, self._search)
+
+
+class FFPlanner(_Oneshot):
     """FF as a UP ``OneshotPlanner`` (``OneshotPlanner(name="explicable-ff")``); ``params``:
     ``node_limit`` (the most expansions; None: none)."""
 
@@ -239,10 +258,6 @@ class FFPlanner(_Classical, OneshotPlannerMixin):
         return "explicable-ff"
 
     @staticmethod
-    def satisfies(optimality_guarantee: OptimalityGuarantee) -> bool:
-        return optimality_guarantee == OptimalityGuarantee.SATISFICING
-
-    @staticmethod
     def get_credits(**kwargs: Any) -> Credits:
         return _credits("explicable FF", "FF: enforced hill-climbing with helpful actions and "
                         "a complete greedy best-first fallback.",
@@ -250,19 +265,11 @@ class FFPlanner(_Classical, OneshotPlannerMixin):
                         "hill-climbing on the FF heuristic with helpful actions; when it "
                         "fails, a complete lazy greedy best-first search.")
 
-    def _solve(self, problem: up_model.AbstractProblem,
-               heuristic: Callable[[up_model.State], float | None] | None = None,
-               timeout: float | None = None, output_stream: IO[str] | None = None
-               ) -> PlanGenerationResult:
-        _warn_ignored(self, heuristic)
-
-        def search(written: Written, left: float | None) -> api.Plan:
-            return api.plan(written.toolkit, "ff", time_limit=left, node_limit=self.node_limit)
-
-        return _oneshot(self, problem, timeout, output_stream, search)
+    def _search(self, written: Written, left: float | None) -> api.Plan:
+        return api.plan(written.toolkit, "ff", time_limit=left, node_limit=self.node_limit)
 
 
-class FFExpdPlanner(_Classical, OneshotPlannerMixin):
+class FFExpdPlanner(_Oneshot):
     """FF-EXPD as a UP ``OneshotPlanner``::
 
         OneshotPlanner(name="explicable-ff-expd",
@@ -307,10 +314,6 @@ class FFExpdPlanner(_Classical, OneshotPlannerMixin):
         return "explicable-ff-expd"
 
     @staticmethod
-    def satisfies(optimality_guarantee: OptimalityGuarantee) -> bool:
-        return optimality_guarantee == OptimalityGuarantee.SATISFICING
-
-    @staticmethod
     def get_credits(**kwargs: Any) -> Credits:
         return _credits("explicable FF-EXPD", "FF with a learned model of how people label "
                         "plans in its heuristic: plans people can explain.",
@@ -319,24 +322,16 @@ class FFExpdPlanner(_Classical, OneshotPlannerMixin):
                         "and predictability of the plan so far and its completion in the "
                         "heuristic; a CRF (CRFsuite) labels the plans.")
 
-    def _solve(self, problem: up_model.AbstractProblem,
-               heuristic: Callable[[up_model.State], float | None] | None = None,
-               timeout: float | None = None, output_stream: IO[str] | None = None
-               ) -> PlanGenerationResult:
-        _warn_ignored(self, heuristic)
-
-        def search(written: Written, left: float | None) -> api.Plan:
-            if Relaxation(written.task).relaxed_plan(written.task.init) is None:
-                # the goal is out of reach even relaxed (or the translator proved the task
-                # unsolvable and left no facts to name the public goal with)
-                raise NoPlanError(f"{written.toolkit.problem_name}: no plan found: the task "
-                                  "is unsolvable")
-            public = None if self.public_goal is None else written.atoms(self.public_goal)
-            return api.plan(written.toolkit, "ff-expd", model=self.model,
-                            settings=self.settings, public_goal=public, time_limit=left,
-                            node_limit=self.node_limit)
-
-        return _oneshot(self, problem, timeout, output_stream, search)
+    def _search(self, written: Written, left: float | None) -> api.Plan:
+        if Relaxation(written.task).relaxed_plan(written.task.init) is None:
+            # the goal is out of reach even relaxed (or the translator proved the task
+            # unsolvable and left no facts to name the public goal with)
+            raise NoPlanError(f"{written.toolkit.problem_name}: no plan found: the task "
+                              "is unsolvable")
+        public = None if self.public_goal is None else written.atoms(self.public_goal)
+        return api.plan(written.toolkit, "ff-expd", model=self.model,
+                        settings=self.settings, public_goal=public, time_limit=left,
+                        node_limit=self.node_limit)
 
 
 class KStarPlanner(_Classical, AnytimePlannerMixin):
